@@ -1,0 +1,409 @@
+"""Hydraulic model of the displacement-sensitive twin-tube shock absorber.
+
+Lee & Moon's fluid-flow model (seed sections II.A-E), in corrected form.
+
+Geometry and signs
+------------------
+Stroke ``x`` (m) is positive in extension (rebound), measured from the static
+ride position.  The rebound chamber lies above the piston, on the rod side;
+the compression chamber below it; the reservoir surrounds the cylinder and
+holds oil and a gas pocket::
+
+    V_r(x) = A_r (L_r - x),   V_c(x) = A_p (L_c + x),   A_r = A_p - A_rod
+
+State
+-----
+Absolute pressures ``(p_c, p_r, p_a)`` of the compression chamber, the rebound
+chamber and the reservoir gas (Pa).  The gas volume follows from ``p_a``
+through the polytropic law ``p_a V_g^n = p_a0 V_g0^n`` (n = 1: isothermal,
+seed eq. 21).
+
+Continuity
+----------
+Oil density follows ``rho(p) = rho0 exp((p - p_ref) / K)`` with an effective
+bulk modulus K (oil, entrained air and tube compliance together).  With flows
+counted as reference-density volume flows, the oil content ``V e(p)``
+(``e = rho / rho0``) of each chamber obeys::
+
+    d/dt [V_c e(p_c)] = Q_p + Q_b          (seed eqs. 1-2)
+    d/dt [V_r e(p_r)] = -Q_p               (seed eqs. 3-4)
+    d/dt  V_g         = Q_b                (seed eq. 22)
+
+where ``Q_p`` is the piston-valve flow from the rebound to the compression
+chamber and ``Q_b`` the body-valve flow from the reservoir to the compression
+chamber (both signed).  For small ``p / K`` this is the seed's
+``(V/K) dp/dt = Q_in - dV/dt``; written on the content it conserves oil
+exactly in discrete time.
+
+Valves
+------
+Both valve assemblies have the same structure (``valves`` module): a bleed
+orifice in series with its port restriction, in parallel with one
+spring-loaded valve per direction, each in series with its own port.  The
+piston assembly's rebound valve is the blow-off valve (seed eq. 15), its
+compression valve the intake valve (eq. 7); the body assembly's compression
+valve is the blow-off valve (eq. 12), its rebound valve the suction valve
+(eq. 19).  The displacement-sensitive orifice (eqs. 8, 9, 16) bypasses the
+piston in both directions.
+
+Force
+-----
+The force of the damper on the body through its rod, positive in tension::
+
+    F = (p_r - p_atm) A_r - (p_c - p_atm) A_p + F_fric(v)           (eq. 24)
+
+which at rest is the gas force ``-(p_a - p_atm) A_rod`` pushing the rod out.
+
+Integration
+-----------
+Backward Euler over the step, solved by Newton's method.  The Jacobian is a
+positive diagonal (compliances) plus ``dt`` times a graph Laplacian of the
+valve conductances, so it is symmetric positive definite and the step is
+unconditionally stable; the 3x3 system is solved in closed form.
+
+Implementation
+--------------
+The kernels are scalar functions compiled with numba (``_jit``).  Their
+constants are one record of the structured dtype ``CONSTANTS`` (built by
+``HydraulicParams.constants``), passed as a one-element array, because numba
+unboxes arrays a hundred times faster than named tuples.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ._jit import jit
+from .valves import ds_orifice_area, orifice_flow, valve_flow
+
+_VALVE = ('f8', 5)   # see valves.P_CR ... valves.R_FULL
+
+CONSTANTS = np.dtype([
+    ('a_p', 'f8'),               # piston area, m^2
+    ('a_r', 'f8'),               # annular rebound-side area A_p - A_rod, m^2
+    ('a_rod', 'f8'),             # rod area, m^2
+    ('l_c', 'f8'),               # compression chamber length at x = 0, m
+    ('l_r', 'f8'),               # rebound chamber length at x = 0, m
+    ('bulk', 'f8'),              # effective bulk modulus K, Pa
+    ('p_ref', 'f8'),             # reference pressure of the density law, Pa
+    ('dp_t', 'f8'),              # laminar-turbulent transition pressure, Pa
+    ('p_vap', 'f8'),             # vapour pressure (cavitation floor), Pa
+    ('p_atm', 'f8'),             # atmospheric pressure, Pa
+    ('p_g0', 'f8'),              # gas precharge at x = 0, Pa
+    ('v_g0', 'f8'),              # gas volume at x = 0, m^3
+    ('n_gas', 'f8'),             # polytropic index
+    ('cd_k', 'f8'),              # Cd sqrt(2 / rho), m/s per sqrt(Pa)
+    ('piston_bleed', 'f8'),      # Cd A_eff sqrt(2/rho) of the piston bleed path
+    ('piston_rebound', _VALVE),  # blow-off valve law (opens for p_r > p_c)
+    ('piston_compression', _VALVE),  # intake valve law (opens for p_c > p_r)
+    ('body_bleed', 'f8'),        # Cd A_eff sqrt(2/rho) of the body bleed path
+    ('body_rebound', _VALVE),    # suction valve law (opens for p_a > p_c)
+    ('body_compression', _VALVE),    # body blow-off law (opens for p_c > p_a)
+    ('ds_mode', 'i8'),           # DS_CLOSED, DS_STROKE or DS_OPEN
+    ('ds_wh', 'f8'),             # orifice full area w h, m^2
+    ('ds_center', 'f8'),         # orifice zone centre, m of stroke
+    ('ds_z1', 'f8'),             # soft half length z1, m
+    ('ds_z2', 'f8'),             # taper length z2, m
+    ('f_coulomb', 'f8'),         # Coulomb friction, N
+    ('c_viscous', 'f8'),         # viscous friction, N s/m
+    ('v_smooth', 'f8'),          # friction smoothing velocity, m/s
+])
+
+DS_CLOSED, DS_STROKE, DS_OPEN = 0, 1, 2
+
+
+class State(NamedTuple):
+    """Absolute pressures, Pa."""
+
+    p_comp: float
+    p_reb: float
+    p_res: float
+
+
+@jit
+def _assembly_flow(dp, k_bleed, rebound, compression, dp_t):
+    q, g = orifice_flow(dp, k_bleed, dp_t)
+    if dp > 0.0:
+        qv, gv = valve_flow(dp, rebound)
+        return q + qv, g + gv
+    qv, gv = valve_flow(-dp, compression)
+    return q - qv, g + gv
+
+
+@jit
+def ds_area(c, x):
+    """Displacement-sensitive orifice area (m^2) and dA/dx at stroke x."""
+    if c.ds_mode == DS_STROKE:
+        return ds_orifice_area(x, c.ds_wh, c.ds_center, c.ds_z1, c.ds_z2)
+    if c.ds_mode == DS_OPEN:
+        return c.ds_wh, 0.0
+    return 0.0, 0.0
+
+
+@jit
+def piston_flow(c, dp, x):
+    """Piston valve plus orifice flow from the rebound to the compression chamber.
+
+    ``dp = p_r - p_c``.  Returns (Q, dQ/d(dp), dQ/dx).
+    """
+    q, g = _assembly_flow(dp, c.piston_bleed, c.piston_rebound,
+                          c.piston_compression, c.dp_t)
+    area, darea = ds_area(c, x)
+    if area > 0.0 or darea != 0.0:
+        f, df = orifice_flow(dp, c.cd_k, c.dp_t)
+        return q + area * f, g + area * df, darea * f
+    return q, g, 0.0
+
+
+@jit
+def body_flow(c, dp):
+    """Body valve flow from the reservoir to the compression chamber.
+
+    ``dp = p_a - p_c``.  Returns (Q, dQ/d(dp)).
+    """
+    return _assembly_flow(dp, c.body_bleed, c.body_rebound, c.body_compression, c.dp_t)
+
+
+@jit
+def density_ratio(c, p):
+    """rho(p) / rho0 = exp((p - p_ref) / K)."""
+    return math.exp((p - c.p_ref) / c.bulk)
+
+
+@jit
+def gas_volume(c, p_a):
+    """Gas volume at reservoir pressure p_a, m^3 (polytropic law)."""
+    return c.v_g0 * (c.p_g0 / p_a) ** (1.0 / c.n_gas)
+
+
+@jit
+def chamber_volumes(c, x):
+    """(V_c, V_r) at stroke x, m^3."""
+    return c.a_p * (c.l_c + x), c.a_r * (c.l_r - x)
+
+
+@jit
+def friction(c, v):
+    """Seal friction, tension positive: F_c tanh(v / v_s) + c_v v, and dF/dv."""
+    if c.f_coulomb == 0.0:
+        return c.c_viscous * v, c.c_viscous
+    t = math.tanh(v / c.v_smooth)
+    return (c.f_coulomb * t + c.c_viscous * v,
+            c.f_coulomb * (1.0 - t * t) / c.v_smooth + c.c_viscous)
+
+
+@jit
+def rod_force(c, p_c, p_r, v):
+    """Rod force, tension positive, N (eq. 24 with gauge pressures + friction)."""
+    return (p_r - c.p_atm) * c.a_r - (p_c - c.p_atm) * c.a_p + friction(c, v)[0]
+
+
+@jit
+def _residual(c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0):
+    qp, gp, dqx = piston_flow(c, pr - pc, x1)
+    qb, gb = body_flow(c, pa - pc)
+    ec = density_ratio(c, pc)
+    er = density_ratio(c, pr)
+    vg = gas_volume(c, pa)
+    r_c = v_c1 * ec - m_c0 - dt * (qp + qb)
+    r_r = v_r1 * er - m_r0 + dt * qp
+    r_a = vg_0 - vg + dt * qb
+    # Diagonal of the Jacobian; off-diagonals are -dt*gp (c-r), -dt*gb (c-a).
+    j11 = v_c1 * ec / c.bulk + dt * (gp + gb)
+    j22 = v_r1 * er / c.bulk + dt * gp
+    j33 = vg / (c.n_gas * pa) + dt * gb
+    return r_c, r_r, r_a, j11, j22, j33, dt * gp, dt * gb, dqx, ec, er
+
+
+@jit
+def _solve(j11, j22, j33, o12, o13, b1, b2, b3):
+    """Solve [[j11,-o12,-o13],[-o12,j22,0],[-o13,0,j33]] y = b in closed form."""
+    y1 = (b1 + o12 * b2 / j22 + o13 * b3 / j33) / (j11 - o12 * o12 / j22 - o13 * o13 / j33)
+    return y1, (b2 + o12 * y1) / j22, (b3 + o13 * y1) / j33
+
+
+MAX_ITER = 60
+TOL_PA = 1e-3
+_P_MIN = 1.0
+
+
+@jit
+def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
+    """Advance the pressures over a step in which the stroke goes x0 -> x1.
+
+    Backward Euler on the oil contents (module docstring), Newton's method
+    from the guess ``(gc, gr, ga)`` with backtracking on the residual norm.
+
+    Returns:
+      ``(p_c, p_r, p_a, dpc_dx1, dpr_dx1, dpa_dx1, iterations, converged)``;
+      the sensitivities of the new pressures to the end-of-step stroke couple
+      the damper implicitly into the mechanical integrator.  Chamber
+      pressures below the vapour pressure are held at it (cavitation).
+    """
+    v_c0, v_r0 = chamber_volumes(c, x0)
+    v_c1, v_r1 = chamber_volumes(c, x1)
+    m_c0 = v_c0 * density_ratio(c, pc0)
+    m_r0 = v_r0 * density_ratio(c, pr0)
+    vg_0 = gas_volume(c, pa0)
+    pc, pr, pa = gc, gr, ga
+    r_c, r_r, r_a, j11, j22, j33, o12, o13, dqx, ec, er = _residual(
+        c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0)
+    norm = abs(r_c) + abs(r_r) + abs(r_a)
+    converged = False
+    it = 0
+    while it < MAX_ITER:
+        it += 1
+        dpc, dpr, dpa = _solve(j11, j22, j33, o12, o13, -r_c, -r_r, -r_a)
+        full = max(abs(dpc), abs(dpr), abs(dpa))
+        # Backtrack while the residual grows (valve kinks), but always move.
+        step = 1.0
+        for _ in range(12):
+            npc = max(pc + step * dpc, _P_MIN)
+            npr = max(pr + step * dpr, _P_MIN)
+            npa = max(pa + step * dpa, _P_MIN)
+            r_c, r_r, r_a, j11, j22, j33, o12, o13, dqx, ec, er = _residual(
+                c, npc, npr, npa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0)
+            new_norm = abs(r_c) + abs(r_r) + abs(r_a)
+            if new_norm <= norm:
+                break
+            step *= 0.5
+        pc, pr, pa, norm = npc, npr, npa, new_norm
+        if full < TOL_PA:
+            converged = math.isfinite(pc) and math.isfinite(pr) and math.isfinite(pa)
+            break
+    # Sensitivity d(p)/d(x1) = -J^-1 dR/dx1 at the solution.
+    s_c, s_r, s_a = _solve(j11, j22, j33, o12, o13,
+                           -(c.a_p * ec - dt * dqx), -(-c.a_r * er + dt * dqx), 0.0)
+    pc = max(pc, c.p_vap)
+    pr = max(pr, c.p_vap)
+    return pc, pr, pa, s_c, s_r, s_a, it, converged
+
+
+# Layout of the workspace of ``coupled_step``.
+W_PC, W_PR, W_PA, W_FORCE, W_F_PRED, W_TANGENT, W_CAV, W_ITER = range(8)
+W_PRED, W_SENS, W_X_PRED, W_STATUS = 8, 11, 14, 15
+WORKSPACE = 16
+
+
+@jit
+def coupled_step(carr, w, x0, x1, v, dt):
+    """Commit the step x0 -> x1 and predict the next one, in place on ``w``.
+
+    The workspace ``w`` (``WORKSPACE`` floats, layout ``W_*``) holds the
+    committed pressures and the last prediction.  This call
+
+    1. integrates the pressures over the step just taken, x0 -> x1 (Newton
+       starting from the last prediction moved along its sensitivity);
+    2. records the rod force at the new state at stroke velocity v;
+    3. predicts the next step, x1 -> x1 + v dt: its rod force and the
+       derivative of that force with respect to v.
+
+    ``w[W_STATUS]`` is 0 on success, 1 if a Newton solve failed.
+    """
+    c = carr[0]
+    gc, gr, ga = w[W_PC], w[W_PR], w[W_PA]
+    if w[W_X_PRED] == w[W_X_PRED]:  # not NaN: a prediction exists
+        dx = x1 - w[W_X_PRED]
+        gc = max(w[W_PRED] + w[W_SENS] * dx, c.p_vap)
+        gr = max(w[W_PRED + 1] + w[W_SENS + 1] * dx, c.p_vap)
+        ga = max(w[W_PRED + 2] + w[W_SENS + 2] * dx, c.p_vap)
+    pc, pr, pa, _, _, _, it1, ok1 = implicit_step(
+        c, w[W_PC], w[W_PR], w[W_PA], x0, x1, dt, gc, gr, ga)
+    x2 = x1 + v * dt
+    qc, qr, qa, s_c, s_r, s_a, it2, ok2 = implicit_step(c, pc, pr, pa, x1, x2, dt, pc, pr, pa)
+    w[W_PC], w[W_PR], w[W_PA] = pc, pr, pa
+    w[W_FORCE] = rod_force(c, pc, pr, v)
+    w[W_F_PRED] = rod_force(c, qc, qr, v)
+    w[W_TANGENT] = dt * (c.a_r * s_r - c.a_p * s_c) + friction(c, v)[1]
+    w[W_CAV] = 1.0 if min(pc, pr) <= c.p_vap else 0.0
+    w[W_ITER] = it1 + it2
+    w[W_PRED], w[W_PRED + 1], w[W_PRED + 2] = qc, qr, qa
+    w[W_SENS], w[W_SENS + 1], w[W_SENS + 2] = s_c, s_r, s_a
+    w[W_X_PRED] = x2
+    w[W_STATUS] = 0.0 if (ok1 and ok2) else 1.0
+
+
+def new_workspace(carr) -> np.ndarray:
+    """Workspace at rest at x = 0: every pressure at the gas precharge."""
+    w = np.zeros(WORKSPACE)
+    p0 = carr[0]['p_g0']
+    w[W_PC] = w[W_PR] = w[W_PA] = p0
+    w[W_PRED:W_PRED + 3] = p0
+    w[W_X_PRED] = np.nan
+    return w
+
+
+def static_state(carr) -> State:
+    """Pressures at rest at x = 0: all equal to the gas precharge."""
+    p0 = float(carr[0]['p_g0'])
+    return State(p0, p0, p0)
+
+
+def force(carr, s: State, v: float = 0.0) -> float:
+    """Rod force at state s and stroke velocity v, tension positive, N."""
+    return float(rod_force(carr[0], s[0], s[1], v))
+
+
+def step(carr, s: State, x0: float, x1: float, dt: float) -> State:
+    """One backward-Euler step from state s, stroke x0 -> x1 (Python API).
+
+    Raises:
+      FloatingPointError: if Newton's method does not converge.
+    """
+    pc, pr, pa, _, _, _, it, ok = implicit_step(carr[0], s[0], s[1], s[2], x0, x1, dt,
+                                                s[0], s[1], s[2])
+    if not ok:
+        raise FloatingPointError(f'hydraulic Newton solve did not converge in {it} '
+                                 f'iterations (x = {x1:.6g} m, dt = {dt:.3g} s)')
+    return State(pc, pr, pa)
+
+
+def fluid_content(carr, s: State, x: float) -> float:
+    """Oil in the cylinder at reference density minus the gas volume, m^3.
+
+    The reservoir's oil is its fixed total volume minus the gas volume, so
+    this sum changes only if oil is created or lost: the model's conserved
+    quantity (up to the constant reservoir volume).
+    """
+    c = carr[0]
+    v_c, v_r = chamber_volumes(c, x)
+    return (v_c * density_ratio(c, s[0]) + v_r * density_ratio(c, s[1])
+            - gas_volume(c, s[2]))
+
+
+def _invert(fun, q: float) -> float:
+    """dp with fun(dp) == q for a monotonically increasing flow law."""
+    from scipy.optimize import brentq
+    return brentq(lambda dp: fun(dp) - q, -1e9, 1e9, xtol=1e-9, rtol=1e-14, maxiter=500)
+
+
+def steady_state(carr, v: float, x: float = 0.0) -> State:
+    """Quasi-static pressures at stroke velocity v and stroke x.
+
+    Incompressible steady flow: the rebound chamber delivers ``Q_p = A_r v``
+    through the piston, the reservoir delivers ``Q_b = A_rod v`` through the
+    body valve, and the gas has followed the rod volume,
+    ``V_g = V_g0 + A_rod x``.  Each valve law is inverted for its pressure
+    drop (a monotone one-dimensional root): the closed-form characteristic
+    against which the dynamic model is checked.
+    """
+    c = carr[0]
+    v_g = c['v_g0'] + c['a_rod'] * x
+    p_a = c['p_g0'] * (c['v_g0'] / v_g) ** c['n_gas']
+    dp_b = _invert(lambda dp: body_flow(c, dp)[0], c['a_rod'] * v)
+    p_c = p_a - dp_b
+    dp_p = _invert(lambda dp: piston_flow(c, dp, x)[0], c['a_r'] * v)
+    return State(p_c, p_c + dp_p, p_a)
+
+
+def steady_force(carr, v: float, x: float = 0.0) -> float:
+    """Quasi-static rod force at stroke velocity v and stroke x, N."""
+    return force(carr, steady_state(carr, v, x), v)
+
+
+def orifice_area(carr, x: float) -> float:
+    """Displacement-sensitive orifice area at stroke x, m^2."""
+    return float(ds_area(carr[0], x)[0])

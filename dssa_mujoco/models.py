@@ -1,0 +1,104 @@
+"""MuJoCo models from ``models/*.xml``, with the scenario's parameters.
+
+The MJCF files define the mechanism; ``build`` loads one with ``MjSpec``, sets
+masses, stiffnesses, damping and the static preloads from the parameters, and
+compiles it.  ``Vehicle`` then answers questions about the compiled model by
+name, so the simulation never indexes ``qpos`` by number.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+
+from .resources import model_path
+from .vehicle import StaticLoads, VehicleParams, static_loads
+
+BODY_MASS = {'wheel': 'wheel_mass_kg', 'tube': 'tube_mass_kg',
+             'piston': 'piston_mass_kg', 'body': 'body_mass_kg'}
+
+
+def _set_tendon(spec, name, k, c, preload_N):
+    t = spec.tendon(name)
+    t.stiffness[0] = k
+    t.damping[0] = c
+    # Tendon spring force -k (L - L0) equals the preload at L = 0.
+    length = preload_N / k
+    t.springlength[:] = (length, length)
+
+
+def load_spec(name: str) -> mujoco.MjSpec:
+    return mujoco.MjSpec.from_file(str(model_path(name)))
+
+
+def build(name: str, v: VehicleParams, damper_tension_N: float,
+          timestep_s: float) -> 'Vehicle':
+    """Compile model ``name`` in static equilibrium for these parameters.
+
+    Args:
+      name: ``quarter_car`` or ``absorber_rig``.
+      v: vehicle parameters.
+      damper_tension_N: static rod force of the damper (its gas force).
+      timestep_s: physics step.
+    """
+    spec = load_spec(name)
+    spec.option.timestep = timestep_s
+    g = -spec.option.gravity[2]
+    loads = static_loads(v, damper_tension_N, g)
+    for body, key in BODY_MASS.items():
+        b = spec.body(body)
+        if b is not None:
+            b.mass = getattr(v, key)
+    k_w = v.washer_upper_k_N_per_m + v.washer_lower_k_N_per_m
+    _set_tendon(spec, 'spring', v.spring_k_N_per_m, 0.0, loads.spring_N)
+    for side in ('upper', 'lower'):
+        k = getattr(v, f'washer_{side}_k_N_per_m')
+        _set_tendon(spec, f'washer_{side}', k, getattr(v, f'washer_{side}_c_Ns_per_m'),
+                    loads.washers_N * k / k_w)
+    if spec.tendon('bush') is not None:
+        _set_tendon(spec, 'bush', v.bush_k_N_per_m, v.bush_c_Ns_per_m, loads.bush_N)
+    else:
+        # The rig: the bush ties the tube to the moving base, a joint spring
+        # on the tube coordinate plus the base force kd x0 + cd x0' (actuator).
+        j = spec.joint('tube_z')
+        j.stiffness[0] = v.bush_k_N_per_m
+        j.damping[0] = v.bush_c_Ns_per_m
+        j.springref = loads.bush_N / v.bush_k_N_per_m
+    model = spec.compile()
+    return Vehicle(name, model, v, loads)
+
+
+@dataclass
+class Vehicle:
+    """A compiled model and named access to what the simulation needs."""
+
+    name: str
+    model: mujoco.MjModel
+    params: VehicleParams
+    loads: StaticLoads
+
+    def __post_init__(self):
+        m = self.model
+
+        def jnt(n):
+            j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)
+            return -1 if j < 0 else int(m.jnt_qposadr[j])
+
+        def sensor(n):
+            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, n)
+            return int(m.sensor_adr[i])
+
+        self.q_wheel, self.q_tube = jnt('wheel_z'), jnt('tube_z')
+        self.q_piston, self.q_body = jnt('piston_z'), jnt('body_z')
+        self.act_damper = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'damper')
+        self.act_input = mujoco.mj_name2id(
+            m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'tire' if self.q_wheel >= 0 else 'base')
+        self.s_acc = sensor('body_acc') + 2
+        self.road_mocap = int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY,
+                                                               'road')])
+        self.gravity = -float(m.opt.gravity[2])
+
+    @property
+    def has_tire(self) -> bool:
+        return self.q_wheel >= 0

@@ -1,0 +1,350 @@
+"""Road profiles: the ``[road]`` table and the height under the tire.
+
+Each road type is a parameter dataclass; ``profile(road, ...)`` turns one into
+a ``Profile`` whose ``evaluate(t)`` gives the road height (m) and its rate
+(m/s) under the tire at times ``t``.  Spatial profiles are defined over
+distance and played at ``speed_mps``; ``sine`` and ``chirp`` are defined in
+time (a shaker under the wheel).  For the rig (``kind = "rig"``) the same
+profile is the base motion x0.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .params import load, non_negative, positive
+
+# ISO 8608:2016 Table 1 (waviness w = 2): geometric mean of the class band of
+# the displacement PSD Gd(n0) at n0 = 0.1 cycles/m, m^3.
+ISO8608_GD_N0 = {c: 16e-6 * 4 ** i for i, c in enumerate('ABCDEFGH')}
+ISO8608_N0 = 0.1
+
+
+@dataclass(frozen=True)
+class FlatRoad:
+    type: str = 'flat'
+    speed_mps: float = field(default=16.667, metadata=non_negative)
+
+
+@dataclass(frozen=True)
+class Iso8608Road:
+    """Random road of an ISO 8608 class: Gd(n) = Gd(n0) (n / n0)^-2.
+
+    Generated over distance with random phases (seeded), geometric-mean class
+    level, spatial frequencies from ``n_min_per_m`` to ``n_max_per_m``
+    (cycles/m).  The first ``fade_in_m`` blend in from flat so the run starts
+    in equilibrium.  ``length_m = 0`` covers the run.
+    """
+
+    type: str = 'iso8608'
+    speed_mps: float = field(default=16.667, metadata=non_negative)
+    road_class: str = field(default='C', metadata={'key': 'class', 'choices': tuple('ABCDEFGH')})
+    length_m: float = field(default=0.0, metadata=non_negative)
+    n_min_per_m: float = field(default=0.011, metadata=positive)
+    n_max_per_m: float = field(default=2.83, metadata=positive)
+    fade_in_m: float = field(default=5.0, metadata=non_negative)
+
+    def problems(self):
+        if self.n_max_per_m <= self.n_min_per_m:
+            yield 'n_max_per_m', f'{self.n_max_per_m!r} must exceed n_min_per_m'
+
+
+@dataclass(frozen=True)
+class BumpRoad:
+    """Half-cosine bump of ``height_m`` and ``length_m`` starting at ``start_m``."""
+
+    type: str = 'bump'
+    speed_mps: float = field(default=8.333, metadata=non_negative)
+    height_m: float = 0.05
+    length_m: float = field(default=0.5, metadata=positive)
+    start_m: float = field(default=5.0, metadata=non_negative)
+
+
+@dataclass(frozen=True)
+class PotholeRoad:
+    """Pothole of ``depth_m`` over ``length_m`` with cosine edges of ``edge_m``."""
+
+    type: str = 'pothole'
+    speed_mps: float = field(default=11.111, metadata=non_negative)
+    depth_m: float = field(default=0.04, metadata=positive)
+    length_m: float = field(default=0.6, metadata=positive)
+    edge_m: float = field(default=0.05, metadata=positive)
+    start_m: float = field(default=5.0, metadata=non_negative)
+
+    def problems(self):
+        if self.length_m < 2 * self.edge_m:
+            yield 'length_m', f'{self.length_m!r} must be at least twice edge_m = {self.edge_m!r}'
+
+
+@dataclass(frozen=True)
+class StepRoad:
+    """Step of ``height_m`` (negative: down) smoothed over ``ramp_m``."""
+
+    type: str = 'step'
+    speed_mps: float = field(default=8.333, metadata=non_negative)
+    height_m: float = 0.03
+    ramp_m: float = field(default=0.05, metadata=positive)
+    start_m: float = field(default=5.0, metadata=non_negative)
+
+
+@dataclass(frozen=True)
+class SineRoad:
+    """z = A sin(2 pi f t), faded in over ``fade_in_s``."""
+
+    type: str = 'sine'
+    speed_mps: float = field(default=0.0, metadata=non_negative)
+    amplitude_m: float = field(default=0.01, metadata=non_negative)
+    frequency_hz: float = field(default=1.5, metadata=positive)
+    fade_in_s: float = field(default=1.0, metadata=non_negative)
+
+
+@dataclass(frozen=True)
+class ChirpRoad:
+    """Sweep from ``f0_hz`` to ``f1_hz`` over the run (``log`` or ``linear``)."""
+
+    type: str = 'chirp'
+    speed_mps: float = field(default=0.0, metadata=non_negative)
+    amplitude_m: float = field(default=0.005, metadata=non_negative)
+    f0_hz: float = field(default=0.5, metadata=positive)
+    f1_hz: float = field(default=25.0, metadata=positive)
+    sweep: str = field(default='log', metadata={'choices': ('log', 'linear')})
+    fade_in_s: float = field(default=0.5, metadata=non_negative)
+
+
+@dataclass(frozen=True)
+class CsvRoad:
+    """Measured profile: a distance (``x_column``) or time (``t_column``)
+    column and a height column, units in the column names (``_m``, ``_mm``,
+    ``_s``).  A relative path is taken from the scenario file's folder."""
+
+    type: str = 'csv'
+    speed_mps: float = field(default=16.667, metadata=non_negative)
+    path: str = ''
+    x_column: str = 'x_m'
+    t_column: str = ''
+    z_column: str = 'z_m'
+
+    def problems(self):
+        if not self.path:
+            yield 'path', 'is required for a csv road'
+
+
+ROAD_TYPES = {cls.type: cls for cls in (FlatRoad, Iso8608Road, BumpRoad, PotholeRoad,
+                                          StepRoad, SineRoad, ChirpRoad, CsvRoad)}
+
+
+def load_road(table: dict, source: str):
+    """The road dataclass of ``table['type']``."""
+    kind = table.get('type', 'flat')
+    if kind not in ROAD_TYPES:
+        raise InputError(f'{source}: road.type = {kind!r} must be one of '
+                         f'{", ".join(map(repr, ROAD_TYPES))}')
+    return load(ROAD_TYPES[kind], table, where='road', source=source)
+
+
+class Profile:
+    """Road height under the tire as a function of time."""
+
+    def __init__(self, z_fun, dz_fun, description: str):
+        self._z, self._dz = z_fun, dz_fun
+        self.description = description
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(height in m, rate in m/s) at times t."""
+        t = np.asarray(t, dtype=float)
+        return self._z(t), self._dz(t)
+
+
+def _cosine_ramp(s: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """0 -> 1 over [0, length] as (1 - cos(pi s / L)) / 2, with d/ds."""
+    u = np.clip(s / length, 0.0, 1.0)
+    inside = (s > 0) & (s < length)
+    return 0.5 * (1 - np.cos(np.pi * u)), np.where(inside, 0.5 * np.pi / length
+                                                    * np.sin(np.pi * u), 0.0)
+
+
+def iso8608_spectrum(road_class: str, n: np.ndarray) -> np.ndarray:
+    """Gd(n) = Gd(n0) (n / n0)^-2 in m^3 (n in cycles/m)."""
+    return ISO8608_GD_N0[road_class] * (np.asarray(n) / ISO8608_N0) ** -2.0
+
+
+def iso8608_heights(road: Iso8608Road, length_m: float, seed: int,
+                    dx_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A periodic ISO 8608 profile sampled on a grid: (x in m, z in m).
+
+    Sum of cosines at n_k = k / L with amplitudes sqrt(2 Gd(n_k) dn) and
+    uniform random phases, evaluated by an inverse FFT.
+    """
+    dx = dx_m or 1.0 / (10.0 * road.n_max_per_m)
+    n_pts = int(2 ** math.ceil(math.log2(length_m / dx)))
+    dx = length_m / n_pts
+    k = np.arange(n_pts // 2 + 1)
+    n = k / length_m
+    band = (n >= road.n_min_per_m) & (n <= road.n_max_per_m)
+    amp = np.zeros_like(n)
+    amp[band] = np.sqrt(2.0 * iso8608_spectrum(road.road_class, n[band]) / length_m)
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(0.0, 2 * np.pi, size=n.shape)
+    spectrum = 0.5 * n_pts * amp * np.exp(1j * phase)
+    z = np.fft.irfft(spectrum, n=n_pts)
+    return np.arange(n_pts) * dx, z
+
+
+def _spatial(z_of_x, speed: float, description: str) -> Profile:
+    def z(t):
+        return z_of_x(speed * t)[0]
+
+    def dz(t):
+        return speed * z_of_x(speed * t)[1]
+    return Profile(z, dz, description)
+
+
+def _read_csv_profile(road: CsvRoad, base_dir: Path | None, source: str):
+    path = Path(road.path)
+    if base_dir is not None and not path.is_absolute():
+        path = base_dir / path
+    try:
+        with open(path, newline='') as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        raise InputError(f'{source}: road.path = {road.path!r}: {e.strerror}') from None
+    axis = road.t_column or road.x_column
+    key = 'road.t_column' if road.t_column else 'road.x_column'
+    for col, k in ((axis, key), (road.z_column, 'road.z_column')):
+        if not rows or col not in rows[0]:
+            have = ', '.join(rows[0]) if rows else 'no rows'
+            raise InputError(f'{path}: {k} = {col!r} is not a column ({have})')
+    scales = {'_m': 1.0, '_mm': 1e-3, '_s': 1.0}
+    units = {}
+    for col, k in ((axis, key), (road.z_column, 'road.z_column')):
+        suffix = next((s for s in ('_mm', '_m', '_s') if col.endswith(s)), None)
+        if suffix is None or (col == axis and (suffix == '_s') != bool(road.t_column)) or (
+                col == road.z_column and suffix == '_s'):
+            raise InputError(f'{path}: {k} = {col!r} must state its unit '
+                             f'({"_s" if col == axis and road.t_column else "_m or _mm"})')
+        units[col] = scales[suffix]
+    try:
+        a = np.array([float(r[axis]) for r in rows]) * units[axis]
+        z = np.array([float(r[road.z_column]) for r in rows]) * units[road.z_column]
+    except (TypeError, ValueError):
+        raise InputError(f'{path}: a value in {axis!r} or {road.z_column!r} '
+                         'is not a number') from None
+    bad = np.flatnonzero(~(np.isfinite(a) & np.isfinite(z)))
+    if bad.size:
+        raise InputError(f'{path}: row {bad[0] + 2} is not finite')
+    if len(a) < 4:
+        raise InputError(f'{path}: a measured profile needs at least 4 rows')
+    dec = np.flatnonzero(np.diff(a) <= 0)
+    if dec.size:
+        raise InputError(f'{path}: column {axis!r} must increase strictly '
+                         f'(row {dec[0] + 3} does not)')
+    return path, a, z
+
+
+def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
+            source: str = 'scenario') -> Profile:
+    """The height under the tire over a run of ``duration_s``."""
+    v = road.speed_mps
+    travel = v * duration_s
+    if isinstance(road, FlatRoad):
+        return Profile(np.zeros_like, np.zeros_like, 'flat road')
+    if isinstance(road, Iso8608Road):
+        if v <= 0:
+            raise InputError(f'{source}: road.speed_mps must be > 0 for an iso8608 road')
+        length = road.length_m or max(2.0 ** math.ceil(math.log2(travel + 1.0)), 64.0)
+        if length < travel:
+            raise InputError(f'{source}: road.length_m = {road.length_m!r} is shorter than '
+                             f'the run ({travel:.1f} m at {v} m/s for {duration_s} s)')
+        from scipy.interpolate import CubicSpline
+        x, z = iso8608_heights(road, length, seed)
+        spline = CubicSpline(np.append(x, length), np.append(z, z[0]), bc_type='periodic')
+
+        def z_of_x(s):
+            w, dw = (_cosine_ramp(s, road.fade_in_m) if road.fade_in_m > 0
+                     else (np.ones_like(s), np.zeros_like(s)))
+            zz = spline(s)
+            return w * zz, w * spline(s, 1) + dw * zz
+        return _spatial(z_of_x, v, f'ISO 8608 class {road.road_class} road at '
+                                   f'{v * 3.6:.0f} km/h')
+    if isinstance(road, BumpRoad):
+        def z_of_x(s):
+            u = s - road.start_m
+            inside = (u > 0) & (u < road.length_m)
+            k = 2 * np.pi / road.length_m
+            return (np.where(inside, 0.5 * road.height_m * (1 - np.cos(k * u)), 0.0),
+                    np.where(inside, 0.5 * road.height_m * k * np.sin(k * u), 0.0))
+        return _spatial(z_of_x, v, f'{road.height_m * 1000:.0f} mm bump at {v * 3.6:.0f} km/h')
+    if isinstance(road, PotholeRoad):
+        def z_of_x(s):
+            u = s - road.start_m
+            down, ddown = _cosine_ramp(u, road.edge_m)
+            up, dup = _cosine_ramp(u - (road.length_m - road.edge_m), road.edge_m)
+            return -road.depth_m * (down - up), -road.depth_m * (ddown - dup)
+        return _spatial(z_of_x, v, f'{road.depth_m * 1000:.0f} mm pothole at '
+                                   f'{v * 3.6:.0f} km/h')
+    if isinstance(road, StepRoad):
+        def z_of_x(s):
+            w, dw = _cosine_ramp(s - road.start_m, road.ramp_m)
+            return road.height_m * w, road.height_m * dw
+        return _spatial(z_of_x, v, f'{road.height_m * 1000:.0f} mm step at {v * 3.6:.0f} km/h')
+    if isinstance(road, SineRoad):
+        w = 2 * np.pi * road.frequency_hz
+
+        def fade(t):
+            return (_cosine_ramp(t, road.fade_in_s) if road.fade_in_s > 0
+                    else (np.ones_like(t), np.zeros_like(t)))
+
+        def z(t):
+            return road.amplitude_m * fade(t)[0] * np.sin(w * t)
+
+        def dz(t):
+            f, df = fade(t)
+            return road.amplitude_m * (f * w * np.cos(w * t) + df * np.sin(w * t))
+        return Profile(z, dz, f'{road.amplitude_m * 1000:.1f} mm sine at '
+                              f'{road.frequency_hz:g} Hz')
+    if isinstance(road, ChirpRoad):
+        f0, f1, T = road.f0_hz, road.f1_hz, duration_s
+
+        def phase(t):
+            if road.sweep == 'linear':
+                return 2 * np.pi * (f0 * t + 0.5 * (f1 - f0) * t * t / T), \
+                    2 * np.pi * (f0 + (f1 - f0) * t / T)
+            k = f1 / f0
+            if abs(k - 1) < 1e-12:
+                return 2 * np.pi * f0 * t, 2 * np.pi * f0 * np.ones_like(t)
+            return (2 * np.pi * f0 * T / np.log(k) * (k ** (t / T) - 1),
+                    2 * np.pi * f0 * k ** (t / T))
+
+        def fade(t):
+            return (_cosine_ramp(t, road.fade_in_s) if road.fade_in_s > 0
+                    else (np.ones_like(t), np.zeros_like(t)))
+
+        def z(t):
+            return road.amplitude_m * fade(t)[0] * np.sin(phase(t)[0])
+
+        def dz(t):
+            (f, df), (p, dp) = fade(t), phase(t)
+            return road.amplitude_m * (f * dp * np.cos(p) + df * np.sin(p))
+        return Profile(z, dz, f'{road.amplitude_m * 1000:.1f} mm {road.sweep} chirp '
+                              f'{f0:g}-{f1:g} Hz')
+    if isinstance(road, CsvRoad):
+        from scipy.interpolate import PchipInterpolator
+        path, a, zz = _read_csv_profile(road, base_dir, source)
+        span = a[-1] - a[0]
+        needed = duration_s if road.t_column else travel
+        if needed > span + 1e-9:
+            unit = 's' if road.t_column else 'm'
+            raise InputError(f'{path}: the profile covers {span:g} {unit}, the run needs '
+                             f'{needed:g} {unit}')
+        p = PchipInterpolator(a - a[0], zz - zz[0])
+        if road.t_column:
+            return Profile(lambda t: p(t), lambda t: p(t, 1), f'measured profile {path.name}')
+        return _spatial(lambda s: (p(s), p(s, 1)), v, f'measured profile {path.name} at '
+                                                      f'{v * 3.6:.0f} km/h')
+    raise TypeError(f'unknown road {road!r}')
