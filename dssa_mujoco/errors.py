@@ -17,3 +17,4 @@ class SimulationError(Exception):
         super().__init__(f'simulation stopped at t = {time_s:.6g} s: {reason}')
         self.time_s = time_s
         self.reason = reason
+

@@ -28,6 +28,7 @@ MODEL_OF_KIND = {'road': 'quarter_car', 'rig': 'absorber_rig', 'dyno': 'damper_d
 @dataclass(frozen=True)
 class ScenarioInfo:
     name: str = 'scenario'
+    description: str = ''
     kind: str = field(default='road', metadata={'choices': KINDS})
     duration_s: float = field(default=10.0, metadata=P.positive)
     # 1 ms: the coupled implicit scheme is converged there to well under 1 %

@@ -55,14 +55,22 @@ class Record:
     sample_dt_s: float
     steps: int
     wall_s: float
-    complete: bool = True
-    error: str | None = None
+    failure: SimulationError | None = None
     static: dict = field(default_factory=dict)
+    damper_energy_J: float = 0.0       # sum of F v dt over every step
     qpos: np.ndarray | None = None     # (frames, nq) for rendering
     qpos_dt_s: float = 0.0
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.columns[key]
+
+    @property
+    def complete(self) -> bool:
+        return self.failure is None
+
+    @property
+    def error(self) -> str | None:
+        return None if self.failure is None else str(self.failure)
 
 
 def sample_every(timestep_s: float, sample_hz: float) -> int:
@@ -127,8 +135,9 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     state = damper.new_state()
     hydraulic = damper.hydraulic
     x_prev = 0.0
+    energy = 0.0
     warn_badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
-    complete, error = True, None
+    failure = None
     bar = Progress(n_steps, 'simulating', enabled=progress)
     wall0 = time.perf_counter()
     n = 0
@@ -141,6 +150,7 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
                 raise SimulationError(n * dt, f'damper stroke {x:.4g} m is beyond its travel '
                                       f'({lo:.3g} to {hi:.3g} m): the damper bottomed out')
             f_now, f_pred, dfdv = damper.step(state, x_prev, x, v, dt)
+            energy += f_now * v * dt
             x_prev = x
             ctrl[ad] = -(f_pred - dfdv * v)
             biasprm[ad, 2] = -dfdv
@@ -195,20 +205,20 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
                                           'acceleration (the state diverged)')
                 bar.update(n)
     except SimulationError as e:
-        complete, error = False, str(e)
+        failure = e
     except FloatingPointError as e:
-        complete, error = False, str(SimulationError(n * dt, str(e)))
+        failure = SimulationError(n * dt, str(e))
     finally:
         bar.close()
     wall = time.perf_counter() - wall0
-    if not complete:
+    if failure is not None:
         rec = rec[:k]
     columns = {c: rec[:, i] for c, i in col.items()}
     columns['cavitating'] = columns['cavitating'] > 0.5
-    return Record(columns, dt, dt * every, n_steps if complete else n, wall, complete, error,
+    return Record(columns, dt, dt * every, n_steps if failure is None else n, wall, failure,
                   static={'tire_N': loads.tire_N, 'damper_N': damper.static_force(),
                           'spring_N': loads.spring_N, 'washers_N': loads.washers_N},
-                  qpos=np.array(frames) if frames else None,
+                  damper_energy_J=energy, qpos=np.array(frames) if frames else None,
                   qpos_dt_s=dt * qpos_every)
 
 

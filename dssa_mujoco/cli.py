@@ -1,0 +1,134 @@
+"""The ``dssa`` command line (see the interface document)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import InputError, SimulationError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, as for every input error
+        raise InputError(f'{self.prog}: {message}')
+
+
+def _common(p: argparse.ArgumentParser, *, out: bool = True, scenario: bool = True) -> None:
+    if scenario:
+        p.add_argument('--params', action='append', default=[], metavar='FILE',
+                       help='TOML fragment merged over the scenario (repeatable)')
+        p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                       dest='overrides', help='override one dotted key (repeatable)')
+    if out:
+        p.add_argument('--out', metavar='DIR', help='output folder (default: under runs/)')
+        p.add_argument('--force', action='store_true', help='overwrite a non-empty --out')
+    p.add_argument('--quiet', action='store_true', help='no progress bars or chatter')
+
+
+def parser() -> argparse.ArgumentParser:
+    top = _Parser(prog='dssa', description='Displacement-sensitive shock absorber in a '
+                                          'MuJoCo quarter car.')
+    sub = top.add_subparsers(dest='command', required=True, parser_class=_Parser)
+
+    p = sub.add_parser('run', help='run one scenario with one damper')
+    p.add_argument('scenario', help='bundled scenario name or TOML file')
+    p.add_argument('--damper', metavar='MODE', help='damper mode (overrides damper.mode)')
+    p.add_argument('--video', action='store_true', help='render video.mp4 after the run')
+    _common(p)
+
+    p = sub.add_parser('compare', help='run a scenario with several dampers and report')
+    p.add_argument('scenario')
+    p.add_argument('--dampers', default='passive,dssa', metavar='MODE,MODE,...')
+    p.add_argument('--video', action='store_true', help='render a side-by-side video')
+    p.add_argument('--workers', type=int, default=0, help='parallel runs (default: cores)')
+    _common(p)
+
+    p = sub.add_parser('scenarios', help='list the bundled scenarios')
+    p.add_argument('--quiet', action='store_true')
+    return top
+
+
+def _say(args, text: str) -> None:
+    if not args.quiet:
+        print(text, file=sys.stderr)
+
+
+def cmd_run(args) -> int:
+    from . import outputs
+    from .runner import write_run
+    from .scenario import load_scenario
+    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides,
+                           damper_mode=args.damper)
+    if scn.scenario.kind not in ('road', 'rig'):
+        raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
+                         '`dssa run` runs road and rig scenarios')
+    out = outputs.prepare_dir(args.out, force=args.force,
+                              default_name=f'{scn.scenario.name}_{scn.damper.mode}')
+    video = args.video or scn.output.video
+    _, m = write_run(scn, out, progress=not args.quiet,
+                     qpos_hz=scn.output.fps if video else 0.0)
+    tire = m['tire_force_dyn_rms_N']
+    _say(args, f'{scn.scenario.name} ({scn.damper.mode}): weighted body acceleration '
+               f'{m["body_acc_wk_rms_mps2"]:.3f} m/s²'
+               + (f', dynamic tire load {tire:.0f} N rms' if tire is not None else '')
+               + f', suspension travel {1000 * m["susp_defl_max_m"]:.1f} mm max; '
+               f'{m["sim_duration_s"]:.0f} s simulated in {m["wall_s"]:.2f} s '
+               f'({m["realtime_factor"]:.0f}x real time)')
+    if video:
+        from .render import render_run
+        render_run(out, quiet=args.quiet)
+    print(out)
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare
+    from .scenario import load_scenario
+    modes = [m.strip() for m in args.dampers.split(',') if m.strip()]
+    from .damper_params import MODES
+    for mode in modes:
+        if mode not in MODES:
+            raise InputError(f'--dampers {args.dampers}: {mode!r} is not a damper mode '
+                             f'({", ".join(MODES)})')
+    if len(set(modes)) != len(modes) or not modes:
+        raise InputError(f'--dampers {args.dampers}: give each mode once')
+    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
+    if scn.scenario.kind not in ('road', 'rig'):
+        raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
+                         '`dssa compare` compares road and rig scenarios')
+    out = compare(scn, modes, out=args.out, force=args.force, quiet=args.quiet,
+                  workers=args.workers, video=args.video or scn.output.video)
+    print(out / 'report.html')
+    return 0
+
+
+def cmd_scenarios(args) -> int:
+    from .scenario import bundled, read_toml
+    for name, path in bundled().items():
+        t = read_toml(path)
+        desc = t.get('scenario', {}).get('description', '')
+        kind = t.get('scenario', {}).get('kind', 'road')
+        print(f'{name:28s} {kind:5s} {desc}')
+    return 0
+
+
+COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'scenarios': cmd_scenarios}
+
+
+def main(argv=None) -> int:
+    try:
+        args = parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except InputError as e:
+        print(f'error: {e}', file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(f'error: {e}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('error: interrupted', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,55 @@
+"""One run of a scenario, from validated parameters to its folder of results."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from . import metrics as M
+from . import outputs, scenario as S
+from .simulation import COLUMNS, HYDRAULIC_COLUMNS, simulate
+
+
+def resolved_table(scn) -> dict:
+    """The scenario table with relative file paths made absolute."""
+    t = scn.to_table()
+    if scn.base_dir is not None:
+        for section, key in (('road', 'path'), ('damper', 'table')):
+            node = t[section]
+            if section == 'damper':
+                node = node['table']
+                key = 'path'
+            if node.get(key) and not Path(node[key]).is_absolute():
+                node[key] = str((scn.base_dir / node[key]).resolve())
+    return t
+
+
+def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True,
+              qpos_hz: float = 0.0):
+    """Simulate ``scn`` and write its folder.  Returns (record, metrics).
+
+    The resolved scenario is written before the run starts; a run that stops
+    early still writes what it recorded, with ``complete = false``.
+    """
+    from .params import dumps_toml
+    outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
+        resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
+    rec = simulate(scn, progress=progress, qpos_hz=qpos_hz)
+    cols = dict(rec.columns)
+    if scn.damper.mode not in ('dssa', 'passive', 'soft', 'hard'):
+        for c in HYDRAULIC_COLUMNS:
+            cols[c] = cols[c] * float('nan')
+    cols['cavitating'] = cols['cavitating'].astype(float)
+    outputs.write_csv(out / 'timeseries.csv', cols, COLUMNS)
+    if rec.qpos is not None:
+        import numpy as np
+        np.savez_compressed(out / 'states.npz', qpos=rec.qpos, dt_s=rec.qpos_dt_s,
+                            t_s=rec.columns['t_s'], model=S.MODEL_OF_KIND[scn.scenario.kind])
+    m = M.road_metrics(rec, scn) if len(rec['t_s']) > 1 else {'complete': False,
+                                                               'error': rec.error}
+    outputs.write_json(out / 'metrics.json', m)
+    if plots and len(rec['t_s']) > 1:
+        from . import plots as P
+        P.standard_plots(rec, scn, out / 'plots')
+    if rec.failure is not None:
+        raise rec.failure
+    return rec, m
