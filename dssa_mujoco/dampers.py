@@ -44,8 +44,9 @@ class HydraulicDamper:
         self.params = params
         self.constants = params.constants(mode)
 
-    def new_state(self) -> np.ndarray:
-        return hy.new_workspace(self.constants)
+    def new_state(self, x: float = 0.0) -> np.ndarray:
+        """At rest at stroke x (the gas has taken up the rod volume)."""
+        return hy.new_workspace(self.constants, x)
 
     def static_force(self) -> float:
         return hy.force(self.constants, hy.static_state(self.constants))
@@ -59,7 +60,9 @@ class HydraulicDamper:
         return w[hy.W_FORCE], w[hy.W_F_PRED], w[hy.W_TANGENT]
 
     def pressures(self, w):
-        return w[hy.W_PC], w[hy.W_PR], w[hy.W_PA]
+        """Chamber and reservoir pressures, Pa (a cavity is at vapour pressure)."""
+        p_vap = self.params.vapour_pressure_Pa
+        return max(w[hy.W_PC], p_vap), max(w[hy.W_PR], p_vap), w[hy.W_PA]
 
     def cavitating(self, w) -> bool:
         return bool(w[hy.W_CAV])
@@ -77,7 +80,7 @@ class AlgebraicDamper:
         self.mode = mode
         self.curve = curve
 
-    def new_state(self):
+    def new_state(self, x: float = 0.0):
         return None
 
     def static_force(self) -> float:
@@ -186,7 +189,7 @@ def run_stroke(damper, x: np.ndarray, dt: float) -> dict[str, np.ndarray]:
 
     Args:
       damper: any damper of this module.
-      x: stroke at times ``k dt``, m (starting at rest at ``x[0]``).
+      x: stroke at times ``k dt``, m; the damper starts at rest at ``x[0]``.
       dt: step, s.
 
     Returns:
@@ -197,8 +200,8 @@ def run_stroke(damper, x: np.ndarray, dt: float) -> dict[str, np.ndarray]:
     n = len(x)
     out = {k: np.empty(n) for k in ('force_N', 'vel_mps', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa')}
     cav = np.zeros(n, dtype=bool)
-    state = damper.new_state()
     x = np.asarray(x, dtype=float)
+    state = damper.new_state(x[0])
     v = np.diff(x, prepend=x[0]) / dt
     for k in range(n):
         x0 = x[k - 1] if k else x[0]

@@ -167,10 +167,25 @@ def body_flow(c, dp):
     return _assembly_flow(dp, c.body_bleed, c.body_rebound, c.body_compression, c.dp_t)
 
 
+# Below the vapour pressure a chamber holds vapour as well as oil: its
+# content falls with a compliance this many times the oil's, so a cavity of
+# 10 % of the chamber sits only ~1 kPa below the vapour pressure.
+CAVITY_COMPLIANCE = 1e5
+
+
 @jit
 def density_ratio(c, p):
-    """rho(p) / rho0 = exp((p - p_ref) / K)."""
-    return math.exp((p - c.p_ref) / c.bulk)
+    """Oil content per chamber volume, e(p) = rho(p) / rho0, and de/dp.
+
+    ``exp((p - p_ref) / K)`` above the vapour pressure; below it, a steep
+    linear continuation that stands for the vapour cavity (cavitation).
+    """
+    if p >= c.p_vap:
+        e = math.exp((p - c.p_ref) / c.bulk)
+        return e, e / c.bulk
+    e_v = math.exp((c.p_vap - c.p_ref) / c.bulk)
+    slope = e_v * CAVITY_COMPLIANCE / c.bulk
+    return e_v + (p - c.p_vap) * slope, slope
 
 
 @jit
@@ -197,7 +212,12 @@ def friction(c, v):
 
 @jit
 def rod_force(c, p_c, p_r, v):
-    """Rod force, tension positive, N (eq. 24 with gauge pressures + friction)."""
+    """Rod force, tension positive, N (eq. 24 with gauge pressures + friction).
+
+    A cavitating chamber (p below the vapour pressure) pushes with p_vap.
+    """
+    p_c = max(p_c, c.p_vap)
+    p_r = max(p_r, c.p_vap)
     return (p_r - c.p_atm) * c.a_r - (p_c - c.p_atm) * c.a_p + friction(c, v)[0]
 
 
@@ -205,15 +225,15 @@ def rod_force(c, p_c, p_r, v):
 def _residual(c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0):
     qp, gp, dqx = piston_flow(c, pr - pc, x1)
     qb, gb = body_flow(c, pa - pc)
-    ec = density_ratio(c, pc)
-    er = density_ratio(c, pr)
+    ec, dec = density_ratio(c, pc)
+    er, der = density_ratio(c, pr)
     vg = gas_volume(c, pa)
     r_c = v_c1 * ec - m_c0 - dt * (qp + qb)
     r_r = v_r1 * er - m_r0 + dt * qp
     r_a = vg_0 - vg + dt * qb
     # Diagonal of the Jacobian; off-diagonals are -dt*gp (c-r), -dt*gb (c-a).
-    j11 = v_c1 * ec / c.bulk + dt * (gp + gb)
-    j22 = v_r1 * er / c.bulk + dt * gp
+    j11 = v_c1 * dec + dt * (gp + gb)
+    j22 = v_r1 * der + dt * gp
     j33 = vg / (c.n_gas * pa) + dt * gb
     return r_c, r_r, r_a, j11, j22, j33, dt * gp, dt * gb, dqx, ec, er
 
@@ -227,7 +247,7 @@ def _solve(j11, j22, j33, o12, o13, b1, b2, b3):
 
 MAX_ITER = 60
 TOL_PA = 1e-3
-_P_MIN = 1.0
+_P_MIN = -1e6   # pressure floor of a Newton iterate (a deep cavity), Pa
 
 
 @jit
@@ -240,13 +260,15 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
     Returns:
       ``(p_c, p_r, p_a, dpc_dx1, dpr_dx1, dpa_dx1, iterations, converged)``;
       the sensitivities of the new pressures to the end-of-step stroke couple
-      the damper implicitly into the mechanical integrator.  Chamber
-      pressures below the vapour pressure are held at it (cavitation).
+      the damper implicitly into the mechanical integrator.  A chamber
+      pressure below the vapour pressure means a cavity (``density_ratio``);
+      the state keeps it so that oil stays conserved, and everything
+      reported (force, pressures) uses ``max(p, p_vap)``.
     """
     v_c0, v_r0 = chamber_volumes(c, x0)
     v_c1, v_r1 = chamber_volumes(c, x1)
-    m_c0 = v_c0 * density_ratio(c, pc0)
-    m_r0 = v_r0 * density_ratio(c, pr0)
+    m_c0 = v_c0 * density_ratio(c, pc0)[0]
+    m_r0 = v_r0 * density_ratio(c, pr0)[0]
     vg_0 = gas_volume(c, pa0)
     pc, pr, pa = gc, gr, ga
     r_c, r_r, r_a, j11, j22, j33, o12, o13, dqx, ec, er = _residual(
@@ -263,7 +285,7 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
         for _ in range(12):
             npc = max(pc + step * dpc, _P_MIN)
             npr = max(pr + step * dpr, _P_MIN)
-            npa = max(pa + step * dpa, _P_MIN)
+            npa = max(pa + step * dpa, 1.0)
             r_c, r_r, r_a, j11, j22, j33, o12, o13, dqx, ec, er = _residual(
                 c, npc, npr, npa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0)
             new_norm = abs(r_c) + abs(r_r) + abs(r_a)
@@ -277,8 +299,6 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
     # Sensitivity d(p)/d(x1) = -J^-1 dR/dx1 at the solution.
     s_c, s_r, s_a = _solve(j11, j22, j33, o12, o13,
                            -(c.a_p * ec - dt * dqx), -(-c.a_r * er + dt * dqx), 0.0)
-    pc = max(pc, c.p_vap)
-    pr = max(pr, c.p_vap)
     return pc, pr, pa, s_c, s_r, s_a, it, converged
 
 
@@ -307,9 +327,9 @@ def coupled_step(carr, w, x0, x1, v, dt):
     gc, gr, ga = w[W_PC], w[W_PR], w[W_PA]
     if w[W_X_PRED] == w[W_X_PRED]:  # not NaN: a prediction exists
         dx = x1 - w[W_X_PRED]
-        gc = max(w[W_PRED] + w[W_SENS] * dx, c.p_vap)
-        gr = max(w[W_PRED + 1] + w[W_SENS + 1] * dx, c.p_vap)
-        ga = max(w[W_PRED + 2] + w[W_SENS + 2] * dx, c.p_vap)
+        gc = max(w[W_PRED] + w[W_SENS] * dx, _P_MIN)
+        gr = max(w[W_PRED + 1] + w[W_SENS + 1] * dx, _P_MIN)
+        ga = max(w[W_PRED + 2] + w[W_SENS + 2] * dx, 1.0)
     pc, pr, pa, _, _, _, it1, ok1 = implicit_step(
         c, w[W_PC], w[W_PR], w[W_PA], x0, x1, dt, gc, gr, ga)
     x2 = x1 + v * dt
@@ -317,8 +337,10 @@ def coupled_step(carr, w, x0, x1, v, dt):
     w[W_PC], w[W_PR], w[W_PA] = pc, pr, pa
     w[W_FORCE] = rod_force(c, pc, pr, v)
     w[W_F_PRED] = rod_force(c, qc, qr, v)
-    w[W_TANGENT] = dt * (c.a_r * s_r - c.a_p * s_c) + friction(c, v)[1]
-    w[W_CAV] = 1.0 if min(pc, pr) <= c.p_vap else 0.0
+    # A cavitating chamber's pressure no longer follows the stroke.
+    w[W_TANGENT] = (dt * ((c.a_r * s_r if qr > c.p_vap else 0.0)
+                          - (c.a_p * s_c if qc > c.p_vap else 0.0)) + friction(c, v)[1])
+    w[W_CAV] = 1.0 if min(pc, pr) < c.p_vap else 0.0
     w[W_ITER] = it1 + it2
     w[W_PRED], w[W_PRED + 1], w[W_PRED + 2] = qc, qr, qa
     w[W_SENS], w[W_SENS + 1], w[W_SENS + 2] = s_c, s_r, s_a
@@ -326,10 +348,16 @@ def coupled_step(carr, w, x0, x1, v, dt):
     w[W_STATUS] = 0.0 if (ok1 and ok2) else 1.0
 
 
-def new_workspace(carr) -> np.ndarray:
-    """Workspace at rest at x = 0: every pressure at the gas precharge."""
+def static_pressure(carr, x: float = 0.0) -> float:
+    """Pressure at rest at stroke x: the gas has followed the rod volume."""
+    c = carr[0]
+    return float(c['p_g0'] * (c['v_g0'] / (c['v_g0'] + c['a_rod'] * x)) ** c['n_gas'])
+
+
+def new_workspace(carr, x: float = 0.0) -> np.ndarray:
+    """Workspace at rest at stroke x, every pressure at the gas pressure."""
     w = np.zeros(WORKSPACE)
-    p0 = carr[0]['p_g0']
+    p0 = static_pressure(carr, x)
     w[W_PC] = w[W_PR] = w[W_PA] = p0
     w[W_PRED:W_PRED + 3] = p0
     w[W_X_PRED] = np.nan
@@ -370,7 +398,7 @@ def fluid_content(carr, s: State, x: float) -> float:
     """
     c = carr[0]
     v_c, v_r = chamber_volumes(c, x)
-    return (v_c * density_ratio(c, s[0]) + v_r * density_ratio(c, s[1])
+    return (v_c * density_ratio(c, s[0])[0] + v_r * density_ratio(c, s[1])[0]
             - gas_volume(c, s[2]))
 
 
@@ -391,8 +419,7 @@ def steady_state(carr, v: float, x: float = 0.0) -> State:
     against which the dynamic model is checked.
     """
     c = carr[0]
-    v_g = c['v_g0'] + c['a_rod'] * x
-    p_a = c['p_g0'] * (c['v_g0'] / v_g) ** c['n_gas']
+    p_a = static_pressure(carr, x)
     dp_b = _invert(lambda dp: body_flow(c, dp)[0], c['a_rod'] * v)
     p_c = p_a - dp_b
     dp_p = _invert(lambda dp: piston_flow(c, dp, x)[0], c['a_r'] * v)

@@ -1,0 +1,20 @@
+import numpy as np
+import pytest
+
+from dssa_mujoco.damper_params import DamperParams, HydraulicParams
+
+
+@pytest.fixture(scope='session')
+def hparams():
+    return HydraulicParams()
+
+
+def sine_stroke(amplitude_m, frequency_hz, cycles, dt, offset_m=0.0):
+    """x = offset + A sin(2 pi f t) over a whole number of cycles."""
+    t = np.arange(0.0, cycles / frequency_hz, dt)
+    return t, offset_m + amplitude_m * np.sin(2 * np.pi * frequency_hz * t)
+
+
+def last_cycle(t, frequency_hz):
+    period = 1.0 / frequency_hz
+    return t >= t[-1] - period + 1e-12

@@ -1,0 +1,216 @@
+"""The hydraulic damper: conservation, dissipation, steady state, convergence."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from dssa_mujoco import hydraulics as hy
+from dssa_mujoco.damper_params import DamperParams, HydraulicParams, MODES
+from dssa_mujoco.dampers import make_damper, run_stroke
+from dssa_mujoco.errors import InputError
+from dssa_mujoco.params import load
+from dssa_mujoco.valves import series_area
+
+from conftest import last_cycle, sine_stroke
+
+HYD = ('dssa', 'passive', 'soft', 'hard')
+
+
+@pytest.mark.parametrize('mode', HYD)
+def test_fluid_is_conserved_over_many_cycles(hparams, mode):
+    carr = hparams.constants(mode)
+    dt = 1e-3
+    _, x = sine_stroke(0.03, 3.0, 12, dt)
+    s = hy.static_state(carr)
+    content0 = hy.fluid_content(carr, s, x[0])
+    worst = 0.0
+    for k in range(1, len(x)):
+        s = hy.step(carr, s, x[k - 1], x[k], dt)
+        assert min(s.p_comp, s.p_reb) > carr[0]['p_vap'], 'test must not cavitate'
+        worst = max(worst, abs(hy.fluid_content(carr, s, x[k]) - content0))
+    rod_volume = carr[0]['a_rod'] * 0.06
+    assert worst < 1e-9 * rod_volume
+
+
+def test_gas_takes_the_rod_volume(hparams):
+    carr = hparams.constants('passive')
+    s = hy.static_state(carr)
+    x = np.linspace(0.0, -0.05, 2001)     # slow compression
+    for k in range(1, len(x)):
+        s = hy.step(carr, s, x[k - 1], x[k], 1e-3)
+    c = carr[0]
+    v_g = hy.gas_volume(c, s.p_res)
+    assert v_g == pytest.approx(c['v_g0'] - c['a_rod'] * 0.05, rel=1e-3)
+    assert s.p_res == pytest.approx(c['p_g0'] * c['v_g0'] / v_g, rel=1e-9)
+
+
+@pytest.mark.parametrize('mode', MODES[:-1])
+def test_energy_per_cycle_is_positive(mode):
+    damper = make_damper(DamperParams(), mode)
+    dt = 5e-4
+    t, x = sine_stroke(0.02, 2.0, 3, dt)
+    r = run_stroke(damper, x, dt)
+    m = last_cycle(t, 2.0)
+    work = np.sum(r['force_N'][m] * r['vel_mps'][m]) * dt
+    assert work > 5.0
+
+
+@pytest.mark.parametrize('mode', MODES[:-1])
+def test_steady_force_opposes_velocity(mode):
+    damper = make_damper(DamperParams(), mode)
+    f0 = damper.static_force()
+    for v in np.concatenate([-np.geomspace(1e-3, 2.0, 25), np.geomspace(1e-3, 2.0, 25)]):
+        if mode in HYD:
+            f = hy.steady_force(damper.constants, v)
+        else:
+            f = damper.curve(v)[0]
+        assert (f - f0) * v > 0
+
+
+def _triangle(v, dt, hold_s=0.3, x_start=0.0):
+    n = int(hold_s / dt)
+    return x_start + v * dt * np.arange(n)
+
+
+@pytest.mark.parametrize('mode', HYD)
+@pytest.mark.parametrize('v', [0.05, 0.3, 1.0, -0.05, -0.3, -1.0])
+def test_constant_velocity_force_matches_closed_form(mode, v):
+    damper = make_damper(DamperParams(), mode)
+    dt = 2e-4
+    x = _triangle(v, dt, hold_s=0.05)
+    r = run_stroke(damper, x, dt)
+    k = len(x) - 1
+    expected = hy.steady_force(damper.constants, v, x[k])
+    assert r['force_N'][k] == pytest.approx(expected, rel=5e-3, abs=1.0)
+
+
+def test_bleed_regime_against_hand_formula(hparams):
+    """Low-speed rebound of the hard damper: the piston passes only its bleed."""
+    carr = hparams.constants('hard')
+    v = 0.05
+    s = hy.steady_state(carr, v)
+    pv = hparams.piston_valve
+    q = (math.pi / 4 * (hparams.piston_diameter_m ** 2 - hparams.rod_diameter_m ** 2)) * v
+    a_eff = series_area(pv.bleed_area_m2, pv.bleed_port_area_m2)
+    dp = hparams.oil_density_kg_per_m3 / 2 * (q / (hparams.discharge_coefficient * a_eff)) ** 2
+    assert dp < pv.rebound.crack_Pa
+    assert s.p_reb - s.p_comp == pytest.approx(dp, rel=1e-3)
+
+
+def _energy(mode, amplitude, offset=0.0, params=None):
+    damper = make_damper(params or DamperParams(), mode)
+    dt = 5e-4
+    t, x = sine_stroke(amplitude, 1.5, 3, dt, offset)
+    r = run_stroke(damper, x, dt)
+    m = last_cycle(t, 1.5)
+    return np.sum(r['force_N'][m] * r['vel_mps'][m]) * dt
+
+
+def test_soft_below_dssa_below_hard_at_small_stroke():
+    amp = 0.014       # crosses the transient zone (8 to 14 mm)
+    e_soft, e_dssa, e_hard = (_energy(m, amp) for m in ('soft', 'dssa', 'hard'))
+    assert e_soft < 0.97 * e_dssa
+    assert e_dssa < 0.97 * e_hard
+
+
+def test_dssa_equals_hard_outside_the_orifice_zone():
+    amp, offset = 0.01, 0.04    # strokes 30 to 50 mm, all in the hard zone
+    assert _energy('dssa', amp, offset) == pytest.approx(_energy('hard', amp, offset), rel=1e-12)
+
+
+def test_dssa_equals_soft_inside_the_soft_zone():
+    assert _energy('dssa', 0.006) == pytest.approx(_energy('soft', 0.006), rel=1e-12)
+
+
+def _loop_area(mode, frequency, peak_velocity, bulk):
+    params = DamperParams(hydraulic=dataclasses.replace(HydraulicParams(), bulk_modulus_Pa=bulk))
+    damper = make_damper(params, mode)
+    dt = 2e-5
+    amp = peak_velocity / (2 * np.pi * frequency)
+    t, x = sine_stroke(amp, frequency, 2, dt)
+    r = run_stroke(damper, x, dt)
+    m = last_cycle(t, frequency)
+    v, f = r['vel_mps'][m], r['force_N'][m]
+    return abs(0.5 * np.sum(v * np.roll(f, -1) - np.roll(v, -1) * f))
+
+
+def test_hysteresis_grows_as_bulk_modulus_falls():
+    stiff = _loop_area('hard', 5.0, 0.3, 1.5e9)
+    soft = _loop_area('hard', 5.0, 0.3, 2e8)
+    assert soft > 2.0 * stiff
+
+
+def test_hysteresis_grows_with_frequency():
+    low = _loop_area('hard', 2.0, 0.3, 1e9)
+    high = _loop_area('hard', 10.0, 0.3, 1e9)
+    assert high > 1.25 * low
+
+
+@pytest.mark.parametrize('mode', HYD)
+def test_timestep_convergence_on_a_2hz_50mm_sine(mode):
+    damper = make_damper(DamperParams(), mode)
+    results = {}
+    for dt in (1e-3, 1e-5):
+        t, x = sine_stroke(0.05, 2.0, 2, dt)
+        r = run_stroke(damper, x, dt)
+        m = last_cycle(t, 2.0)
+        f = r['force_N'][m]
+        results[dt] = (np.sqrt(np.mean(f ** 2)), f.max(), f.min())
+    for coarse, fine in zip(results[1e-3], results[1e-5]):
+        assert coarse == pytest.approx(fine, rel=0.01)
+
+
+def test_stable_at_a_coarse_step():
+    damper = make_damper(DamperParams(), 'dssa')
+    dt = 2e-3
+    t, x = sine_stroke(0.05, 8.0, 4, dt)
+    r = run_stroke(damper, x, dt)
+    assert np.isfinite(r['force_N']).all()
+    assert np.abs(r['force_N']).max() < 2e4
+
+
+def test_cavitation_is_floored_and_flagged():
+    weak = dataclasses.replace(HydraulicParams(), gas_precharge_Pa=1.2e5)
+    damper = make_damper(DamperParams(hydraulic=weak), 'hard')
+    dt = 5e-4
+    t, x = sine_stroke(0.04, 6.0, 3, dt)
+    r = run_stroke(damper, x, dt)
+    assert r['cavitating'].any()
+    assert r['p_comp_Pa'].min() >= weak.vapour_pressure_Pa
+    assert r['p_reb_Pa'].min() >= weak.vapour_pressure_Pa
+
+
+@pytest.mark.parametrize('table, key', [
+    ({'hydraulic': {'piston_valve': {'bleed_area_m2': -1e-6}}},
+     'damper.hydraulic.piston_valve.bleed_area_m2'),
+    ({'hydraulic': {'body_valve': {'compression': {'crack_Pa': 3e6}}}},
+     'damper.hydraulic.body_valve.compression.full_open_Pa'),
+    ({'hydraulic': {'orifice': {'taper_length_m': 0.0}}}, 'damper.hydraulic.orifice.taper_length_m'),
+    ({'hydraulic': {'piston_diamter_m': 0.03}}, 'damper.hydraulic.piston_diameter_m'),
+    ({'mode': 'magic'}, 'damper.mode'),
+    ({'hydraulic': {'rod_diameter_m': 0.04}}, 'damper.hydraulic.rod_diameter_m'),
+])
+def test_bad_parameters_name_the_key(table, key):
+    with pytest.raises(InputError, match=key.replace('.', r'\.')):
+        load(DamperParams, table, where='damper', source='s.toml')
+
+
+def test_table_damper_interpolates(tmp_path):
+    path = tmp_path / 'fv.csv'
+    path.write_text('vel_mps,force_N\n-1,-800\n0,0\n0.5,900\n1,1300\n')
+    d = make_damper(DamperParams(mode='table', table={'path': str(path)} and
+                                 DamperParams().table.__class__(str(path))))
+    assert d.curve(0.25)[0] == pytest.approx(450.0)
+    assert d.curve(2.0)[0] == pytest.approx(2100.0)
+    assert d.curve(-0.5) == pytest.approx((-400.0, 800.0))
+
+
+def test_piecewise_is_continuous_with_its_slopes():
+    d = make_damper(DamperParams(), 'piecewise')
+    p = DamperParams().piecewise
+    for knee in p.rebound_knees_mps:
+        assert d.curve(knee - 1e-9)[0] == pytest.approx(d.curve(knee + 1e-9)[0], abs=1e-4)
+    assert d.curve(0.01)[1] == p.rebound_slopes_Ns_per_m[0]
+    assert d.curve(-1.0)[1] == p.compression_slopes_Ns_per_m[2]
