@@ -1,0 +1,230 @@
+"""The MuJoCo quarter car and rig: equilibrium, convergence, linear theory."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from dssa_mujoco import linear, roads
+from dssa_mujoco.dampers import make_damper
+from dssa_mujoco.errors import InputError
+from dssa_mujoco.models import build
+from dssa_mujoco.runner import write_run
+from dssa_mujoco.scenario import build as build_scenario, load_scenario
+from dssa_mujoco.simulation import simulate
+from dssa_mujoco.vehicle import VehicleParams
+
+
+def scenario(road=None, **info):
+    info.setdefault('duration_s', 2.0)
+    damper = {'mode': info.pop('mode', 'dssa')}
+    return build_scenario({'scenario': info, 'road': road or {'type': 'flat'},
+                           'damper': damper}, 'test')
+
+
+@pytest.mark.parametrize('mode', ['dssa', 'passive', 'soft', 'hard', 'linear', 'piecewise'])
+@pytest.mark.parametrize('kind', ['road', 'rig'])
+def test_flat_road_gives_zeros(mode, kind):
+    road = {'type': 'flat'} if kind == 'road' else {'type': 'sine', 'amplitude_m': 0.0}
+    rec = simulate(scenario(road, mode=mode, kind=kind, duration_s=5.0))
+    assert rec.complete
+    for col in ('body_z_m', 'tube_z_m', 'piston_z_m', 'damper_stroke_m'):
+        assert np.abs(rec[col]).max() < 1e-6
+    assert np.abs(rec['body_acc_mps2']).max() < 1e-6
+    f = rec['damper_force_N']
+    assert np.ptp(f) < 1e-6
+    if kind == 'road':
+        assert np.ptp(rec['tire_force_N']) < 1e-6
+
+
+def test_static_loads_add_up():
+    v = VehicleParams()
+    damper = make_damper(load_scenario('flat')[0].damper)
+    model = build('quarter_car', v, damper.static_force(), 1e-3)
+    total = (v.body_mass_kg + v.wheel_mass_kg + v.tube_mass_kg + v.piston_mass_kg) * 9.81
+    assert model.loads.tire_N == pytest.approx(total)
+    # The gas force carries part of the body: the spring carries the rest.
+    assert model.loads.spring_N == pytest.approx(
+        (v.body_mass_kg + v.piston_mass_kg) * 9.81 + damper.static_force())
+
+
+@pytest.mark.parametrize('mode', ['dssa', 'passive', 'linear'])
+def test_timestep_convergence_on_the_iso_road(mode):
+    out = {}
+    for dt in (1e-3, 1e-4):
+        scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
+            'scenario.duration_s=20.0', f'scenario.timestep_s={dt}', f'damper.mode="{mode}"'])
+        rec = simulate(scn)
+        assert rec.complete
+        f = rec['damper_force_N'] - rec.static['damper_N']
+        out[dt] = (np.sqrt(np.mean(rec['body_acc_mps2'] ** 2)), np.sqrt(np.mean(f ** 2)))
+    for coarse, fine in zip(out[1e-3], out[1e-4]):
+        assert coarse == pytest.approx(fine, rel=0.01)
+
+
+def test_stable_with_a_stiff_light_mount():
+    """Margin: a 0.3 kg piston on 5 MN/m washers at the default step."""
+    scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
+        'scenario.duration_s=5.0', 'vehicle.piston_mass_kg=0.3',
+        'vehicle.washer_upper_k_N_per_m=2.5e6', 'vehicle.washer_lower_k_N_per_m=2.5e6',
+        'vehicle.bush_k_N_per_m=4e6'])
+    rec = simulate(scn)
+    assert rec.complete
+    assert np.abs(rec['body_acc_mps2']).max() < 50
+
+
+def test_same_seed_same_bytes(tmp_path):
+    scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=3.0'])
+    for name in ('a', 'b'):
+        (tmp_path / name).mkdir()
+        write_run(scn, tmp_path / name, plots=False)
+    assert (tmp_path / 'a' / 'timeseries.csv').read_bytes() == \
+        (tmp_path / 'b' / 'timeseries.csv').read_bytes()
+    other, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=3.0',
+                                                           'scenario.seed=7'])
+    (tmp_path / 'c').mkdir()
+    write_run(other, tmp_path / 'c', plots=False)
+    assert (tmp_path / 'c' / 'timeseries.csv').read_bytes() != \
+        (tmp_path / 'a' / 'timeseries.csv').read_bytes()
+
+
+def _mujoco_linearisation(vehicle, c):
+    m = vehicle.model
+    d = mujoco.MjData(m)
+    m.actuator_biasprm[vehicle.act_damper, 2] = -c
+    if vehicle.has_tire:
+        p = vehicle.params
+        m.actuator_biasprm[vehicle.act_input, 1] = -p.tire_k_N_per_m
+        m.actuator_biasprm[vehicle.act_input, 2] = -p.tire_c_Ns_per_m
+        d.ctrl[vehicle.act_input] = vehicle.loads.tire_N
+    d.ctrl[vehicle.act_damper] = -vehicle.loads.washers_N + vehicle.params.piston_mass_kg * 9.81
+    mujoco.mj_forward(m, d)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)
+    K = np.zeros((m.nv, m.nv))
+    C = np.zeros((m.nv, m.nv))
+    h = 1e-7
+    for j in range(m.nv):
+        for A, field in ((K, 'qpos'), (C, 'qvel')):
+            vals = []
+            for sgn in (1, -1):
+                getattr(d, field)[:] = 0
+                getattr(d, field)[j] = sgn * h
+                mujoco.mj_forward(m, d)
+                vals.append(d.qfrc_smooth.copy())
+            A[:, j] = -(vals[0] - vals[1]) / (2 * h)
+    return M, C, K
+
+
+@pytest.mark.parametrize('name', ['absorber_rig', 'quarter_car'])
+def test_mujoco_model_matches_the_derived_linear_equations(name):
+    v = VehicleParams()
+    c = 1500.0
+    vehicle = build(name, v, 0.0, 1e-3)
+    M, C, K = _mujoco_linearisation(vehicle, c)
+    if name == 'absorber_rig':
+        order = [vehicle.q_body, vehicle.q_tube, vehicle.q_piston]
+        M_, C_, K_, _, _ = linear.rig_matrices(v, c)
+    else:
+        order = [vehicle.q_wheel, vehicle.q_tube, vehicle.q_piston, vehicle.q_body]
+        M_, C_, K_, _, _ = linear.quarter_car_matrices(v, c)
+    ix = np.ix_(order, order)
+    np.testing.assert_allclose(M[ix], M_, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(K[ix], K_, rtol=1e-6, atol=1e-3 * np.abs(K_).max() * 1e-6)
+    np.testing.assert_allclose(C[ix], C_, rtol=1e-6, atol=1e-6)
+
+
+def test_rig_matrices_follow_from_the_energy_functions():
+    """K and C are the Hessians of E and D (seed eqs. 2-3, corrected)."""
+    v = VehicleParams()
+    c = 1200.0
+    M, C, K, b_k, b_c = linear.rig_matrices(v, c)
+    ku = v.washer_upper_k_N_per_m + v.washer_lower_k_N_per_m
+    cu = v.washer_upper_c_Ns_per_m + v.washer_lower_c_Ns_per_m
+
+    def energy(x, x0):
+        x1, x2, x3 = x
+        return 0.5 * (v.spring_k_N_per_m * (x2 - x1) ** 2 + ku * (x3 - x1) ** 2
+                      + v.bush_k_N_per_m * (x2 - x0) ** 2)
+
+    def dissipation(xd, x0d):
+        x1, x2, x3 = xd
+        return 0.5 * (cu * (x3 - x1) ** 2 + c * (x3 - x2) ** 2
+                      + v.bush_c_Ns_per_m * (x2 - x0d) ** 2)
+
+    h = 1e-3
+    for fun, A, b in ((energy, K, b_k), (dissipation, C, b_c)):
+        for i in range(3):
+            for j in range(3):
+                e = np.eye(3)
+                hess = (fun(h * (e[i] + e[j]), 0) - fun(h * (e[i] - e[j]), 0)
+                        - fun(h * (e[j] - e[i]), 0) + fun(-h * (e[i] + e[j]), 0)) / (4 * h * h)
+                assert A[i, j] == pytest.approx(hess, rel=1e-6, abs=1e-6)
+            mixed = -(fun(h * e[i], h) - fun(h * e[i], -h) - fun(-h * e[i], h)
+                      + fun(-h * e[i], -h)) / (4 * h * h)
+            assert b[i] == pytest.approx(mixed, rel=1e-6, abs=1e-6)
+
+
+def test_divergence_stops_with_time_and_reason(tmp_path):
+    scn, _ = load_scenario('bump_30kmh', overrides=[
+        'scenario.timestep_s=0.005', 'vehicle.washer_upper_k_N_per_m=5e8',
+        'vehicle.piston_mass_kg=0.01', 'damper.mode="linear"'])
+    from dssa_mujoco.errors import SimulationError
+    with pytest.raises(SimulationError) as err:
+        write_run(scn, tmp_path, plots=False)
+    assert err.value.time_s is not None and err.value.time_s < scn.scenario.duration_s
+    import json
+    m = json.loads((tmp_path / 'metrics.json').read_text())
+    assert m['complete'] is False and 'stopped at t =' in m['error']
+    assert (tmp_path / 'timeseries.csv').exists()
+
+
+def test_pothole_lifts_the_wheel_and_tire_force_never_goes_negative():
+    scn, _ = load_scenario('pothole_40kmh', overrides=['road.depth_m=0.08', 'road.length_m=1.0'])
+    rec = simulate(scn)
+    tire = rec['tire_force_N']
+    assert tire.min() == 0.0
+    assert np.sum(tire == 0.0) * rec.sample_dt_s > 0.005
+    assert (tire >= 0).all()
+
+
+def test_iso8608_profile_has_the_class_psd():
+    road = roads.Iso8608Road(road_class='D')
+    x, z = roads.iso8608_heights(road, 4096.0, seed=3)
+    from scipy import signal
+    n, p = signal.welch(z, fs=1 / (x[1] - x[0]), nperseg=8192)
+    band = (n > 0.05) & (n < 2.0)
+    ratio = p[band] / roads.iso8608_spectrum('D', n[band])
+    assert np.exp(np.mean(np.log(ratio))) == pytest.approx(1.0, rel=0.15)
+    # class C is a quarter of class D
+    assert roads.iso8608_spectrum('C', 0.1) == pytest.approx(256e-6)
+
+
+def test_road_profile_rate_is_the_derivative_of_height():
+    for table in ({'type': 'iso8608'}, {'type': 'bump'}, {'type': 'pothole'},
+                  {'type': 'step'}, {'type': 'sine'}, {'type': 'chirp'}):
+        r = roads.load_road(table, 'test')
+        prof = roads.profile(r, duration_s=10.0, seed=1)
+        t = np.linspace(0.2, 9.5, 400001)
+        z, dz = prof.evaluate(t)
+        fd = np.gradient(z, t)
+        scale = np.abs(dz).max()
+        assert scale > 0
+        assert np.abs(fd - dz)[5:-5].max() < 0.02 * scale, table['type']
+
+
+def test_csv_road_is_checked(tmp_path):
+    good = tmp_path / 'road.csv'
+    good.write_text('x_m,z_mm\n0,0\n1,2\n2,1\n3,0\n200,0\n')
+    prof = roads.profile(roads.load_road({'type': 'csv', 'path': str(good), 'z_column': 'z_mm',
+                                          'speed_mps': 1.0}, 't'), duration_s=100, seed=0)
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(0.002)
+    bad = tmp_path / 'bad.csv'
+    bad.write_text('x_m,z_m\n0,0\n2,0\n1,0\n3,0\n')
+    with pytest.raises(InputError, match='increase'):
+        roads.profile(roads.load_road({'type': 'csv', 'path': str(bad)}, 't'), duration_s=0.1,
+                      seed=0)
+    nounit = tmp_path / 'nounit.csv'
+    nounit.write_text('x,z_m\n0,0\n1,0\n2,0\n3,0\n')
+    with pytest.raises(InputError, match='road.x_column'):
+        roads.profile(roads.load_road({'type': 'csv', 'path': str(nounit), 'x_column': 'x'},
+                                      't'), duration_s=0.1, seed=0)
