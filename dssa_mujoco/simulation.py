@@ -45,6 +45,8 @@ COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'tube_z_m'
            'top_mount_force_N', 'body_vel_mps', 'wheel_vel_mps', 'road_vel_mps', 'cavitating')
 HYDRAULIC_COLUMNS = ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2')
 
+THETA = 0.55
+
 
 @dataclass
 class Record:
@@ -133,6 +135,7 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     travel = getattr(damper, 'travel', (-np.inf, np.inf))
     lo, hi = travel
     state = damper.new_state()
+    theta = THETA
     hydraulic = damper.hydraulic
     x_prev = 0.0
     energy = 0.0
@@ -152,8 +155,9 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
             f_now, f_pred, dfdv = damper.step(state, x_prev, x, v, dt)
             energy += f_now * v * dt
             x_prev = x
-            ctrl[ad] = -(f_pred - dfdv * v)
-            biasprm[ad, 2] = -dfdv
+            # theta-weighted force over the step (module docstring)
+            ctrl[ad] = -((1.0 - theta) * f_now + theta * (f_pred - dfdv * v))
+            biasprm[ad, 2] = -theta * dfdv
             z_road, v_road = zr[n], vr[n]
             if has_tire:
                 f_tire = kt * (z_road - qpos[qw] + delta0) + ct * (v_road - qvel[qw])

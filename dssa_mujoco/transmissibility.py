@@ -1,0 +1,81 @@
+"""Transmissibility of the quarter car and the rig.
+
+Vibration transmissibility T_v(f) = body displacement / road displacement;
+force transmissibility T_f(f) = force into the body / dynamic force at the
+road, with the force into the body taken as m_body * body acceleration (the
+sum of everything the suspension passes to the body) and the road force as
+the dynamic tire force (for the rig: the bush force on the base).
+
+Two estimates, both available:
+  ``from_record``: H1 estimate with coherence from a broadband run (random
+  road or chirp);
+  ``stepped_sine``: one sine run per frequency, amplitude ratio by least
+  squares over whole cycles after settling.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import spectra
+
+
+@dataclass
+class Transmissibility:
+    f_hz: np.ndarray
+    body: np.ndarray            # complex body_z / road
+    force: np.ndarray           # complex body force / road force
+    coherence: np.ndarray | None = None
+    method: str = 'H1'
+
+
+def body_force(columns, body_mass_kg: float) -> np.ndarray:
+    return body_mass_kg * np.asarray(columns['body_acc_mps2'])
+
+
+def road_force(columns, static_N: float) -> np.ndarray:
+    tire = np.asarray(columns['tire_force_N'])
+    return tire - static_N
+
+
+def from_record(columns, fs: float, body_mass_kg: float, static_tire_N: float,
+                resolution_hz: float = spectra.DEFAULT_RESOLUTION_HZ) -> Transmissibility:
+    """H1 estimates from a broadband run."""
+    f, hb, coh, _ = spectra.h1(columns['road_m'], columns['body_z_m'], fs, resolution_hz)
+    if np.isfinite(columns['tire_force_N']).all():
+        _, hf, _, _ = spectra.h1(road_force(columns, static_tire_N),
+                                 body_force(columns, body_mass_kg), fs, resolution_hz)
+    else:
+        hf = np.full_like(hb, np.nan)
+    return Transmissibility(f, hb, hf, coh, 'H1')
+
+
+def stepped_sine(scn, frequencies_hz, *, amplitude_m: float = 0.003, settle_cycles: int = 6,
+                 cycles: int = 6, min_settle_s: float = 2.0) -> Transmissibility:
+    """One sine run per frequency; amplitude ratios by least squares."""
+    from .roads import SineRoad
+    from .simulation import simulate
+    body, force = [], []
+    for f in frequencies_hz:
+        settle = max(settle_cycles / f, min_settle_s)
+        duration = settle + cycles / f
+        s = dataclasses.replace(
+            scn, road=SineRoad(amplitude_m=amplitude_m, frequency_hz=float(f), fade_in_s=0.5),
+            scenario=dataclasses.replace(scn.scenario, duration_s=duration))
+        rec = simulate(s)
+        c = rec.columns
+        t = c['t_s']
+        m = t >= t[-1] - cycles / f + 0.5 * rec.sample_dt_s
+        zr = spectra.sine_amplitude(t[m], c['road_m'][m], f)
+        body.append(spectra.sine_amplitude(t[m], c['body_z_m'][m], f) / zr)
+        if np.isfinite(c['tire_force_N']).all():
+            fr = spectra.sine_amplitude(t[m], road_force(c, rec.static['tire_N'])[m], f)
+            fb = spectra.sine_amplitude(t[m], body_force(c, scn.vehicle.body_mass_kg)[m], f)
+            force.append(fb / fr)
+        else:
+            force.append(np.nan)
+    return Transmissibility(np.asarray(frequencies_hz, dtype=float), np.array(body),
+                            np.array(force), None, 'stepped sine')

@@ -1,0 +1,100 @@
+"""The command line: outputs of the contract, input errors, refusal to overwrite."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dssa_mujoco.cli import main
+from dssa_mujoco.outputs import read_csv
+
+CONTRACT_COLUMNS = ('t_s, road_m, body_z_m, body_acc_mps2, wheel_z_m, tube_z_m, piston_z_m, '
+                    'susp_defl_m, damper_stroke_m, damper_vel_mps, damper_force_N, '
+                    'tire_force_N, p_comp_Pa, p_reb_Pa, p_res_Pa, ds_orifice_area_m2').split(', ')
+CONTRACT_METRICS = ('body_acc_rms_mps2 body_acc_wk_rms_mps2 body_acc_vdv_mps1_75 susp_defl_rms_m '
+                    'susp_defl_max_m damper_stroke_max_m tire_force_dyn_rms_N tire_force_min_N '
+                    'tire_liftoff_s damper_force_max_N damper_energy_J complete sim_duration_s '
+                    'timestep_s steps wall_s realtime_factor versions seed').split()
+
+
+def test_run_writes_the_contract(tmp_path, capsys):
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--out', str(out), '--quiet',
+                 '--set', 'scenario.duration_s=2.0']) == 0
+    cols = read_csv(out / 'timeseries.csv')
+    header = (out / 'timeseries.csv').read_text().splitlines()[0].split(',')
+    assert header[:len(CONTRACT_COLUMNS)] == CONTRACT_COLUMNS
+    assert len(cols['t_s']) == 2000
+    m = json.loads((out / 'metrics.json').read_text())
+    for key in CONTRACT_METRICS:
+        assert key in m, key
+    assert m['complete'] is True and m['steps'] == 2000
+    assert m['realtime_factor'] == pytest.approx(m['sim_duration_s'] / m['wall_s'])
+    assert set(m['versions']) >= {'package', 'mujoco', 'numpy', 'python'}
+    # dissipative damper: the energy it took is positive, and F v >= 0 on average
+    assert m['damper_energy_J'] > 0
+    assert (out / 'scenario.resolved.toml').read_text().count('[damper.hydraulic.orifice]') == 1
+    assert (out / 'plots' / 'time_histories.png').stat().st_size > 10000
+
+
+def test_resolved_scenario_runs_again_identically(tmp_path):
+    a, b = tmp_path / 'a', tmp_path / 'b'
+    assert main(['run', 'iso8608_C_60kmh', '--out', str(a), '--quiet',
+                 '--set', 'scenario.duration_s=1.5', '--set', 'road.class="D"']) == 0
+    assert main(['run', str(a / 'scenario.resolved.toml'), '--out', str(b), '--quiet']) == 0
+    assert (a / 'timeseries.csv').read_bytes() == (b / 'timeseries.csv').read_bytes()
+
+
+def test_linear_mode_leaves_hydraulic_columns_empty(tmp_path):
+    out = tmp_path / 'lin'
+    assert main(['run', 'bump_30kmh', '--damper', 'linear', '--out', str(out), '--quiet',
+                 '--set', 'scenario.duration_s=0.5']) == 0
+    line = (out / 'timeseries.csv').read_text().splitlines()[1].split(',')
+    assert line[12:16] == ['', '', '', '']
+
+
+@pytest.mark.parametrize('args, expect', [
+    (['run', 'bump_30kmh', '--set', 'vehicle.body_mas_kg=300'], 'vehicle.body_mass_kg'),
+    (['run', 'bump_30kmh', '--set', 'vehicle.body_mass_kg=-3'], 'vehicle.body_mass_kg = -3'),
+    (['run', 'bump_30kmh', '--set', 'road.class=C'], 'road.class'),
+    (['run', 'bump_30kmh', '--damper', 'magic'], "damper.mode = 'magic'"),
+    (['run', 'no_such_scenario'], 'no_such_scenario'),
+    (['run', 'bump_30kmh', '--bogus'], 'unrecognized arguments'),
+])
+def test_input_errors_are_one_line_with_status_2(args, expect, capsys, tmp_path):
+    assert main(args + ['--out', str(tmp_path / 'x'), '--quiet']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('error: ')
+    assert expect in err[0]
+
+
+def test_existing_results_are_not_overwritten(tmp_path, capsys):
+    out = tmp_path / 'keep'
+    out.mkdir()
+    (out / 'mine.txt').write_text('precious')
+    args = ['run', 'bump_30kmh', '--out', str(out), '--quiet', '--set', 'scenario.duration_s=0.2']
+    assert main(args) == 2
+    assert '--force' in capsys.readouterr().err
+    assert (out / 'mine.txt').read_text() == 'precious'
+    assert not (out / 'timeseries.csv').exists()
+    assert main(args + ['--force']) == 0
+    assert (out / 'timeseries.csv').exists()
+
+
+def test_divergence_exits_1_and_keeps_partial_output(tmp_path, capsys):
+    out = tmp_path / 'div'
+    code = main(['run', 'bump_30kmh', '--out', str(out), '--quiet', '--damper', 'linear',
+                 '--set', 'scenario.timestep_s=0.005', '--set', 'vehicle.piston_mass_kg=0.01',
+                 '--set', 'vehicle.washer_upper_k_N_per_m=5e8'])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert err.startswith('error: simulation stopped at t = ')
+    assert json.loads((out / 'metrics.json').read_text())['complete'] is False
+
+
+def test_console_entry_point_and_module():
+    r = subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'scenarios'], capture_output=True,
+                       text=True, check=True)
+    assert 'iso8608_C_60kmh' in r.stdout and 'bump_30kmh' in r.stdout
