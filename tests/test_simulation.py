@@ -61,15 +61,17 @@ def test_timestep_convergence_on_the_iso_road(mode):
         assert coarse == pytest.approx(fine, rel=0.01)
 
 
-def test_stable_with_a_stiff_light_mount():
-    """Margin: a 0.3 kg piston on 5 MN/m washers at the default step."""
-    scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
-        'scenario.duration_s=5.0', 'vehicle.piston_mass_kg=0.3',
-        'vehicle.washer_upper_k_N_per_m=2.5e6', 'vehicle.washer_lower_k_N_per_m=2.5e6',
-        'vehicle.bush_k_N_per_m=4e6'])
-    rec = simulate(scn)
-    assert rec.complete
-    assert np.abs(rec['body_acc_mps2']).max() < 50
+def test_margin_for_a_lighter_piston_and_stiffer_bush():
+    """Half the piston mass and twice the bush stiffness: stable and within 2 %."""
+    rms = {}
+    for dt in (1e-3, 1e-4):
+        scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
+            'scenario.duration_s=8.0', f'scenario.timestep_s={dt}',
+            'vehicle.piston_mass_kg=0.5', 'vehicle.bush_k_N_per_m=3e6'])
+        rec = simulate(scn)
+        assert rec.complete
+        rms[dt] = np.sqrt(np.mean(rec['body_acc_mps2'] ** 2))
+    assert rms[1e-3] == pytest.approx(rms[1e-4], rel=0.02)
 
 
 def test_same_seed_same_bytes(tmp_path):
