@@ -27,6 +27,10 @@ def _plt():
     return plt
 
 
+def _columns(r) -> dict:
+    return r.columns if hasattr(r, 'columns') else r
+
+
 def color(label: str, i: int = 0) -> str:
     return COLORS.get(label, f'C{i}')
 
@@ -39,10 +43,18 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def time_histories(runs: dict, path: Path, title: str, orifice=None) -> Path:
+def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=None) -> Path:
     """Road and body motion, body acceleration, suspension deflection and
-    stroke (orifice zones shaded), damper force and chamber pressures."""
+    stroke (orifice zones shaded), damper force and chamber pressures.
+
+    ``window_s = (t0, t1)`` shows only that stretch of the run.
+    """
     plt = _plt()
+    if window_s is not None:
+        runs = {k: {c: np.asarray(v)[(r['t_s'] >= window_s[0]) & (r['t_s'] <= window_s[1])]
+                    for c, v in _columns(r).items()} for k, r in runs.items()}
+        title += f'  ({window_s[0]:g}-{window_s[1]:g} s)'
+
     hydraulic = any(np.isfinite(r['p_comp_Pa']).any() for r in runs.values())
     n = 5 if hydraulic else 4
     fig, ax = plt.subplots(n, 1, figsize=(9, 2.0 * n + 0.6), sharex=True,
@@ -144,3 +156,52 @@ def standard_plots(rec, scn, plots_dir: Path) -> list[Path]:
     if rec.steps * rec.timestep_s >= 4.0 and np.std(rec['body_acc_mps2']) > 0:
         paths.append(psds(runs, plots_dir / 'psd.png', title))
     return paths
+
+
+def transmissibility(curves: dict, path: Path, title: str) -> Path:
+    """|T| of body displacement and of force, with the coherence below.
+
+    ``curves`` maps a label to a ``transmissibility.Transmissibility``.
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(2, 2, figsize=(10, 5.6), sharex=True, layout='constrained',
+                           gridspec_kw={'height_ratios': [3, 1]})
+    for i, (label, tr) in enumerate(curves.items()):
+        kw = dict(color=color(label, i), lw=1.1, label=label)
+        ok = (tr.f_hz > 0.3) & (tr.f_hz < 30)
+        ax[0, 0].loglog(tr.f_hz[ok], np.abs(tr.body[ok]), **kw)
+        ax[0, 1].loglog(tr.f_hz[ok], np.abs(tr.force[ok]), **kw)
+        if tr.coherence is not None:
+            ax[1, 0].semilogx(tr.f_hz[ok], tr.coherence[ok], **kw)
+            ax[1, 1].semilogx(tr.f_hz[ok], tr.coherence[ok], **kw)
+    ax[0, 0].set_title('vibration transmissibility  |body z / road z|')
+    ax[0, 1].set_title('force transmissibility  |m_body a_body / dynamic tire force|')
+    for a in ax[1]:
+        a.set_ylim(0, 1.05)
+        a.set_ylabel('coherence')
+        a.set_xlabel('frequency (Hz)')
+    for a in ax[0]:
+        a.legend()
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def zone_occupancy(fractions: dict, path: Path, title: str) -> Path:
+    """Share of the run in the soft, transient and hard zones, per damper."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 0.5 + 0.45 * len(fractions)), layout='constrained')
+    labels = list(fractions)
+    left = np.zeros(len(labels))
+    for k, (zone, col) in enumerate(zip(('soft', 'transient', 'hard'), ZONE_COLORS)):
+        vals = np.array([100 * fractions[m][k] for m in labels])
+        ax.barh(labels, vals, left=left, color=col, edgecolor='0.4', label=f'{zone} zone')
+        for y, (x0, v) in enumerate(zip(left, vals)):
+            if v > 6:
+                ax.text(x0 + v / 2, y, f'{v:.0f}%', ha='center', va='center', fontsize=8)
+        left += vals
+    ax.set_xlim(0, 100)
+    ax.set_xlabel('share of the run (%) by damper stroke position')
+    ax.legend(loc='upper center', bbox_to_anchor=(0.5, -0.35), ncol=3)
+    ax.grid(False)
+    fig.suptitle(title)
+    return _save(fig, path)
