@@ -1,0 +1,143 @@
+"""Ride analysis: the ISO 2631 weighting, linear theory, the seed's claims, the report."""
+
+import json
+
+import numpy as np
+import pytest
+
+from dssa_mujoco import iso2631, linear, spectra
+from dssa_mujoco import transmissibility as T
+from dssa_mujoco.compare import compare, summary
+from dssa_mujoco.scenario import load_scenario
+from dssa_mujoco.simulation import simulate
+
+# ISO 2631-1:1997 Table 3, Wk x 1000, at the nominal one-third-octave frequencies.
+WK_TABLE = {0.1: 31.2, 0.125: 48.6, 0.16: 79.0, 0.2: 121, 0.25: 182, 0.315: 263, 0.4: 352,
+            0.5: 418, 0.63: 459, 0.8: 477, 1.0: 482, 1.25: 484, 1.6: 494, 2.0: 531,
+            2.5: 631, 3.15: 804, 4.0: 967, 5.0: 1039, 6.3: 1054, 8.0: 1036, 10.0: 988,
+            12.5: 902, 16.0: 768, 20.0: 636, 25.0: 513, 31.5: 405, 40.0: 314, 50.0: 246,
+            63.0: 186, 80.0: 132}
+
+
+@pytest.mark.parametrize('f, w', WK_TABLE.items())
+def test_wk_filter_against_the_standards_table(f, w):
+    # three significant figures in the table: half a unit in the last place
+    assert 1000 * abs(iso2631.wk_response(f)) == pytest.approx(w, abs=0.51 + 0.0015 * w)
+
+
+@pytest.mark.parametrize('f', [0.8, 5.0, 16.0])
+def test_weighting_a_sine_scales_its_rms_by_the_weight(f):
+    fs, t_end = 1000.0, 40.0
+    t = np.arange(0, t_end, 1 / fs)
+    a = 2.0 * np.sin(2 * np.pi * f * t)
+    aw = iso2631.weight(a, fs)
+    m = (t > 5) & (t < t_end - 5)
+    assert np.sqrt(np.mean(aw[m] ** 2)) == pytest.approx(
+        abs(iso2631.wk_response(f)) * np.sqrt(2), rel=2e-3)
+
+
+def test_vdv_is_the_fourth_root_of_the_integral():
+    fs, T_s, A = 1000.0, 20.0, 1.5
+    t = np.arange(0, T_s, 1 / fs)
+    assert iso2631.vdv(A * np.sin(2 * np.pi * 4 * t), fs) == pytest.approx(
+        A * (3 * T_s / 8) ** 0.25, rel=1e-6)
+
+
+def test_comfort_bands():
+    assert iso2631.comfort(0.2) == 'not uncomfortable'
+    assert iso2631.comfort(0.9) == 'fairly uncomfortable / uncomfortable'
+    assert iso2631.comfort(3.0) == 'extremely uncomfortable'
+
+
+@pytest.fixture(scope='module')
+def linear_car():
+    scn, _ = load_scenario('chirp_0.5-25Hz', overrides=[
+        'damper.mode="linear"', 'damper.linear.c_compression_Ns_per_m=1700',
+        'scenario.timestep_s=0.00025', 'output.sample_hz=1000'])
+    M, C, K, bk, bc = linear.quarter_car_matrices(scn.vehicle, 1700.0)
+    return scn, (M, C, K, bk, bc)
+
+
+def test_stepped_sine_transmissibility_matches_linear_theory(linear_car):
+    scn, mats = linear_car
+    freqs = np.array([0.5, 0.8, 1.2, 1.6, 2.5, 4.0, 6.3, 9.0, 11.5, 14.0, 17.0, 20.0])
+    st = T.stepped_sine(scn, freqs)
+    X = spectra.linear_response(*mats, freqs)
+    np.testing.assert_allclose(np.abs(st.body), np.abs(X[:, 3]), rtol=0.02)
+    wheel, body = X[:, 0], X[:, 3]
+    k_t, c_t = scn.vehicle.tire_k_N_per_m, scn.vehicle.tire_c_Ns_per_m
+    s = 2j * np.pi * freqs
+    force = scn.vehicle.body_mass_kg * s ** 2 * body / ((k_t + c_t * s) * (1 - wheel))
+    np.testing.assert_allclose(np.abs(st.force), np.abs(force), rtol=0.02)
+
+
+def test_h1_transmissibility_and_resonances_from_a_random_road(linear_car):
+    scn, mats = linear_car
+    road, _ = load_scenario('iso8608_C_60kmh', overrides=[
+        'damper.mode="linear"', 'damper.linear.c_compression_Ns_per_m=1700',
+        'scenario.timestep_s=0.00025', 'output.sample_hz=1000', 'road.class="A"'])
+    rec = simulate(road)
+    tr = T.from_record(rec.columns, 1000.0, scn.vehicle.body_mass_kg, rec.static['tire_N'])
+    X = spectra.linear_response(*mats, tr.f_hz)
+    band = (tr.f_hz >= 0.5) & (tr.f_hz <= 20) & (tr.coherence > 0.99)
+    assert band.sum() > 100
+    np.testing.assert_allclose(np.abs(tr.body[band]), np.abs(X[band, 3]), rtol=0.03)
+    f = np.linspace(0.3, 30, 30000)
+    Xf = spectra.linear_response(*mats, f)
+    sprung = spectra.peak_frequency(f, np.abs(Xf[:, 3]), (0.5, 3))
+    unsprung = spectra.peak_frequency(f, np.abs(Xf[:, 0]), (5, 25))
+    from dssa_mujoco.metrics import resonances
+    found = resonances(rec)
+    assert found['sprung_resonance_hz'] == pytest.approx(sprung, rel=0.05)
+    assert found['unsprung_resonance_hz'] == pytest.approx(unsprung, rel=0.05)
+
+
+@pytest.fixture(scope='module')
+def iso_comparison(tmp_path_factory):
+    scn, _ = load_scenario('iso8608_C_60kmh')
+    out = tmp_path_factory.mktemp('cmp') / 'c'
+    compare(scn, ['passive', 'dssa'], out=out, quiet=True, workers=2)
+    return out
+
+
+def test_compare_writes_folders_table_and_report(iso_comparison):
+    out = iso_comparison
+    for mode in ('passive', 'dssa'):
+        assert json.loads((out / mode / 'metrics.json').read_text())['damper_mode'] == mode
+    lines = (out / 'comparison.csv').read_text().splitlines()
+    assert lines[0].startswith('damper_mode,') and len(lines) == 3
+    assert lines[1].startswith('passive,') and lines[2].startswith('dssa,')
+    html = (out / 'report.html').read_text()
+    assert 'data:image/png;base64,' in html and 'src="http' not in html
+    assert 'DSSA' in html and 'weighted body acceleration' in html
+    for p in ('time_histories', 'psd', 'transmissibility', 'force_velocity', 'zones'):
+        assert (out / 'plots' / f'{p}.png').exists()
+
+
+def test_seed_claims_on_a_random_road(iso_comparison):
+    """What the seed claims, and what this model finds (docs and report say which)."""
+    from dssa_mujoco.outputs import read_csv
+    cols = {m: read_csv(iso_comparison / m / 'timeseries.csv') for m in ('passive', 'dssa')}
+    f, pp, _ = spectra.psd(cols['passive']['susp_defl_m'], 1000.0)
+    _, pd, _ = spectra.psd(cols['dssa']['susp_defl_m'], 1000.0)
+
+    def ratio(lo, hi):
+        b = (f >= lo) & (f <= hi)
+        return np.sum(pd[b]) / np.sum(pp[b])
+    # Reproduced: near the sprung-mass resonance DSSA stays within 25 % of passive ...
+    assert abs(ratio(0.8, 1.8) - 1) < 0.25
+    # ... and ride comfort improves.
+    m = {k: json.loads((iso_comparison / k / 'metrics.json').read_text()) for k in cols}
+    assert m['dssa']['body_acc_wk_rms_mps2'] < m['passive']['body_acc_wk_rms_mps2']
+    # Not reproduced: the seed shows less suspension deflection at wheel hop; a softer
+    # damper lets the wheel move more, so here it is more.
+    assert ratio(8.0, 15.0) > 1.0
+
+
+def test_summary_sentence():
+    a = {'body_acc_wk_rms_mps2': 1.0, 'tire_force_dyn_rms_N': 100.0, 'susp_defl_rms_m': 0.01}
+    b = {'body_acc_wk_rms_mps2': 0.82, 'tire_force_dyn_rms_N': 94.0, 'susp_defl_rms_m': 0.0104}
+    text = summary({'passive': a, 'dssa': b}, ['passive', 'dssa'], 'a test road')
+    assert text == ('On a test road, DSSA lowers weighted body acceleration by 18.0% and lowers '
+                    'dynamic tire load by 6.0%, at 4.0% more suspension travel (rms) than the '
+                    'passive damper.')
