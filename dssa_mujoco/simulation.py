@@ -141,6 +141,7 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     energy = 0.0
     warn_badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
     failure = None
+    damper.step(damper.new_state(), 0.0, 0.0, 0.0, dt)  # compile/load kernels untimed
     bar = Progress(n_steps, 'simulating', enabled=progress)
     wall0 = time.perf_counter()
     n = 0
