@@ -43,6 +43,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument('--workers', type=int, default=0, help='parallel runs (default: cores)')
     _common(p)
 
+    p = sub.add_parser('dyno', help='run the damper test bench')
+    p.add_argument('scenario', nargs='?', default='dyno_sine_series')
+    p.add_argument('--damper', metavar='MODE[,MODE...]',
+                   help='damper mode; several (comma-separated) overlay their results')
+    _common(p)
+
     p = sub.add_parser('scenarios', help='list the bundled scenarios')
     p.add_argument('--quiet', action='store_true')
     return top
@@ -84,14 +90,7 @@ def cmd_run(args) -> int:
 def cmd_compare(args) -> int:
     from .compare import compare
     from .scenario import load_scenario
-    modes = [m.strip() for m in args.dampers.split(',') if m.strip()]
-    from .damper_params import MODES
-    for mode in modes:
-        if mode not in MODES:
-            raise InputError(f'--dampers {args.dampers}: {mode!r} is not a damper mode '
-                             f'({", ".join(MODES)})')
-    if len(set(modes)) != len(modes) or not modes:
-        raise InputError(f'--dampers {args.dampers}: give each mode once')
+    modes = _modes(args.dampers, '--dampers')
     scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
     if scn.scenario.kind not in ('road', 'rig'):
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
@@ -99,6 +98,34 @@ def cmd_compare(args) -> int:
     out = compare(scn, modes, out=args.out, force=args.force, quiet=args.quiet,
                   workers=args.workers, video=args.video or scn.output.video)
     print(out / 'report.html')
+    return 0
+
+
+def _modes(text: str, option: str) -> list[str]:
+    from .damper_params import MODES
+    modes = [m.strip() for m in text.split(',') if m.strip()]
+    for mode in modes:
+        if mode not in MODES:
+            raise InputError(f'{option} {text}: {mode!r} is not a damper mode '
+                             f'({", ".join(MODES)})')
+    if not modes or len(set(modes)) != len(modes):
+        raise InputError(f'{option} {text}: give each mode once')
+    return modes
+
+
+def cmd_dyno(args) -> int:
+    from . import outputs
+    from .dyno_run import dyno
+    from .scenario import load_scenario
+    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
+    if scn.scenario.kind != 'dyno':
+        raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
+                         '`dssa dyno` runs dyno scenarios (e.g. dyno_sine_series)')
+    modes = _modes(args.damper, '--damper') if args.damper else [scn.damper.mode]
+    out = outputs.prepare_dir(args.out, force=args.force,
+                              default_name=f'{scn.scenario.name}_{"-".join(modes)}')
+    dyno(scn, modes, out, quiet=args.quiet)
+    print(out)
     return 0
 
 
@@ -112,7 +139,8 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
-COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'scenarios': cmd_scenarios}
+COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'dyno': cmd_dyno,
+            'scenarios': cmd_scenarios}
 
 
 def main(argv=None) -> int:

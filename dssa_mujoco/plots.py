@@ -205,3 +205,122 @@ def zone_occupancy(fractions: dict, path: Path, title: str) -> Path:
     ax.grid(False)
     fig.suptitle(title)
     return _save(fig, path)
+
+
+def _amplitude_colors(amplitudes):
+    plt = _plt()
+    cmap = plt.get_cmap('viridis')
+    amps = sorted(set(amplitudes))
+    return {a: cmap(0.1 + 0.8 * i / max(len(amps) - 1, 1)) for i, a in enumerate(amps)}
+
+
+def dyno_loops(tests, path: Path, title: str) -> Path:
+    """Force-velocity loops (hysteresis) and force-displacement work diagrams,
+    one colour per stroke amplitude."""
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.4), layout='constrained')
+    colors = _amplitude_colors([t.amplitude_m for t in tests])
+    seen = set()
+    for t in tests:
+        label = None if t.amplitude_m in seen else f'±{1000 * t.amplitude_m:g} mm'
+        seen.add(t.amplitude_m)
+        c = colors[t.amplitude_m]
+        ax[0].plot(t.vel_mps, t.force_N, color=c, lw=0.8, label=label)
+        ax[1].plot(1000 * t.stroke_m, t.force_N, color=c, lw=0.8, label=label)
+    ax[0].set_xlabel('stroke velocity (m/s), + extension')
+    ax[0].set_title('force-velocity loops')
+    ax[1].set_xlabel('stroke (mm), + extension')
+    ax[1].set_title('work diagrams (force-displacement)')
+    for a in ax:
+        a.set_ylabel('damper force (N), + tension')
+        a.axhline(0, color='0.6', lw=0.6)
+        a.axvline(0, color='0.6', lw=0.6)
+        a.legend()
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def dyno_characteristic(by_mode: dict, path: Path, title: str) -> Path:
+    """Peak force against peak velocity (rebound up, compression down), and the
+    energy per cycle against stroke amplitude; several modes overlay."""
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.4), layout='constrained')
+    styles = ['-', '--', ':', '-.']
+    for i, (mode, tests) in enumerate(by_mode.items()):
+        amps = sorted({t.amplitude_m for t in tests})
+        for j, a in enumerate(amps):
+            sel = sorted((t for t in tests if t.amplitude_m == a), key=lambda t: t.peak_vel_mps)
+            v = [t.peak_vel_mps for t in sel]
+            kw = dict(color=color(mode, i), ls=styles[j % 4], marker='o', ms=3, lw=1)
+            ax[0].plot(v, [t.force_N.max() for t in sel], label=f'{mode} ±{1000 * a:g} mm', **kw)
+            ax[0].plot(v, [t.force_N.min() for t in sel], **kw)
+        vels = sorted({round(t.peak_vel_mps, 6) for t in tests})
+        for j, v in enumerate(vels):
+            sel = sorted((t for t in tests if round(t.peak_vel_mps, 6) == v),
+                         key=lambda t: t.amplitude_m)
+            if len(sel) > 1:
+                ax[1].plot([1000 * t.amplitude_m for t in sel],
+                           [t.energy_per_cycle_J for t in sel], color=color(mode, i),
+                           ls=styles[j % 4], marker='o', ms=3,
+                           label=f'{mode} {v:g} m/s' if len(vels) <= 6 else None)
+    ax[0].axhline(0, color='0.6', lw=0.6)
+    ax[0].set_xlabel('peak velocity (m/s)')
+    ax[0].set_ylabel('peak force (N): rebound > 0, compression < 0')
+    ax[0].set_title('characteristic')
+    ax[1].set_xlabel('stroke amplitude (mm)')
+    ax[1].set_ylabel('energy per cycle (J)')
+    ax[1].set_title('energy per cycle against stroke')
+    for a in ax:
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7, ncol=2)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def restoring_force_surface(tests, path: Path, title: str) -> Path:
+    """F(x, v) as a filled contour over every measured point (seed section G)."""
+    plt = _plt()
+    import matplotlib.tri as mtri
+    x = np.concatenate([t.stroke_m for t in tests])
+    v = np.concatenate([t.vel_mps for t in tests])
+    f = np.concatenate([t.force_N for t in tests])
+    step = max(1, len(x) // 20000)
+    x, v, f = x[::step], v[::step], f[::step]
+    # Triangulate in scaled coordinates so that the mesh follows the data.
+    sx, sv = np.ptp(x) or 1.0, np.ptp(v) or 1.0
+    tri = mtri.Triangulation(x / sx, v / sv)
+    tri.x, tri.y = 1000 * x, v
+    edges = np.hypot(np.diff(tri.x[tri.triangles], axis=1, append=tri.x[tri.triangles][:, :1])
+                     / (1000 * sx), np.diff(tri.y[tri.triangles], axis=1,
+                                            append=tri.y[tri.triangles][:, :1]) / sv)
+    tri.set_mask(edges.max(axis=1) > 0.3)
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), layout='constrained')
+    lim = np.abs(f).max()
+    cs = ax.tricontourf(tri, f, levels=np.linspace(-lim, lim, 25), cmap='RdBu_r')
+    ax.plot(1000 * x, v, ',', color='k', alpha=0.15)
+    fig.colorbar(cs, ax=ax, label='damper force (N), + tension')
+    ax.set_xlabel('stroke (mm), + extension')
+    ax.set_ylabel('stroke velocity (m/s)')
+    ax.set_title(title)
+    ax.grid(False)
+    return _save(fig, path)
+
+
+def dyno_pressures(test, path: Path, title: str) -> Path:
+    """Chamber and reservoir pressures over one cycle of a test."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 3.8), layout='constrained')
+    n = len(test.t_s) // max(test.cycles, 1)
+    t = test.t_s[-n:] - test.t_s[-n]
+    for k, (name, ls) in enumerate((('compression chamber', '-'), ('rebound chamber', '-'),
+                                    ('reservoir', '--'))):
+        ax.plot(t, test.pressures[-n:, k] / 1e5, ls=ls, label=name)
+    ax2 = ax.twinx()
+    ax2.plot(t, 1000 * test.stroke_m[-n:], color='0.5', lw=0.8, label='stroke')
+    ax2.set_ylabel('stroke (mm)')
+    ax2.grid(False)
+    ax.set_xlabel('time in the cycle (s)')
+    ax.set_ylabel('pressure (bar abs.)')
+    ax.legend(loc='upper left')
+    fig.suptitle(title)
+    return _save(fig, path)

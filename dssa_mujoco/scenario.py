@@ -16,6 +16,7 @@ from pathlib import Path
 
 from . import params as P
 from .damper_params import DamperParams
+from .dyno import DynoParams
 from .errors import InputError
 from .resources import scenarios_dir
 from .roads import ROAD_TYPES, load_road
@@ -61,6 +62,7 @@ class Scenario:
     vehicle: VehicleParams
     damper: DamperParams
     output: OutputParams
+    dyno: DynoParams = field(default_factory=DynoParams)
     base_dir: Path | None = None   # for relative paths inside the file
 
     @property
@@ -68,16 +70,22 @@ class Scenario:
         return MODEL_OF_KIND[self.scenario.kind]
 
     def to_table(self) -> dict:
-        return {'scenario': P.to_table(self.scenario), 'road': P.to_table(self.road),
-                'vehicle': P.to_table(self.vehicle), 'damper': P.to_table(self.damper),
-                'output': P.to_table(self.output)}
+        t = {'scenario': P.to_table(self.scenario)}
+        if self.scenario.kind == 'dyno':
+            t['dyno'] = P.to_table(self.dyno)
+        else:
+            t['road'] = P.to_table(self.road)
+            t['vehicle'] = P.to_table(self.vehicle)
+        t['damper'] = P.to_table(self.damper)
+        t['output'] = P.to_table(self.output)
+        return t
 
     def with_damper_mode(self, mode: str) -> 'Scenario':
         import dataclasses
         return dataclasses.replace(self, damper=dataclasses.replace(self.damper, mode=mode))
 
 
-SECTIONS = ('scenario', 'road', 'vehicle', 'damper', 'output')
+SECTIONS = ('scenario', 'road', 'vehicle', 'damper', 'output', 'dyno')
 
 
 def build(table: dict, source: str, base_dir: Path | None = None,
@@ -97,6 +105,7 @@ def build(table: dict, source: str, base_dir: Path | None = None,
         vehicle=P.load(VehicleParams, table.get('vehicle'), where='vehicle', source=source),
         damper=P.load(DamperParams, table.get('damper'), where='damper', source=source),
         output=P.load(OutputParams, table.get('output'), where='output', source=source),
+        dyno=P.load(DynoParams, table.get('dyno'), where='dyno', source=source),
         base_dir=base_dir)
 
 
@@ -168,7 +177,8 @@ def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str |
 def _check_override_key(table: dict, key: str, item: str) -> None:
     """An override must name a leaf key; suggest the closest valid ones."""
     valid = set(P.valid_keys(ScenarioInfo, 'scenario') + P.valid_keys(VehicleParams, 'vehicle')
-                + P.valid_keys(DamperParams, 'damper') + P.valid_keys(OutputParams, 'output'))
+                + P.valid_keys(DamperParams, 'damper') + P.valid_keys(OutputParams, 'output')
+                + P.valid_keys(DynoParams, 'dyno'))
     road_type = table.get('road', {}).get('type', 'flat')
     valid |= set(P.valid_keys(ROAD_TYPES.get(road_type, ROAD_TYPES['flat']), 'road'))
     if key not in valid:

@@ -1,0 +1,89 @@
+"""The damper test bench."""
+
+import json
+
+import numpy as np
+import pytest
+
+from dssa_mujoco import hydraulics as hy
+from dssa_mujoco.cli import main
+from dssa_mujoco.dampers import make_damper
+from dssa_mujoco.dyno import LoadCell, loop_area, run_dyno
+from dssa_mujoco.outputs import read_csv
+from dssa_mujoco.scenario import load_scenario
+
+
+def test_load_cell_reads_the_damper_force():
+    cell = LoadCell(2e-4)
+    f = np.array([-800.0, 0.0, 350.0])
+    np.testing.assert_allclose(cell.read(np.array([0.01, 0.0, -0.02]), np.zeros(3), f), f,
+                               atol=1e-9)
+
+
+@pytest.fixture(scope='module')
+def series():
+    scn, _ = load_scenario('dyno_sine_series', overrides=[
+        'dyno.amplitudes_m=[0.005, 0.05]', 'dyno.peak_velocities_mps=[0.13, 0.52]'])
+    return {m: run_dyno(scn, m) for m in ('dssa', 'soft', 'hard')}
+
+
+def test_small_strokes_soft_large_strokes_approach_hard(series):
+    def rebound(mode, amp, v):
+        t = next(t for t in series[mode] if t.amplitude_m == amp and
+                 abs(t.peak_vel_mps - v) < 1e-9)
+        return t.force_N.max()
+    # inside the soft zone the DSSA is the soft damper
+    assert rebound('dssa', 0.005, 0.52) == pytest.approx(rebound('soft', 0.005, 0.52), rel=1e-6)
+    # a 50 mm stroke spends most of each cycle in the hard zone: its peak force
+    # (at mid-stroke, in the soft zone) stays soft, but the energy approaches hard
+    energy = {m: next(t for t in series[m] if t.amplitude_m == 0.05 and
+                      abs(t.peak_vel_mps - 0.52) < 1e-9).energy_per_cycle_J for m in series}
+    assert energy['soft'] < energy['dssa'] < energy['hard']
+    assert (energy['hard'] - energy['dssa']) < 0.5 * (energy['hard'] - energy['soft'])
+
+
+def test_peak_forces_follow_the_steady_characteristic(series):
+    carr = make_damper(load_scenario('dyno_sine_series')[0].damper, 'hard').constants
+    for t in series['hard']:
+        if t.frequency_hz < 2:   # quasi-static
+            assert t.force_N.max() == pytest.approx(hy.steady_force(carr, t.peak_vel_mps),
+                                                    rel=0.03)
+            assert t.force_N.min() == pytest.approx(hy.steady_force(carr, -t.peak_vel_mps),
+                                                    rel=0.03)
+
+
+def test_hysteresis_loop_opens_with_frequency(series):
+    loops = sorted(series['hard'], key=lambda t: t.frequency_hz)
+    slow = next(t for t in loops if t.amplitude_m == 0.05 and abs(t.peak_vel_mps - 0.52) < 1e-9)
+    fast = next(t for t in loops if t.amplitude_m == 0.005 and abs(t.peak_vel_mps - 0.52) < 1e-9)
+    assert fast.frequency_hz > 9.9 * slow.frequency_hz
+    assert loop_area(fast) > loop_area(slow)
+
+
+def test_dyno_command_writes_the_contract(tmp_path):
+    out = tmp_path / 'd'
+    assert main(['dyno', 'dyno_sine_series', '--out', str(out), '--quiet', '--set',
+                 'dyno.amplitudes_m=[0.01]', '--set', 'dyno.peak_velocities_mps=[0.1, 0.5]']) == 0
+    loops = (out / 'loops.csv').read_text().splitlines()[0]
+    assert loops == 'amplitude_m,frequency_hz,t_s,stroke_m,vel_mps,force_N'
+    ch = read_csv(out / 'characteristic.csv')
+    assert list(ch) == ['amplitude_m', 'frequency_hz', 'peak_vel_mps', 'force_rebound_N',
+                        'force_compression_N', 'energy_per_cycle_J']
+    assert (ch['force_compression_N'] < 0).all() and (ch['energy_per_cycle_J'] > 0).all()
+    assert json.loads((out / 'metrics.json').read_text())['tests'] == 2
+    for p in ('force_velocity', 'characteristic', 'restoring_force_surface', 'pressures'):
+        assert (out / 'plots' / f'{p}.png').exists()
+
+
+def test_random_test_covers_the_phase_plane(tmp_path):
+    scn, _ = load_scenario('dyno_random', overrides=['dyno.random_duration_s=4.0'])
+    (t,) = run_dyno(scn)
+    assert np.sqrt(np.mean(t.stroke_m ** 2)) == pytest.approx(0.004, rel=0.2)
+    spec = np.abs(np.fft.rfft(t.stroke_m)) ** 2
+    f = np.fft.rfftfreq(len(t.stroke_m), t.t_s[1] - t.t_s[0])
+    assert spec[(f > 2) & (f < 30)].sum() > 0.99 * spec.sum()
+
+
+def test_dyno_rejects_road_scenarios(capsys):
+    assert main(['dyno', 'bump_30kmh', '--quiet']) == 2
+    assert 'dyno scenarios' in capsys.readouterr().err
