@@ -43,6 +43,16 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument('--workers', type=int, default=0, help='parallel runs (default: cores)')
     _common(p)
 
+    p = sub.add_parser('render', help='render video.mp4 of a run or comparison folder')
+    p.add_argument('run_dir')
+    p.add_argument('--fps', type=int)
+    p.add_argument('--size', metavar='WxH')
+    p.add_argument('--start', type=float, metavar='S', help='first second to show')
+    p.add_argument('--end', type=float, metavar='S', help='last second to show')
+    p.add_argument('--no-strip', action='store_true', help='no strip chart under the scene')
+    p.add_argument('--force', action='store_true', help='overwrite an existing video.mp4')
+    p.add_argument('--quiet', action='store_true')
+
     p = sub.add_parser('dyno', help='run the damper test bench')
     p.add_argument('scenario', nargs='?', default='dyno_sine_series')
     p.add_argument('--damper', metavar='MODE[,MODE...]',
@@ -71,8 +81,7 @@ def cmd_run(args) -> int:
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'{scn.scenario.name}_{scn.damper.mode}')
     video = args.video or scn.output.video
-    _, m = write_run(scn, out, progress=not args.quiet,
-                     qpos_hz=scn.output.fps if video else 0.0)
+    _, m = write_run(scn, out, progress=not args.quiet)
     tire = m['tire_force_dyn_rms_N']
     _say(args, f'{scn.scenario.name} ({scn.damper.mode}): weighted body acceleration '
                f'{m["body_acc_wk_rms_mps2"]:.3f} m/s²'
@@ -81,10 +90,18 @@ def cmd_run(args) -> int:
                f'{m["sim_duration_s"]:.0f} s simulated in {m["wall_s"]:.2f} s '
                f'({m["realtime_factor"]:.0f}x real time)')
     if video:
-        from .render import render_run
-        render_run(out, quiet=args.quiet)
+        _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
     print(out)
     return 0
+
+
+def _video(out, quiet, **kw) -> None:
+    from .render import NoBackend, render_dir
+    try:
+        render_dir(out, quiet=quiet, **kw)
+    except NoBackend as e:
+        raise SimulationError(None, f'{e}; the results in {out} are complete, only the '
+                              'video is missing') from None
 
 
 def cmd_compare(args) -> int:
@@ -96,8 +113,33 @@ def cmd_compare(args) -> int:
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
                          '`dssa compare` compares road and rig scenarios')
     out = compare(scn, modes, out=args.out, force=args.force, quiet=args.quiet,
-                  workers=args.workers, video=args.video or scn.output.video)
+                  workers=args.workers)
+    if args.video or scn.output.video:
+        _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
     print(out / 'report.html')
+    return 0
+
+
+def cmd_render(args) -> int:
+    from .render import NoBackend, render_dir
+    if args.size:
+        try:
+            w, h = (int(v) for v in args.size.lower().split('x'))
+            assert w > 0 and h > 0
+        except (ValueError, AssertionError):
+            raise InputError(f'--size {args.size}: expected WIDTHxHEIGHT, e.g. 1280x720') from None
+    if args.fps is not None and not 0 < args.fps <= 240:
+        raise InputError(f'--fps {args.fps}: must be 1 to 240')
+    from pathlib import Path
+    target = Path(args.run_dir) / 'video.mp4'
+    if target.exists() and not args.force:
+        raise InputError(f'{target}: exists (use --force to overwrite it)')
+    try:
+        path = render_dir(args.run_dir, fps=args.fps, size=args.size, start=args.start,
+                          end=args.end, strip=not args.no_strip, quiet=args.quiet)
+    except NoBackend as e:
+        raise SimulationError(None, str(e)) from None
+    print(path)
     return 0
 
 
@@ -139,7 +181,7 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
-COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'dyno': cmd_dyno,
+COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno': cmd_dyno,
             'scenarios': cmd_scenarios}
 
 

@@ -36,15 +36,14 @@ PLOT_COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'susp
                 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa')
 
 
-def _run_one(scn, mode: str, out: Path, qpos_hz: float):
+def _run_one(scn, mode: str, out: Path):
     from .runner import write_run
-    rec, m = write_run(scn.with_damper_mode(mode), out, progress=False, qpos_hz=qpos_hz)
+    rec, m = write_run(scn.with_damper_mode(mode), out, progress=False)
     cols = {c: rec.columns[c] for c in PLOT_COLUMNS}
     return m, cols, rec.static
 
 
-def run_modes(scn, modes, out: Path, *, workers: int, qpos_hz: float = 0.0,
-              done=lambda mode, metrics: None):
+def run_modes(scn, modes, out: Path, *, workers: int, done=lambda mode, metrics: None):
     """Run every mode into ``out/<mode>``, in parallel processes when asked.
 
     ``done(mode, metrics)`` is called as each run finishes.
@@ -54,11 +53,11 @@ def run_modes(scn, modes, out: Path, *, workers: int, qpos_hz: float = 0.0,
     results = {}
     if workers <= 1 or len(modes) == 1:
         for m in modes:
-            results[m] = _run_one(scn, m, out / m, qpos_hz)
+            results[m] = _run_one(scn, m, out / m)
             done(m, results[m][0])
         return results
     with ProcessPoolExecutor(max_workers=min(workers, len(modes))) as pool:
-        futures = {pool.submit(_run_one, scn, m, out / m, qpos_hz): m for m in modes}
+        futures = {pool.submit(_run_one, scn, m, out / m): m for m in modes}
         for f in as_completed(futures):
             results[futures[f]] = f.result()
             done(futures[f], results[futures[f]][0])
@@ -117,8 +116,7 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
         if not quiet:
             print(f'  {mode:10s} done: {m["sim_duration_s"]:.0f} s simulated in '
                   f'{m["wall_s"]:.1f} s', flush=True)
-    results = run_modes(scn, modes, out, workers=workers,
-                        qpos_hz=scn.output.fps if video else 0.0, done=done)
+    results = run_modes(scn, modes, out, workers=workers, done=done)
     metrics = {m: r[0] for m, r in results.items()}
     cols = {m: r[1] for m, r in results.items()}
     statics = {m: r[2] for m, r in results.items()}
@@ -160,9 +158,6 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
     text = summary(metrics, modes, _road_words(scn))
     report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics, summary=text,
                  images=images, table=TABLE, psd_ratios=psd_ratios)
-    if video:
-        from .render import render_compare
-        render_compare(out, modes, quiet=quiet)
     if not quiet:
         print(text, flush=True)
     return out

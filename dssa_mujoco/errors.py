@@ -8,13 +8,16 @@ class InputError(Exception):
 class SimulationError(Exception):
     """A run that could not go on: divergence, non-finite state (exit 1).
 
+    Also raised for a failure after the results were written (no video).
+
     Attributes:
-      time_s: simulated time at which the run stopped.
+      time_s: simulated time at which the run stopped (None: not a stop).
       reason: what went wrong, in words.
     """
 
-    def __init__(self, time_s: float, reason: str):
-        super().__init__(f'simulation stopped at t = {time_s:.6g} s: {reason}')
+    def __init__(self, time_s: float | None, reason: str):
+        super().__init__(reason if time_s is None else
+                         f'simulation stopped at t = {time_s:.6g} s: {reason}')
         self.time_s = time_s
         self.reason = reason
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import metrics as M
-from . import outputs, scenario as S
+from . import outputs
 from .simulation import COLUMNS, HYDRAULIC_COLUMNS, simulate
 
 
@@ -23,8 +23,7 @@ def resolved_table(scn) -> dict:
     return t
 
 
-def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True,
-              qpos_hz: float = 0.0):
+def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True):
     """Simulate ``scn`` and write its folder.  Returns (record, metrics).
 
     The resolved scenario is written before the run starts; a run that stops
@@ -33,17 +32,13 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True,
     from .params import dumps_toml
     outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
-    rec = simulate(scn, progress=progress, qpos_hz=qpos_hz)
+    rec = simulate(scn, progress=progress)
     cols = dict(rec.columns)
     if scn.damper.mode not in ('dssa', 'passive', 'soft', 'hard'):
         for c in HYDRAULIC_COLUMNS:
             cols[c] = cols[c] * float('nan')
     cols['cavitating'] = cols['cavitating'].astype(float)
     outputs.write_csv(out / 'timeseries.csv', cols, COLUMNS)
-    if rec.qpos is not None:
-        import numpy as np
-        np.savez_compressed(out / 'states.npz', qpos=rec.qpos, dt_s=rec.qpos_dt_s,
-                            t_s=rec.columns['t_s'], model=S.MODEL_OF_KIND[scn.scenario.kind])
     m = M.road_metrics(rec, scn) if len(rec['t_s']) > 1 else {'complete': False,
                                                                'error': rec.error}
     outputs.write_json(out / 'metrics.json', m)

@@ -60,8 +60,6 @@ class Record:
     failure: SimulationError | None = None
     static: dict = field(default_factory=dict)
     damper_energy_J: float = 0.0       # sum of F v dt over every step
-    qpos: np.ndarray | None = None     # (frames, nq) for rendering
-    qpos_dt_s: float = 0.0
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.columns[key]
@@ -80,13 +78,12 @@ def sample_every(timestep_s: float, sample_hz: float) -> int:
     return max(1, int(round(1.0 / (timestep_s * sample_hz))))
 
 
-def simulate(scn, *, progress: bool = False, qpos_hz: float = 0.0) -> Record:
+def simulate(scn, *, progress: bool = False) -> Record:
     """Run a road or rig scenario.
 
     Args:
       scn: a validated ``Scenario`` (kind ``road`` or ``rig``).
       progress: show a progress bar for long runs.
-      qpos_hz: also store ``qpos`` at this rate for rendering (0: no).
 
     Returns:
       the ``Record``; if the run diverged, ``complete`` is False, ``error``
@@ -101,12 +98,11 @@ def simulate(scn, *, progress: bool = False, qpos_hz: float = 0.0) -> Record:
                    base_dir=scn.base_dir)
     zr, vr = road.evaluate(t)
     return run_loop(vehicle, damper, zr, vr, dt, sample_every(dt, scn.output.sample_hz),
-                    progress=progress, qpos_every=(max(1, int(round(1 / (qpos_hz * dt))))
-                                                   if qpos_hz > 0 else 0))
+                    progress=progress)
 
 
 def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float,
-             every: int = 1, *, progress: bool = False, qpos_every: int = 0) -> Record:
+             every: int = 1, *, progress: bool = False) -> Record:
     """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step)."""
     m = vehicle.model
     d = mujoco.MjData(m)
@@ -116,7 +112,6 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     n_steps = len(zr)
     n_samples = (n_steps + every - 1) // every
     rec = np.full((n_samples, len(COLUMNS)), np.nan)
-    frames = [] if qpos_every else None
     col = {c: i for i, c in enumerate(COLUMNS)}
 
     qw, qt, qp, qb = vehicle.q_wheel, vehicle.q_tube, vehicle.q_piston, vehicle.q_body
@@ -198,8 +193,6 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
                 row[17] = qvel[qb]
                 row[18] = qvel[qw] if has_tire else np.nan
                 row[19] = v_road
-            if qpos_every and n % qpos_every == 0:
-                frames.append(qpos.copy())
             mujoco.mj_step(m, d)
             if n % every == 0:
                 rec[k, 3] = sensordata[s_acc] - g
@@ -223,8 +216,7 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     return Record(columns, dt, dt * every, n_steps if failure is None else n, wall, failure,
                   static={'tire_N': loads.tire_N, 'damper_N': damper.static_force(),
                           'spring_N': loads.spring_N, 'washers_N': loads.washers_N},
-                  damper_energy_J=energy, qpos=np.array(frames) if frames else None,
-                  qpos_dt_s=dt * qpos_every)
+                  damper_energy_J=energy)
 
 
 def qacc_sum(d) -> float:

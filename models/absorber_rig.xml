@@ -35,6 +35,8 @@
   </visual>
 
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.85" rgb2="0.95 0.95 0.97"
+             width="256" height="256"/>
     <material name="steel" rgba="0.45 0.45 0.5 1"/>
     <material name="tube" rgba="0.15 0.35 0.75 1"/>
     <material name="chrome" rgba="0.85 0.85 0.88 1" reflectance="0.3"/>
@@ -50,14 +52,14 @@
       <tendon width="0.004" rgba="0.9 0.9 0.2 1"/>
       <general gaintype="fixed" gainprm="1" biastype="affine" biasprm="0 0 0"/>
       <default class="spring_coil">
-        <tendon width="0.035" rgba="0.85 0.75 0.15 1"/>
+        <tendon width="0.03" rgba="0.85 0.75 0.15 0.45"/>
       </default>
     </default>
   </default>
 
   <worldbody>
     <light name="sun" pos="0 -2 3" dir="0 0.6 -1" directional="true"/>
-    <camera name="side" pos="0 -2.2 0.6" xyaxes="1 0 0 0 0 1"/>
+    <camera name="side" pos="0 -1.7 0.6" xyaxes="1 0 0 0 0.05 1"/>
 
     <body name="road" mocap="true" childclass="rig">
       <geom name="base_plate" type="box" size="0.2 0.2 0.02" pos="0 0 0.05" material="steel"/>

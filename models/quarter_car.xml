@@ -37,6 +37,8 @@
   </visual>
 
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.85" rgb2="0.95 0.95 0.97"
+             width="256" height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.32 0.32 0.34" rgb2="0.26 0.26 0.28"
              width="256" height="256"/>
     <material name="asphalt" texture="grid" texrepeat="8 2" reflectance="0.05"/>
@@ -56,14 +58,14 @@
       <tendon width="0.004" rgba="0.9 0.9 0.2 1"/>
       <general gaintype="fixed" gainprm="1" biastype="affine" biasprm="0 0 0"/>
       <default class="spring_coil">
-        <tendon width="0.035" rgba="0.85 0.75 0.15 1"/>
+        <tendon width="0.03" rgba="0.85 0.75 0.15 0.45"/>
       </default>
     </default>
   </default>
 
   <worldbody>
     <light name="sun" pos="0 -2 3" dir="0 0.6 -1" directional="true"/>
-    <camera name="side" pos="0 -3.2 0.75" xyaxes="1 0 0 0 0 1"/>
+    <camera name="side" pos="0 -2.1 0.7" xyaxes="1 0 0 0 0.05 1"/>
 
     <body name="road" mocap="true" childclass="quarter_car">
       <geom name="road_surface" type="box" size="3 0.6 0.05" pos="0 0 -0.05" material="asphalt"/>

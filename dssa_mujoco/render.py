@@ -1,0 +1,276 @@
+"""Off-screen videos of finished runs (``dssa render``, ``--video``).
+
+Rendering reads a run folder's ``timeseries.csv`` (every joint coordinate is
+in it) and ``scenario.resolved.toml``, so it never slows a simulation and can
+be done later.  The OpenGL backend is chosen at MuJoCo import time, so each
+video is drawn in a child process: ``MUJOCO_GL=egl`` first (Mesa's software
+renderer where there is no GPU), then ``osmesa``; the user's own
+``MUJOCO_GL`` is respected.  A folder of ``dssa compare`` gives one video
+with the dampers side by side, synchronised and labelled.
+
+The picture: the side camera, the road moving under the tire (its height is
+the profile, its texture scrolls at the driving speed), the spring, tube and
+rod moving, the orifice band on the tube coloured by the zone the piston is in
+(green soft, amber transient, red hard), and a panel with time, speed, damper
+force and body acceleration over a strip chart of body acceleration.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+BACKENDS = ('egl', 'osmesa')
+ZONE_RGBA = ((0.2, 0.8, 0.3, 1.0), (0.95, 0.7, 0.1, 1.0), (0.85, 0.15, 0.1, 1.0))
+CHECKER_PERIOD_M = 0.75       # road texture period along x (texrepeat 8 over 6 m)
+
+
+class NoBackend(RuntimeError):
+    pass
+
+
+def _runs(run_dir: Path) -> list[Path]:
+    if (run_dir / 'timeseries.csv').is_file():
+        return [run_dir]
+    runs = sorted(p.parent for p in run_dir.glob('*/timeseries.csv'))
+    if not runs:
+        raise InputError(f'{run_dir}: not a run folder (no timeseries.csv) nor a comparison')
+    order = ['passive', 'dssa', 'soft', 'hard', 'linear', 'piecewise', 'table']
+    return sorted(runs, key=lambda p: order.index(p.name) if p.name in order else 99)
+
+
+def render_dir(run_dir, *, fps=None, size=None, start=None, end=None, strip=True,
+               quiet=False) -> Path:
+    """Render ``run_dir`` to ``run_dir/video.mp4`` in a child process.
+
+    Raises:
+      InputError: bad folder or options.
+      NoBackend: neither EGL nor OSMesa could make a context.
+    """
+    run_dir = Path(run_dir)
+    _runs(run_dir)
+    args = [sys.executable, '-m', 'dssa_mujoco.render', str(run_dir)]
+    for flag, value in (('--fps', fps), ('--size', size), ('--start', start), ('--end', end)):
+        if value is not None:
+            args += [flag, str(value)]
+    if not strip:
+        args.append('--no-strip')
+    if quiet:
+        args.append('--quiet')
+    backends = [os.environ['MUJOCO_GL']] if os.environ.get('MUJOCO_GL') else BACKENDS
+    tried = []
+    for backend in backends:
+        env = dict(os.environ, MUJOCO_GL=backend)
+        if backend == 'osmesa':
+            env.setdefault('PYOPENGL_PLATFORM', 'osmesa')
+        r = subprocess.run(args, env=env)
+        if r.returncode == 0:
+            return run_dir / 'video.mp4'
+        if r.returncode == 2:
+            raise InputError(f'{run_dir}: bad rendering options (see above)')
+        if r.returncode != 3:   # failed for another reason than the GL context
+            raise RuntimeError(f'rendering {run_dir} failed (status {r.returncode})')
+        tried.append(backend)
+    raise NoBackend('no OpenGL backend for off-screen rendering (tried '
+                    + '; '.join(tried) + '): install Mesa\'s EGL (Debian: libegl1 '
+                    'libgl1-mesa-dri) or OSMesa (libosmesa6)')
+
+
+# ----------------------------------------------------------------------------
+# The child process: MUJOCO_GL is set, mujoco may be imported.
+
+def _load(run: Path):
+    from .outputs import read_csv
+    from .scenario import read_toml
+    return read_csv(run / 'timeseries.csv'), read_toml(run / 'scenario.resolved.toml')
+
+
+def _frames_for(cols, t_frames):
+    idx = np.searchsorted(cols['t_s'], t_frames).clip(0, len(cols['t_s']) - 1)
+    return idx
+
+
+class Scene:
+    """One run's model and renderer."""
+
+    def __init__(self, run: Path, width: int, height: int):
+        import mujoco
+        from .models import load_spec
+        from .scenario import MODEL_OF_KIND
+        self.cols, self.table = _load(run)
+        kind = self.table['scenario']['kind']
+        self.model = load_spec(MODEL_OF_KIND[kind]).compile()
+        self.data = mujoco.MjData(self.model)
+        # Software renderers (Mesa llvmpipe) are 15x faster without
+        # multisampling, shadows and reflections; the picture stays readable.
+        self.model.vis.quality.offsamples = 0
+        self.renderer = mujoco.Renderer(self.model, height, width)
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
+            self.renderer.scene.flags[flag] = 0
+        m = self.model
+
+        def jnt(name):
+            j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+            return None if j < 0 else int(m.jnt_qposadr[j])
+        self.q = {c: jnt(j) for c, j in (('wheel_z_m', 'wheel_z'), ('tube_z_m', 'tube_z'),
+                                         ('piston_z_m', 'piston_z'), ('body_z_m', 'body_z'))}
+        self.zone_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, 'orifice_zone')
+        o = self.table['damper']['hydraulic']['orifice']
+        self.orifice = (o['center_m'], o['soft_half_length_m'], o['taper_length_m'])
+        self.speed = float(self.table.get('road', {}).get('speed_mps', 0.0))
+        self.mode = self.table['damper']['mode']
+        self.hydraulic = self.mode in ('dssa', 'passive', 'soft', 'hard')
+        self.cam = 'side'
+
+    def zone(self, stroke: float) -> int:
+        c, z1, z2 = self.orifice
+        d = abs(stroke - c)
+        return 0 if d <= z1 else (1 if d < z1 + z2 else 2)
+
+    def frame(self, k: int) -> np.ndarray:
+        import mujoco
+        m, d, c = self.model, self.data, self.cols
+        for col, adr in self.q.items():
+            if adr is not None:
+                d.qpos[adr] = c[col][k]
+        d.mocap_pos[0, 2] = c['road_m'][k]
+        d.mocap_pos[0, 0] = -((self.speed * c['t_s'][k]) % CHECKER_PERIOD_M)
+        if self.zone_geom >= 0:
+            if self.mode == 'dssa':
+                m.geom_rgba[self.zone_geom] = ZONE_RGBA[self.zone(c['damper_stroke_m'][k])]
+            elif self.hydraulic:
+                m.geom_rgba[self.zone_geom] = ZONE_RGBA[0 if self.mode == 'soft' else 2]
+            else:
+                m.geom_rgba[self.zone_geom] = (0.4, 0.4, 0.45, 1.0)
+        mujoco.mj_forward(m, d)
+        self.renderer.update_scene(d, camera=self.cam)
+        return self.renderer.render()
+
+
+class Panel:
+    """Text and a strip chart of body acceleration, drawn with matplotlib blitting."""
+
+    def __init__(self, cols, label: str, width: int, height: int, t0: float, t1: float,
+                 strip: bool, speed: float):
+        import matplotlib
+        matplotlib.use('Agg')
+        import matplotlib.pyplot as plt
+        dpi = 100
+        self.fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+        self.fig.patch.set_facecolor('white')
+        self.cols, self.speed = cols, speed
+        self.text = self.fig.text(0.01, 0.96, '', va='top', ha='left', family='monospace',
+                                  fontsize=max(7, height // 16), animated=True)
+        self.fig.text(0.99, 0.96, label, va='top', ha='right', fontsize=max(8, height // 12),
+                      weight='bold')
+        self.cursor = None
+        if strip:
+            ax = self.fig.add_axes([0.07, 0.14, 0.9, 0.48])
+            m = (cols['t_s'] >= t0) & (cols['t_s'] <= t1)
+            ax.plot(cols['t_s'][m], cols['body_acc_mps2'][m], lw=0.7, color='#dd5f32')
+            ax.set_xlim(t0, t1)
+            ax.set_ylabel('body acc.\n(m/s²)', fontsize=7)
+            ax.tick_params(labelsize=7)
+            ax.grid(alpha=0.3)
+            self.cursor = ax.axvline(t0, color='k', lw=1, animated=True)
+            self.ax = ax
+        self.fig.canvas.draw()
+        self.background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+
+    def frame(self, k: int) -> np.ndarray:
+        c = self.cols
+        cv = self.fig.canvas
+        cv.restore_region(self.background)
+        self.text.set_text(
+            f't = {c["t_s"][k]:6.2f} s   v = {3.6 * self.speed:5.1f} km/h\n'
+            f'damper force {c["damper_force_N"][k]:7.0f} N   '
+            f'body acc. {c["body_acc_mps2"][k]:6.2f} m/s²')
+        self.fig.draw_artist(self.text)
+        if self.cursor is not None:
+            self.cursor.set_xdata([c['t_s'][k]] * 2)
+            self.ax.draw_artist(self.cursor)
+        cv.blit(self.fig.bbox)
+        return np.asarray(cv.buffer_rgba())[..., :3].copy()
+
+
+def use_bundled_ffmpeg() -> None:
+    """Point mediapy at imageio-ffmpeg's binary when no ffmpeg is on the PATH."""
+    import shutil
+
+    import mediapy
+    if shutil.which('ffmpeg') is None:
+        import imageio_ffmpeg
+        mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+
+
+def _child(argv) -> int:
+    import argparse
+    try:
+        import mujoco  # noqa: F401 - the GL backend is picked here
+    except Exception as e:  # noqa: BLE001 - e.g. PyOpenGL without libOSMesa
+        print(f'note: no OpenGL with MUJOCO_GL={os.environ.get("MUJOCO_GL")} '
+              f'({type(e).__name__}: {e})', file=sys.stderr)
+        return 3
+    ap = argparse.ArgumentParser(prog='dssa_mujoco.render')
+    ap.add_argument('run_dir')
+    ap.add_argument('--fps', type=int)
+    ap.add_argument('--size')
+    ap.add_argument('--start', type=float)
+    ap.add_argument('--end', type=float)
+    ap.add_argument('--no-strip', action='store_true')
+    ap.add_argument('--quiet', action='store_true')
+    a = ap.parse_args(argv)
+    run_dir = Path(a.run_dir)
+    runs = _runs(run_dir)
+    first = _load(runs[0])[1]
+    fps = a.fps or int(first.get('output', {}).get('fps', 30))
+    size = a.size or first.get('output', {}).get('size', '960x540')
+    width, height = (int(v) for v in size.lower().split('x'))
+    n = len(runs)
+    panel_w = (width // n) // 2 * 2
+    scene_h = (height * 3 // 4) // 2 * 2 if not a.no_strip else (height - 60) // 2 * 2
+    panel_h = height - scene_h
+    try:
+        scenes = [Scene(r, panel_w, scene_h) for r in runs]
+    except Exception as e:  # noqa: BLE001 - any failure to make a GL context
+        print(f'note: no OpenGL context with MUJOCO_GL={os.environ.get("MUJOCO_GL")} '
+              f'({type(e).__name__}: {e})', file=sys.stderr)
+        return 3
+    t = scenes[0].cols['t_s']
+    t0 = a.start if a.start is not None else float(t[0])
+    t1 = a.end if a.end is not None else float(t[-1])
+    if not t[0] <= t0 < t1 <= t[-1] + 1e-9:
+        print(f'error: --start/--end must lie within 0-{t[-1]:.3g} s', file=sys.stderr)
+        return 2
+    t_frames = np.arange(t0, t1, 1.0 / fps)
+    panels = [Panel(s.cols, runs[i].name if n > 1 else s.mode, panel_w, panel_h, t0, t1,
+                    not a.no_strip, s.speed) for i, s in enumerate(scenes)]
+    import mediapy
+    use_bundled_ffmpeg()
+    from .progress import Progress
+    out = run_dir / 'video.mp4'
+    tmp = run_dir / 'video.tmp.mp4'
+    with Progress(len(t_frames), 'rendering', enabled=not a.quiet, unit='frames') as bar, \
+            mediapy.VideoWriter(tmp, shape=(scene_h + panel_h, panel_w * n), fps=fps,
+                                codec='h264') as writer:
+        idx = [_frames_for(s.cols, t_frames) for s in scenes]
+        for j in range(len(t_frames)):
+            tiles = [np.vstack([s.frame(idx[i][j]), p.frame(idx[i][j])])
+                     for i, (s, p) in enumerate(zip(scenes, panels))]
+            writer.add_image(np.hstack(tiles))
+            bar.update(j + 1)
+    os.replace(tmp, out)
+    if not a.quiet:
+        print(f'wrote {out} ({len(t_frames)} frames, {panel_w * n}x{scene_h + panel_h}, '
+              f'{fps} fps)', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(_child(sys.argv[1:]))
