@@ -59,6 +59,11 @@ def parser() -> argparse.ArgumentParser:
                    help='damper mode; several (comma-separated) overlay their results')
     _common(p)
 
+    p = sub.add_parser('fit', help='fit a damper model to measured dyno data')
+    p.add_argument('data', metavar='DATA.csv')
+    p.add_argument('--model', default='piecewise', help='linear, piecewise or hydraulic')
+    _common(p, scenario=False)
+
     p = sub.add_parser('scenarios', help='list the bundled scenarios')
     p.add_argument('--quiet', action='store_true')
     return top
@@ -171,6 +176,23 @@ def cmd_dyno(args) -> int:
     return 0
 
 
+def cmd_fit(args) -> int:
+    from . import fit, outputs
+    from pathlib import Path
+    if args.model not in fit.MODELS:
+        raise InputError(f'--model {args.model}: must be one of {", ".join(fit.MODELS)}')
+    data = fit.read_data(args.data)
+    out = outputs.prepare_dir(args.out, force=args.force,
+                              default_name=f'fit_{Path(args.data).stem}_{args.model}')
+    result = fit.fit(data, args.model)
+    fit.write(result, data, out)
+    _say(args, f'{args.model} fit to {len(data.force_N)} points: rms residual '
+               f'{result.rms_residual_N:.1f} N ({100 * result.rel_rms_residual:.1f} % of the '
+               f'rms force)')
+    print(out / 'fitted.toml')
+    return 0
+
+
 def cmd_scenarios(args) -> int:
     from .scenario import bundled, read_toml
     for name, path in bundled().items():
@@ -182,7 +204,7 @@ def cmd_scenarios(args) -> int:
 
 
 COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno': cmd_dyno,
-            'scenarios': cmd_scenarios}
+            'fit': cmd_fit, 'scenarios': cmd_scenarios}
 
 
 def main(argv=None) -> int:

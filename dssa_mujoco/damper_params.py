@@ -188,6 +188,8 @@ class LinearParams:
 
     c_rebound_Ns_per_m: float = field(default=1700.0, metadata=non_negative)
     c_compression_Ns_per_m: float = field(default=800.0, metadata=non_negative)
+    # Static rod force (a gas force is negative: it pushes the rod out).
+    static_force_N: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -203,6 +205,7 @@ class PiecewiseParams:
     compression_knees_mps: tuple[float, ...] = field(default=(0.05, 0.3), metadata=positive)
     compression_slopes_Ns_per_m: tuple[float, ...] = field(default=(2000.0, 700.0, 450.0),
                                                            metadata=non_negative)
+    static_force_N: float = 0.0
 
     def problems(self):
         for side in ('rebound', 'compression'):

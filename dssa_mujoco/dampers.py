@@ -100,16 +100,16 @@ class AlgebraicDamper:
         return NAN
 
 
-def linear_curve(c_rebound: float, c_compression: float):
-    """F = c_r v for v > 0, c_c v otherwise; returns (F, dF/dv)."""
+def linear_curve(c_rebound: float, c_compression: float, f0: float = 0.0):
+    """F = F0 + c_r v for v > 0, F0 + c_c v otherwise; returns (F, dF/dv)."""
     def curve(v):
         c = c_rebound if v > 0.0 else c_compression
-        return c * v, c
+        return f0 + c * v, c
     return curve
 
 
-def piecewise_curve(knees_r, slopes_r, knees_c, slopes_c):
-    """Continuous three-slope curve per direction through the origin (Fig. 9A)."""
+def piecewise_curve(knees_r, slopes_r, knees_c, slopes_c, f0: float = 0.0):
+    """Continuous three-slope curve per direction through (0, F0) (Fig. 9A)."""
     def table(knees, slopes):
         vs = [0.0, *knees]
         fs = [0.0]
@@ -124,7 +124,7 @@ def piecewise_curve(knees_r, slopes_r, knees_c, slopes_c):
         vs, fs, slopes, sign = (vr, fr, slopes_r, 1.0) if v > 0.0 else (vc, fc, slopes_c, -1.0)
         s = abs(v)
         i = 2 if s >= vs[2] else (1 if s >= vs[1] else 0)
-        return sign * (fs[i] + slopes[i] * (s - vs[i])), slopes[i]
+        return f0 + sign * (fs[i] + slopes[i] * (s - vs[i])), slopes[i]
     return curve
 
 
@@ -170,12 +170,13 @@ def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None 
         return HydraulicDamper(p.hydraulic, mode)
     if mode == 'linear':
         return AlgebraicDamper(mode, linear_curve(p.linear.c_rebound_Ns_per_m,
-                                                  p.linear.c_compression_Ns_per_m))
+                                                  p.linear.c_compression_Ns_per_m,
+                                                  p.linear.static_force_N))
     if mode == 'piecewise':
         q = p.piecewise
         return AlgebraicDamper(mode, piecewise_curve(
             q.rebound_knees_mps, q.rebound_slopes_Ns_per_m,
-            q.compression_knees_mps, q.compression_slopes_Ns_per_m))
+            q.compression_knees_mps, q.compression_slopes_Ns_per_m, q.static_force_N))
     if mode == 'table':
         path = Path(p.table.path)
         if base_dir is not None and not path.is_absolute():
