@@ -20,7 +20,6 @@ and velocities positive in extension: see the interface document.
 
 from __future__ import annotations
 
-import bisect
 import csv
 import math
 from pathlib import Path
@@ -28,104 +27,125 @@ from pathlib import Path
 import numpy as np
 
 from . import hydraulics as hy
+from ._jit import jit
 from .damper_params import HYDRAULIC_MODES, DamperParams
 from .errors import InputError
 
 NAN = float('nan')
 
 
-class HydraulicDamper:
-    """The twin-tube hydraulic model in one of the modes dssa/passive/soft/hard."""
+# Damper kinds of the compiled step.
+HYDRAULIC, LINEAR, PIECEWISE, TABLE = range(4)
 
-    hydraulic = True
 
-    def __init__(self, params, mode: str = 'dssa'):
+@jit
+def linear_force(a, v):
+    """a = (c_rebound, c_compression, F0): F = F0 + c v, and dF/dv."""
+    c = a[0] if v > 0.0 else a[1]
+    return a[2] + c * v, c
+
+
+@jit
+def piecewise_force(a, v):
+    """a = (F0, knee1_r, knee2_r, s1_r, s2_r, s3_r, knee1_c, knee2_c, s1_c, s2_c, s3_c).
+
+    Continuous, three slopes per direction through (0, F0) (seed Fig. 9A).
+    """
+    o, sign = (1, 1.0) if v > 0.0 else (6, -1.0)
+    s = abs(v)
+    k1, k2, s1, s2, s3 = a[o], a[o + 1], a[o + 2], a[o + 3], a[o + 4]
+    if s < k1:
+        return a[0] + sign * s1 * s, s1
+    if s < k2:
+        return a[0] + sign * (s1 * k1 + s2 * (s - k1)), s2
+    return a[0] + sign * (s1 * k1 + s2 * (k2 - k1) + s3 * (s - k2)), s3
+
+
+@jit
+def table_force(tv, tf, v):
+    """Linear interpolation of (tv, tf), end slopes carried on outside."""
+    n = len(tv)
+    i = np.searchsorted(tv, v, side='right') - 1
+    i = min(max(i, 0), n - 2)
+    slope = (tf[i + 1] - tf[i]) / (tv[i + 1] - tv[i])
+    return tf[i] + slope * (v - tv[i]), slope
+
+
+@jit
+def damper_step(kind, carr, w, a, tv, tf, x0, x1, v, dt):
+    """One step of any damper: (force now, predicted force, dF/dv, ok).
+
+    For the hydraulic damper this commits the step x0 -> x1 in the workspace
+    ``w`` and predicts the next (``hydraulics.coupled_step``); the algebraic
+    dampers have no state.
+    """
+    if kind == HYDRAULIC:
+        hy.coupled_step(carr, w, x0, x1, v, dt)
+        return w[hy.W_FORCE], w[hy.W_F_PRED], w[hy.W_TANGENT], w[hy.W_STATUS] == 0.0
+    if kind == LINEAR:
+        f, df = linear_force(a, v)
+    elif kind == PIECEWISE:
+        f, df = piecewise_force(a, v)
+    else:
+        f, df = table_force(tv, tf, v)
+    return f, f, df, True
+
+
+class Damper:
+    """Any damper mode; ``kernel`` holds what the compiled step needs."""
+
+    def __init__(self, mode: str, kind: int, *, carr=None, a=(), table=((0.0, 1.0), (0.0, 0.0)),
+                 params=None, travel=(-np.inf, np.inf)):
         self.mode = mode
+        self.kind = kind
+        self.hydraulic = kind == HYDRAULIC
         self.params = params
-        self.constants = params.constants(mode)
+        self.constants = carr if carr is not None else hy.zero_constants()
+        self.a = np.asarray(a, dtype=float) if len(a) else np.zeros(1)
+        self.tv, self.tf = (np.asarray(t, dtype=float) for t in table)
+        self.travel = travel
 
     def new_state(self, x: float = 0.0) -> np.ndarray:
-        """At rest at stroke x (the gas has taken up the rod volume)."""
-        return hy.new_workspace(self.constants, x)
+        """At rest at stroke x (for the hydraulic model: the gas has taken up
+        the rod volume).  The algebraic dampers get an unused workspace."""
+        if self.hydraulic:
+            return hy.new_workspace(self.constants, x)
+        return np.zeros(hy.WORKSPACE)
 
-    def static_force(self) -> float:
-        return hy.force(self.constants, hy.static_state(self.constants))
+    @property
+    def kernel(self):
+        return self.kind, self.constants, self.a, self.tv, self.tf
 
     def step(self, w, x0, x1, v, dt):
-        hy.coupled_step(self.constants, w, x0, x1, v, dt)
-        if w[hy.W_STATUS]:
+        f, f_pred, df, ok = damper_step(self.kind, self.constants, w, self.a, self.tv, self.tf,
+                                        x0, x1, v, dt)
+        if not ok:
             raise FloatingPointError(
                 f'hydraulic pressure solve did not converge (stroke {x1:.4g} m, '
                 f'velocity {v:.4g} m/s)')
-        return w[hy.W_FORCE], w[hy.W_F_PRED], w[hy.W_TANGENT]
+        return f, f_pred, df
+
+    def curve(self, v):
+        """(F, dF/dv) of an algebraic damper at stroke velocity v."""
+        return self.step(self.new_state(), 0.0, 0.0, v, 1.0)[1:]
+
+    def static_force(self) -> float:
+        if self.hydraulic:
+            return hy.force(self.constants, hy.static_state(self.constants))
+        return self.curve(0.0)[0]
 
     def pressures(self, w):
         """Chamber and reservoir pressures, Pa (a cavity is at vapour pressure)."""
+        if not self.hydraulic:
+            return NAN, NAN, NAN
         p_vap = self.params.vapour_pressure_Pa
         return max(w[hy.W_PC], p_vap), max(w[hy.W_PR], p_vap), w[hy.W_PA]
 
     def cavitating(self, w) -> bool:
-        return bool(w[hy.W_CAV])
+        return self.hydraulic and bool(w[hy.W_CAV])
 
     def orifice_area(self, x):
-        return hy.orifice_area(self.constants, x)
-
-
-class AlgebraicDamper:
-    """A damper whose force is a function of stroke velocity alone."""
-
-    hydraulic = False
-
-    def __init__(self, mode: str, curve):
-        self.mode = mode
-        self.curve = curve
-
-    def new_state(self, x: float = 0.0):
-        return None
-
-    def static_force(self) -> float:
-        return self.curve(0.0)[0]
-
-    def step(self, state, x0, x1, v, dt):
-        f, df = self.curve(v)
-        return f, f, df
-
-    def pressures(self, state):
-        return NAN, NAN, NAN
-
-    def cavitating(self, state) -> bool:
-        return False
-
-    def orifice_area(self, x):
-        return NAN
-
-
-def linear_curve(c_rebound: float, c_compression: float, f0: float = 0.0):
-    """F = F0 + c_r v for v > 0, F0 + c_c v otherwise; returns (F, dF/dv)."""
-    def curve(v):
-        c = c_rebound if v > 0.0 else c_compression
-        return f0 + c * v, c
-    return curve
-
-
-def piecewise_curve(knees_r, slopes_r, knees_c, slopes_c, f0: float = 0.0):
-    """Continuous three-slope curve per direction through (0, F0) (Fig. 9A)."""
-    def table(knees, slopes):
-        vs = [0.0, *knees]
-        fs = [0.0]
-        for i in range(1, len(vs)):
-            fs.append(fs[-1] + slopes[i - 1] * (vs[i] - vs[i - 1]))
-        return vs, fs
-
-    vr, fr = table(knees_r, slopes_r)
-    vc, fc = table(knees_c, slopes_c)
-
-    def curve(v):
-        vs, fs, slopes, sign = (vr, fr, slopes_r, 1.0) if v > 0.0 else (vc, fc, slopes_c, -1.0)
-        s = abs(v)
-        i = 2 if s >= vs[2] else (1 if s >= vs[1] else 0)
-        return f0 + sign * (fs[i] + slopes[i] * (s - vs[i])), slopes[i]
-    return curve
+        return hy.orifice_area(self.constants, x) if self.hydraulic else NAN
 
 
 def read_table(path: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -151,37 +171,28 @@ def read_table(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return v, f
 
 
-def table_curve(v_tab: np.ndarray, f_tab: np.ndarray):
-    """Linear interpolation with the end slopes carried on outside the table."""
-    v_tab = [float(x) for x in v_tab]
-    f_tab = [float(x) for x in f_tab]
-
-    def curve(v):
-        i = min(max(bisect.bisect_right(v_tab, v) - 1, 0), len(v_tab) - 2)
-        slope = (f_tab[i + 1] - f_tab[i]) / (v_tab[i + 1] - v_tab[i])
-        return f_tab[i] + slope * (v - v_tab[i]), slope
-    return curve
-
-
 def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None = None):
     """The damper model for ``p.mode`` (or ``mode``)."""
     mode = mode or p.mode
     if mode in HYDRAULIC_MODES:
-        return HydraulicDamper(p.hydraulic, mode)
+        h = p.hydraulic
+        # 2 % of each chamber is left when the damper is taken to bottom out.
+        travel = (-0.98 * h.compression_chamber_length_m, 0.98 * h.rebound_chamber_length_m)
+        return Damper(mode, HYDRAULIC, carr=h.constants(mode), params=h, travel=travel)
     if mode == 'linear':
-        return AlgebraicDamper(mode, linear_curve(p.linear.c_rebound_Ns_per_m,
-                                                  p.linear.c_compression_Ns_per_m,
-                                                  p.linear.static_force_N))
+        q = p.linear
+        return Damper(mode, LINEAR, a=(q.c_rebound_Ns_per_m, q.c_compression_Ns_per_m,
+                                       q.static_force_N), params=q)
     if mode == 'piecewise':
         q = p.piecewise
-        return AlgebraicDamper(mode, piecewise_curve(
-            q.rebound_knees_mps, q.rebound_slopes_Ns_per_m,
-            q.compression_knees_mps, q.compression_slopes_Ns_per_m, q.static_force_N))
+        return Damper(mode, PIECEWISE, a=(q.static_force_N, *q.rebound_knees_mps,
+                                          *q.rebound_slopes_Ns_per_m, *q.compression_knees_mps,
+                                          *q.compression_slopes_Ns_per_m), params=q)
     if mode == 'table':
         path = Path(p.table.path)
         if base_dir is not None and not path.is_absolute():
             path = base_dir / path
-        return AlgebraicDamper(mode, table_curve(*read_table(path)))
+        return Damper(mode, TABLE, table=read_table(path), params=p.table)
     raise ValueError(f'unknown damper mode {mode!r}')
 
 

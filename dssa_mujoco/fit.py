@@ -27,6 +27,7 @@ import numpy as np
 from scipy import optimize, signal
 
 from .damper_params import DamperParams, HydraulicParams, LinearParams, PiecewiseParams
+from .dampers import linear_force, piecewise_force
 from .errors import InputError
 
 MODELS = ('linear', 'piecewise', 'hydraulic')
@@ -133,15 +134,13 @@ def fit_linear(data: Data) -> Fit:
     A = np.column_stack([np.ones_like(v), np.where(v > 0, v, 0), np.where(v <= 0, v, 0)])
     (f0, cr, cc), *_ = np.linalg.lstsq(A, f, rcond=None)
     p = LinearParams(max(cr, 0.0), max(cc, 0.0), float(f0))
-    from .dampers import linear_curve
-    curve = linear_curve(p.c_rebound_Ns_per_m, p.c_compression_Ns_per_m, p.static_force_N)
-    pred = np.array([curve(x)[0] for x in v])
+    a = np.array([p.c_rebound_Ns_per_m, p.c_compression_Ns_per_m, p.static_force_N])
+    pred = np.array([linear_force(a, x)[0] for x in v])
     return _result('linear', DamperParams(mode='linear', linear=p),
                    {'linear': dataclasses.asdict(p)}, data, pred)
 
 
 def fit_piecewise(data: Data) -> Fit:
-    from .dampers import piecewise_curve
     v, f = data.vel_mps, data.force_N
     vmax = float(np.abs(v).max())
 
@@ -151,8 +150,8 @@ def fit_piecewise(data: Data) -> Fit:
 
     def model(q):
         f0, kr, sr, kc, sc = unpack(q)
-        c = piecewise_curve(kr, sr, kc, sc, f0)
-        return np.array([c(x)[0] for x in v])
+        a = np.array([f0, *kr, *sr, *kc, *sc])
+        return np.array([piecewise_force(a, x)[0] for x in v])
 
     lin = fit_linear(data).damper.linear
     q0 = [lin.static_force_N, 0.1 * vmax, 0.3 * vmax, 0.1 * vmax, 0.3 * vmax,

@@ -434,3 +434,10 @@ def steady_force(carr, v: float, x: float = 0.0) -> float:
 def orifice_area(carr, x: float) -> float:
     """Displacement-sensitive orifice area at stroke x, m^2."""
     return float(ds_area(carr[0], x)[0])
+
+
+def zero_constants() -> np.ndarray:
+    """A placeholder constants record for dampers without hydraulics."""
+    from ._jit import ENABLED
+    carr = np.zeros(1, dtype=CONSTANTS)
+    return carr if ENABLED else carr.view(np.recarray)

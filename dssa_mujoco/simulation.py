@@ -33,7 +33,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from .dampers import make_damper
+from . import hydraulics as hy
+from ._jit import jit
+from ._mjc import mj_step
+from .dampers import HYDRAULIC, damper_step, make_damper
 from .errors import SimulationError
 from .models import Vehicle, build
 from .progress import Progress
@@ -101,6 +104,112 @@ def simulate(scn, *, progress: bool = False) -> Record:
                     progress=progress)
 
 
+# Status codes of the compiled loop.
+OK, BOTTOMED, SOLVER, DIVERGED, WARNED = range(5)
+REASONS = {
+    BOTTOMED: 'damper stroke {x:.4g} m is beyond its travel ({lo:.3g} to {hi:.3g} m): '
+              'the damper bottomed out',
+    SOLVER: 'the hydraulic pressure solve did not converge (stroke {x:.4g} m)',
+    DIVERGED: 'the state diverged (non-finite, or a body beyond 100 m/s or 10 m)',
+    WARNED: 'MuJoCo reported a bad acceleration and reset the state (the simulation diverged)',
+}
+MAX_SPEED = 100.0       # m/s of any body: beyond it the run has diverged
+MAX_EXCURSION = 10.0    # m from the static pose, likewise
+# Per-loop constants, in this order (see ``_loop``).
+C_THETA, C_KT, C_CT, C_KD, C_CD, C_DELTA0, C_KW, C_CW, C_TOP0, C_G, C_LO, C_HI, C_DT = range(13)
+
+
+@jit
+def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, ctrl, biasprm, sensordata, mocap, zr, vr,
+          kind, carr, w, a, tv, tf, rec, state):
+    """Steps n0 .. n1-1 of the coupled simulation, compiled.
+
+    ``idx`` = (wheel, tube, piston, body qpos addresses, damper and input
+    actuators, accelerometer z address, has tire); ``c`` the constants
+    ``C_*``; ``state`` = (previous stroke, damper energy, samples written,
+    stroke at the stop).  Calls MuJoCo's ``mj_step`` directly.  Returns
+    (status, steps done).
+    """
+    qw, qt, qp, qb, ad, ai, s_acc, has_tire = (idx[0], idx[1], idx[2], idx[3], idx[4],
+                                               idx[5], idx[6], idx[7])
+    theta, dt = c[C_THETA], c[C_DT]
+    kt, ct, delta0 = c[C_KT], c[C_CT], c[C_DELTA0]
+    hydraulic = kind == HYDRAULIC
+    p_vap = carr[0].p_vap
+    k = int(state[2])
+    for n in range(n0, n1):
+        x = qpos[qp] - qpos[qt]
+        v = qvel[qp] - qvel[qt]
+        if not (c[C_LO] < x < c[C_HI]):
+            state[3] = x
+            return BOTTOMED, n
+        f_now, f_pred, dfdv, ok = damper_step(kind, carr, w, a, tv, tf, state[0], x, v, dt)
+        if not ok:
+            state[3] = x
+            return SOLVER, n
+        state[0] = x
+        state[1] += f_now * v * dt
+        # theta-weighted damper force over the step, implicit in the velocity
+        ctrl[ad] = -((1.0 - theta) * f_now + theta * (f_pred - dfdv * v))
+        biasprm[ad, 2] = -theta * dfdv
+        z_road, v_road = zr[n], vr[n]
+        if has_tire:
+            f_tire = kt * (z_road - qpos[qw] + delta0) + ct * (v_road - qvel[qw])
+            if f_tire > 0.0:
+                ctrl[ai] = kt * (z_road + delta0) + ct * v_road
+                biasprm[ai, 1] = -kt
+                biasprm[ai, 2] = -ct
+            else:
+                f_tire = 0.0
+                ctrl[ai] = 0.0
+                biasprm[ai, 1] = 0.0
+                biasprm[ai, 2] = 0.0
+        else:
+            f_tire = np.nan
+            ctrl[ai] = c[C_KD] * z_road + c[C_CD] * v_road
+        mocap[0, 2] = z_road
+        record = n % every == 0
+        if record:
+            row = rec[k]
+            row[0] = n * dt
+            row[1] = z_road
+            row[2] = qpos[qb]
+            row[4] = qpos[qw] if has_tire else np.nan
+            row[5] = qpos[qt]
+            row[6] = qpos[qp]
+            row[7] = qpos[qb] - (qpos[qw] if has_tire else z_road)
+            row[8] = x
+            row[9] = v
+            row[10] = f_now
+            row[11] = f_tire
+            if hydraulic:
+                row[12] = max(w[hy.W_PC], p_vap)
+                row[13] = max(w[hy.W_PR], p_vap)
+                row[14] = w[hy.W_PA]
+                row[15] = hy.ds_area(carr[0], x)[0]
+                row[20] = w[hy.W_CAV]
+            else:
+                row[20] = 0.0
+            row[16] = c[C_TOP0] + c[C_KW] * (qpos[qp] - qpos[qb]) + c[C_CW] * (qvel[qp]
+                                                                               - qvel[qb])
+            row[17] = qvel[qb]
+            row[18] = qvel[qw] if has_tire else np.nan
+            row[19] = v_road
+        mj_step(mp, dp)
+        # Diverging: non-finite, or speeds and excursions no vehicle reaches
+        # (caught before MuJoCo's own bad-acceleration check resets the state).
+        for j in range(len(qvel)):
+            if not (abs(qvel[j]) < MAX_SPEED and abs(qpos[j]) < MAX_EXCURSION):
+                state[2] = k + (1 if record else 0)
+                state[3] = x
+                return DIVERGED, n
+        if record:
+            rec[k, 3] = sensordata[s_acc] - c[C_G]
+            k += 1
+    state[2] = k
+    return OK, n1
+
+
 def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float,
              every: int = 1, *, progress: bool = False) -> Record:
     """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step)."""
@@ -112,112 +221,53 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     n_steps = len(zr)
     n_samples = (n_steps + every - 1) // every
     rec = np.full((n_samples, len(COLUMNS)), np.nan)
-    col = {c: i for i, c in enumerate(COLUMNS)}
-
-    qw, qt, qp, qb = vehicle.q_wheel, vehicle.q_tube, vehicle.q_piston, vehicle.q_body
-    has_tire = vehicle.has_tire
-    ad, ai = vehicle.act_damper, vehicle.act_input
-    s_acc, g = vehicle.s_acc, vehicle.gravity
-    biasprm, ctrl = m.actuator_biasprm, d.ctrl
-    qpos, qvel, sensordata = d.qpos, d.qvel, d.sensordata
-    mocap = d.mocap_pos
-    kt, ct = p.tire_k_N_per_m, p.tire_c_Ns_per_m
-    kd, cd = p.bush_k_N_per_m, p.bush_c_Ns_per_m
-    delta0 = loads.tire_N / kt
-    kw = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
-    cw = p.washer_upper_c_Ns_per_m + p.washer_lower_c_Ns_per_m
-    top0 = -loads.washers_N
-    travel = getattr(damper, 'travel', (-np.inf, np.inf))
-    lo, hi = travel
-    state = damper.new_state()
-    theta = THETA
-    hydraulic = damper.hydraulic
-    x_prev = 0.0
-    energy = 0.0
-    warn_badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+    idx = np.array([vehicle.q_wheel, vehicle.q_tube, vehicle.q_piston, vehicle.q_body,
+                    vehicle.act_damper, vehicle.act_input, vehicle.s_acc, vehicle.has_tire],
+                   dtype=np.int64)
+    c = np.zeros(13)
+    c[C_THETA] = THETA
+    c[C_KT], c[C_CT] = p.tire_k_N_per_m, p.tire_c_Ns_per_m
+    c[C_KD], c[C_CD] = p.bush_k_N_per_m, p.bush_c_Ns_per_m
+    c[C_DELTA0] = loads.tire_N / p.tire_k_N_per_m
+    c[C_KW] = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
+    c[C_CW] = p.washer_upper_c_Ns_per_m + p.washer_lower_c_Ns_per_m
+    c[C_TOP0] = -loads.washers_N
+    c[C_G] = vehicle.gravity
+    c[C_LO], c[C_HI] = damper.travel
+    c[C_DT] = dt
+    w = damper.new_state()
+    state = np.zeros(4)
+    kind, carr, a, tv, tf = damper.kernel
+    zr = np.ascontiguousarray(zr, dtype=float)
+    vr = np.ascontiguousarray(vr, dtype=float)
+    args = (every, idx, c, d.qpos, d.qvel, d.ctrl, m.actuator_biasprm, d.sensordata,
+            d.mocap_pos, zr, vr, kind, carr, w, a, tv, tf, rec, state)
+    # Compile (or load from the cache) outside the timed loop, on a scratch copy.
+    scratch = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, scratch, 0)
+    _loop(m._address, scratch._address, 0, 0, *args[:1], idx, c, scratch.qpos, scratch.qvel,
+          scratch.ctrl, m.actuator_biasprm.copy(), scratch.sensordata, scratch.mocap_pos, zr,
+          vr, kind, carr, w.copy(), a, tv, tf, rec[:0], state.copy())
+    chunk = max(1000, n_steps // 100)
     failure = None
-    damper.step(damper.new_state(), 0.0, 0.0, 0.0, dt)  # compile/load kernels untimed
-    bar = Progress(n_steps, 'simulating', enabled=progress)
-    wall0 = time.perf_counter()
     n = 0
-    k = 0
-    try:
-        for n in range(n_steps):
-            x = qpos[qp] - qpos[qt]
-            v = qvel[qp] - qvel[qt]
-            if not lo < x < hi:
-                raise SimulationError(n * dt, f'damper stroke {x:.4g} m is beyond its travel '
-                                      f'({lo:.3g} to {hi:.3g} m): the damper bottomed out')
-            f_now, f_pred, dfdv = damper.step(state, x_prev, x, v, dt)
-            energy += f_now * v * dt
-            x_prev = x
-            # theta-weighted force over the step (module docstring)
-            ctrl[ad] = -((1.0 - theta) * f_now + theta * (f_pred - dfdv * v))
-            biasprm[ad, 2] = -theta * dfdv
-            z_road, v_road = zr[n], vr[n]
-            if has_tire:
-                f_tire = kt * (z_road - qpos[qw] + delta0) + ct * (v_road - qvel[qw])
-                if f_tire > 0.0:
-                    ctrl[ai] = kt * (z_road + delta0) + ct * v_road
-                    biasprm[ai, 1] = -kt
-                    biasprm[ai, 2] = -ct
-                else:
-                    f_tire = 0.0
-                    ctrl[ai] = 0.0
-                    biasprm[ai, 1] = 0.0
-                    biasprm[ai, 2] = 0.0
-            else:
-                f_tire = np.nan
-                ctrl[ai] = kd * z_road + cd * v_road
-            mocap[0, 2] = z_road
-            if n % every == 0:
-                row = rec[k]
-                row[0] = n * dt
-                row[1] = z_road
-                row[2] = qpos[qb]
-                row[4] = qpos[qw] if has_tire else np.nan
-                row[5] = qpos[qt]
-                row[6] = qpos[qp]
-                row[7] = qpos[qb] - (qpos[qw] if has_tire else z_road)
-                row[8] = x
-                row[9] = v
-                row[10] = f_now
-                row[11] = f_tire
-                if hydraulic:
-                    row[12], row[13], row[14] = damper.pressures(state)
-                    row[15] = damper.orifice_area(x)
-                    row[20] = damper.cavitating(state)
-                else:
-                    row[20] = 0.0
-                row[16] = top0 + kw * (qpos[qp] - qpos[qb]) + cw * (qvel[qp] - qvel[qb])
-                row[17] = qvel[qb]
-                row[18] = qvel[qw] if has_tire else np.nan
-                row[19] = v_road
-            mujoco.mj_step(m, d)
-            if n % every == 0:
-                rec[k, 3] = sensordata[s_acc] - g
-                k += 1
-            if n & 255 == 0:
-                if d.warning[warn_badqacc].number or not np.isfinite(qacc_sum(d)):
-                    raise SimulationError(n * dt, 'MuJoCo reported a non-finite or bad '
-                                          'acceleration (the state diverged)')
-                bar.update(n)
-    except SimulationError as e:
-        failure = e
-    except FloatingPointError as e:
-        failure = SimulationError(n * dt, str(e))
-    finally:
-        bar.close()
+    wall0 = time.perf_counter()
+    with Progress(n_steps, 'simulating', enabled=progress) as bar:
+        while n < n_steps:
+            status, n = _loop(m._address, d._address, n, min(n + chunk, n_steps), *args)
+            if status == OK and d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+                status = WARNED     # a backstop: reported at the end of the chunk
+            if status != OK:
+                failure = SimulationError(n * dt, REASONS[status].format(
+                    x=state[3], lo=c[C_LO], hi=c[C_HI]))
+                break
+            bar.update(n)
     wall = time.perf_counter() - wall0
-    if failure is not None:
-        rec = rec[:k]
-    columns = {c: rec[:, i] for c, i in col.items()}
+    k = int(state[2])
+    rec = rec[:k]
+    columns = {name: rec[:, i] for i, name in enumerate(COLUMNS)}
     columns['cavitating'] = columns['cavitating'] > 0.5
     return Record(columns, dt, dt * every, n_steps if failure is None else n, wall, failure,
                   static={'tire_N': loads.tire_N, 'damper_N': damper.static_force(),
                           'spring_N': loads.spring_N, 'washers_N': loads.washers_N},
-                  damper_energy_J=energy)
-
-
-def qacc_sum(d) -> float:
-    return float(np.sum(d.qacc)) + float(np.sum(d.qpos))
+                  damper_energy_J=float(state[1]))

@@ -9,7 +9,7 @@ import pytest
 from dssa_mujoco import fit, hydraulics as hy
 from dssa_mujoco.cli import main
 from dssa_mujoco.damper_params import HydraulicParams
-from dssa_mujoco.dampers import piecewise_curve
+from dssa_mujoco.dampers import piecewise_force
 
 RNG = np.random.default_rng(42)
 PUBLISHED = """vel_mps,force_N
@@ -50,9 +50,9 @@ def test_linear_fit_recovers_coefficients(tmp_path):
 
 def test_piecewise_fit_recovers_knees_and_slopes(tmp_path):
     truth = ((0.08, 0.4), (3500, 1200, 700), (0.06, 0.35), (1800, 600, 400))
-    curve = piecewise_curve(*truth, f0=-100)
+    a = np.array([-100, *truth[0], *truth[1], *truth[2], *truth[3]], dtype=float)
     v = np.linspace(-1.2, 1.2, 1201)
-    f = np.array([curve(x)[0] for x in v]) + RNG.normal(0, 5, len(v))
+    f = np.array([piecewise_force(a, x)[0] for x in v]) + RNG.normal(0, 5, len(v))
     (tmp_path / 'pw.csv').write_text('vel_mps,force_N\n' + '\n'.join(
         f'{a},{b}' for a, b in zip(v, f)) + '\n')
     r = fit.fit(fit.read_data(tmp_path / 'pw.csv'), 'piecewise')

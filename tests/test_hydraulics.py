@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from dssa_mujoco import hydraulics as hy
-from dssa_mujoco.damper_params import DamperParams, HydraulicParams, MODES
+from dssa_mujoco.damper_params import DamperParams, HydraulicParams, MODES, TableParams
 from dssa_mujoco.dampers import make_damper, run_stroke
 from dssa_mujoco.errors import InputError
 from dssa_mujoco.params import load
@@ -200,8 +200,7 @@ def test_bad_parameters_name_the_key(table, key):
 def test_table_damper_interpolates(tmp_path):
     path = tmp_path / 'fv.csv'
     path.write_text('vel_mps,force_N\n-1,-800\n0,0\n0.5,900\n1,1300\n')
-    d = make_damper(DamperParams(mode='table', table={'path': str(path)} and
-                                 DamperParams().table.__class__(str(path))))
+    d = make_damper(DamperParams(mode='table', table=TableParams(str(path))))
     assert d.curve(0.25)[0] == pytest.approx(450.0)
     assert d.curve(2.0)[0] == pytest.approx(2100.0)
     assert d.curve(-0.5) == pytest.approx((-400.0, 800.0))
