@@ -59,6 +59,12 @@ def parser() -> argparse.ArgumentParser:
                    help='damper mode; several (comma-separated) overlay their results')
     _common(p)
 
+    p = sub.add_parser('sweep', help='run a parameter sweep on all cores or a Dask cluster')
+    p.add_argument('sweep', metavar='SWEEP.toml')
+    p.add_argument('--workers', type=int, default=0, help='local processes (default: cores)')
+    p.add_argument('--scheduler', metavar='ADDRESS', help='Dask scheduler, e.g. tcp://host:8786')
+    _common(p, scenario=False)
+
     p = sub.add_parser('fit', help='fit a damper model to measured dyno data')
     p.add_argument('data', metavar='DATA.csv')
     p.add_argument('--model', default='piecewise', help='linear, piecewise or hydraulic')
@@ -176,6 +182,27 @@ def cmd_dyno(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from pathlib import Path
+
+    from . import outputs, sweep as SW
+    sw = SW.load_sweep(args.sweep)
+    out = Path(args.out) if args.out else None
+    resume = out is not None and (out / 'results.csv').is_file()
+    out = out if resume else outputs.prepare_dir(out, force=args.force,
+                                                 default_name=f'sweep_{sw.path.stem}')
+    if args.workers < 0:
+        raise InputError(f'--workers {args.workers}: must be positive')
+    rows = SW.run_sweep(sw, out, workers=args.workers, scheduler=args.scheduler,
+                        quiet=args.quiet)
+    SW.plot(sw, rows, out)
+    failed = sum(1 for r in rows.values() if r['status'] != 'ok')
+    _say(args, f'{len(rows)} variants in {out / "results.csv"}'
+               + (f', {failed} failed (re-run to retry them)' if failed else ''))
+    print(out / 'results.csv')
+    return 1 if failed else 0
+
+
 def cmd_fit(args) -> int:
     from . import fit, outputs
     from pathlib import Path
@@ -204,7 +231,7 @@ def cmd_scenarios(args) -> int:
 
 
 COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno': cmd_dyno,
-            'fit': cmd_fit, 'scenarios': cmd_scenarios}
+            'fit': cmd_fit, 'sweep': cmd_sweep, 'scenarios': cmd_scenarios}
 
 
 def main(argv=None) -> int:

@@ -324,3 +324,78 @@ def dyno_pressures(test, path: Path, title: str) -> Path:
     ax.legend(loc='upper left')
     fig.suptitle(title)
     return _save(fig, path)
+
+
+def pareto_front(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Indices of the points not dominated in (x, y), both to be minimised, by x."""
+    order = np.argsort(x, kind='stable')
+    front, best = [], np.inf
+    for i in order:
+        if y[i] < best:
+            front.append(i)
+            best = y[i]
+    return np.array(front, dtype=int)
+
+
+def sweep_plots(table: dict, swept: list, out: Path, title: str, travel_limit_m=None) -> list:
+    """Metrics against the swept parameters (line or heat map) and the Pareto
+    front of comfort against road holding, suspension travel as constraint."""
+    plt = _plt()
+    paths = []
+    wk = np.asarray(table['body_acc_wk_rms_mps2'], dtype=float)
+    tire = np.asarray(table['tire_force_dyn_rms_N'], dtype=float)
+    travel = np.asarray(table['susp_defl_max_m'], dtype=float)
+    numeric = [k for k in swept if np.isfinite(np.asarray(table[k], dtype=float)).all()]
+    if len(numeric) == 1:
+        k = numeric[0]
+        x = np.asarray(table[k], dtype=float)
+        o = np.argsort(x)
+        fig, ax = plt.subplots(1, 3, figsize=(12, 3.6), layout='constrained')
+        for a, (y, name) in zip(ax, ((wk, 'weighted body acc. (m/s²)'),
+                                     (tire, 'dynamic tire load rms (N)'),
+                                     (1000 * travel, 'suspension travel max (mm)'))):
+            a.plot(x[o], y[o], 'o-', ms=3)
+            a.set_xlabel(k)
+            a.set_ylabel(name)
+        fig.suptitle(title)
+        paths.append(_save(fig, out / 'metrics_vs_parameter.png'))
+    elif len(numeric) >= 2:
+        kx, ky = numeric[:2]
+        x, y = np.asarray(table[kx], dtype=float), np.asarray(table[ky], dtype=float)
+        fig, ax = plt.subplots(1, 2, figsize=(11, 4.2), layout='constrained')
+        for a, (z, name) in zip(ax, ((wk, 'weighted body acc. (m/s²)'),
+                                     (tire, 'dynamic tire load rms (N)'))):
+            if len(np.unique(x)) * len(np.unique(y)) == len(x):
+                xs, ys = np.unique(x), np.unique(y)
+                grid = np.full((len(ys), len(xs)), np.nan)
+                for xi, yi, zi in zip(x, y, z):
+                    grid[np.searchsorted(ys, yi), np.searchsorted(xs, xi)] = zi
+                im = a.pcolormesh(xs, ys, grid, shading='nearest', cmap='viridis')
+            else:
+                im = a.tricontourf(x, y, z, levels=15, cmap='viridis')
+                a.plot(x, y, 'k.', ms=2)
+            fig.colorbar(im, ax=a, label=name)
+            a.set_xlabel(kx)
+            a.set_ylabel(ky)
+            a.grid(False)
+        fig.suptitle(title)
+        paths.append(_save(fig, out / 'metrics_heatmap.png'))
+    ok = np.isfinite(wk) & np.isfinite(tire)
+    feasible = ok & (travel <= travel_limit_m if travel_limit_m else ok)
+    fig, ax = plt.subplots(figsize=(7, 5), layout='constrained')
+    ax.scatter(tire[ok & ~feasible], wk[ok & ~feasible], color='0.75', s=14,
+               label=f'suspension travel > {1000 * travel_limit_m:.0f} mm' if travel_limit_m
+               else None)
+    sc = ax.scatter(tire[feasible], wk[feasible], c=1000 * travel[feasible], s=16,
+                    cmap='viridis', label='variants')
+    fig.colorbar(sc, ax=ax, label='suspension travel max (mm)')
+    idx = np.flatnonzero(feasible)
+    if idx.size:
+        front = idx[pareto_front(tire[idx], wk[idx])]
+        ax.plot(tire[front], wk[front], 'r-o', ms=4, lw=1.2, label='Pareto front')
+    ax.set_xlabel('dynamic tire load rms (N)  (road holding: lower is better)')
+    ax.set_ylabel('weighted body acceleration (m/s²)  (comfort: lower is better)')
+    ax.legend()
+    ax.set_title(title)
+    paths.append(_save(fig, out / 'pareto.png'))
+    return paths
