@@ -210,6 +210,19 @@ def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, ctrl, biasprm, sensordata, 
     return OK, n1
 
 
+def simulate_many(scenarios, *, threads: int = 0) -> list[Record]:
+    """Simulate several scenarios at once on threads.
+
+    The compiled loop holds no Python lock, so the runs step in parallel on
+    all cores within one process (no pickling, shared compiled code).
+    """
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+    threads = threads or os.cpu_count() or 1
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        return list(pool.map(simulate, scenarios))
+
+
 def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float,
              every: int = 1, *, progress: bool = False) -> Record:
     """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step)."""
