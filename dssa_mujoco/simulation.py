@@ -45,7 +45,8 @@ from .roads import profile
 COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'tube_z_m', 'piston_z_m',
            'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps', 'damper_force_N',
            'tire_force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2',
-           'top_mount_force_N', 'body_vel_mps', 'wheel_vel_mps', 'road_vel_mps', 'cavitating')
+           'top_mount_force_N', 'body_vel_mps', 'wheel_vel_mps', 'road_vel_mps', 'cavitating',
+           'tube_vel_mps', 'piston_vel_mps')
 HYDRAULIC_COLUMNS = ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2')
 
 THETA = 0.55
@@ -195,6 +196,8 @@ def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, ctrl, biasprm, sensordata, 
             row[17] = qvel[qb]
             row[18] = qvel[qw] if has_tire else np.nan
             row[19] = v_road
+            row[21] = qvel[qt]
+            row[22] = qvel[qp]
         mj_step(mp, dp)
         # Diverging: non-finite, or speeds and excursions no vehicle reaches
         # (caught before MuJoCo's own bad-acceleration check resets the state).
