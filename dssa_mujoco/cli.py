@@ -70,6 +70,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument('--model', default='piecewise', help='linear, piecewise or hydraulic')
     _common(p, scenario=False)
 
+    p = sub.add_parser('validate', help='verification checks on your own parameters')
+    p.add_argument('scenario', nargs='?', default='iso8608_C_60kmh')
+    _common(p)
+
     p = sub.add_parser('scenarios', help='list the bundled scenarios')
     p.add_argument('--quiet', action='store_true')
     return top
@@ -220,6 +224,27 @@ def cmd_fit(args) -> int:
     return 0
 
 
+def cmd_validate(args) -> int:
+    from . import outputs, validate as V
+    from .scenario import load_scenario
+    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
+    out = outputs.prepare_dir(args.out, force=args.force,
+                              default_name=f'validate_{scn.scenario.name}')
+    checks = V.validate(scn)
+    V.write(checks, scn, out)
+    failed = [c for c in checks if not c.passed]
+    for c in checks:
+        _say(args, f'  {"pass" if c.passed else "FAIL"}  {c.name:24s} {c.value:.3g} '
+                   f'(tolerance {c.tolerance:.3g})')
+    print(out / 'validation.html')
+    if failed:
+        print(f'error: {len(failed)} of {len(checks)} checks failed: '
+              + '; '.join(f'{c.name} {c.value:.3g} > {c.tolerance:.3g}' for c in failed),
+              file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_scenarios(args) -> int:
     from .scenario import bundled, read_toml
     for name, path in bundled().items():
@@ -231,7 +256,8 @@ def cmd_scenarios(args) -> int:
 
 
 COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno': cmd_dyno,
-            'fit': cmd_fit, 'sweep': cmd_sweep, 'scenarios': cmd_scenarios}
+            'fit': cmd_fit, 'sweep': cmd_sweep, 'validate': cmd_validate,
+            'scenarios': cmd_scenarios}
 
 
 def main(argv=None) -> int:

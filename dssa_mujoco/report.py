@@ -82,9 +82,9 @@ def _claims(psd_ratios, metrics, modes) -> str:
     ]
     lis = ''.join(f'<li>{html.escape(t)}: {verdict(ok)}</li>' for t, ok in items)
     return (f'<h2>The seed paper\'s claims on this road</h2><ul>{lis}</ul>'
-            '<p class="note">Within 25 % counts as similar. Less damping at wheel hop lets the '
-            'wheel move more, so a softer damper raises the deflection PSD there; where the '
-            'seed shows it lower, this model does not follow.</p>')
+            '<p class="note">Within 25 % counts as similar. The verdicts are computed from '
+            'this run, not taken from the paper: a claim that this model, with these '
+            'parameters, does not reproduce is marked so.</p>')
 
 
 def write(path: Path, *, scn, modes, metrics, summary, images, table, psd_ratios) -> Path:

@@ -15,8 +15,11 @@ affine law::
 positive).  MuJoCo's ``implicitfast`` integrator includes actuator velocity
 derivatives in its implicit update, so the damper, however stiff, is
 integrated implicitly together with the masses: the scheme is a linearly
-implicit (one Newton step) coupling, stable at any step and first-order
-accurate.  After the step, the damper commits the stroke MuJoCo actually took.
+implicit (one Newton step) backward-Euler coupling, stable at any step and
+first-order accurate.  A centred (theta < 1) weighting was tried: it halves
+the error near wheel hop but, with MuJoCo's explicit spring forces, goes
+unstable for a 4 kN s/m damper on a light piston at 1 ms even at theta = 0.8,
+so the fully implicit form is kept.  After the step, the damper commits the stroke MuJoCo actually took.
 The tire uses the same affine law with its stiffness and damping while in
 contact (and zero force off the road).
 
@@ -49,7 +52,6 @@ COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'tube_z_m'
            'tube_vel_mps', 'piston_vel_mps')
 HYDRAULIC_COLUMNS = ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2')
 
-THETA = 0.55
 
 
 @dataclass
@@ -117,7 +119,7 @@ REASONS = {
 MAX_SPEED = 100.0       # m/s of any body: beyond it the run has diverged
 MAX_EXCURSION = 10.0    # m from the static pose, likewise
 # Per-loop constants, in this order (see ``_loop``).
-C_THETA, C_KT, C_CT, C_KD, C_CD, C_DELTA0, C_KW, C_CW, C_TOP0, C_G, C_LO, C_HI, C_DT = range(13)
+C_KT, C_CT, C_KD, C_CD, C_DELTA0, C_KW, C_CW, C_TOP0, C_G, C_LO, C_HI, C_DT = range(12)
 
 
 @jit
@@ -133,7 +135,7 @@ def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, ctrl, biasprm, sensordata, 
     """
     qw, qt, qp, qb, ad, ai, s_acc, has_tire = (idx[0], idx[1], idx[2], idx[3], idx[4],
                                                idx[5], idx[6], idx[7])
-    theta, dt = c[C_THETA], c[C_DT]
+    dt = c[C_DT]
     kt, ct, delta0 = c[C_KT], c[C_CT], c[C_DELTA0]
     hydraulic = kind == HYDRAULIC
     p_vap = carr[0].p_vap
@@ -150,9 +152,9 @@ def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, ctrl, biasprm, sensordata, 
             return SOLVER, n
         state[0] = x
         state[1] += f_now * v * dt
-        # theta-weighted damper force over the step, implicit in the velocity
-        ctrl[ad] = -((1.0 - theta) * f_now + theta * (f_pred - dfdv * v))
-        biasprm[ad, 2] = -theta * dfdv
+        # the damper force over the step, implicit in the velocity
+        ctrl[ad] = -(f_pred - dfdv * v)
+        biasprm[ad, 2] = -dfdv
         z_road, v_road = zr[n], vr[n]
         if has_tire:
             f_tire = kt * (z_road - qpos[qw] + delta0) + ct * (v_road - qvel[qw])
@@ -240,8 +242,7 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     idx = np.array([vehicle.q_wheel, vehicle.q_tube, vehicle.q_piston, vehicle.q_body,
                     vehicle.act_damper, vehicle.act_input, vehicle.s_acc, vehicle.has_tire],
                    dtype=np.int64)
-    c = np.zeros(13)
-    c[C_THETA] = THETA
+    c = np.zeros(12)
     c[C_KT], c[C_CT] = p.tire_k_N_per_m, p.tire_c_Ns_per_m
     c[C_KD], c[C_CD] = p.bush_k_N_per_m, p.bush_c_Ns_per_m
     c[C_DELTA0] = loads.tire_N / p.tire_k_N_per_m

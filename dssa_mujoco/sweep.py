@@ -175,9 +175,9 @@ def run_variant(base: str, overrides: list[str]) -> dict:
     from .simulation import simulate
     scn, _ = load_scenario(base, overrides=overrides)
     rec = simulate(scn)
-    m = road_metrics(rec, scn)
     if not rec.complete:
         raise RuntimeError(rec.error)
+    m = road_metrics(rec, scn)
     return {k: m.get(k) for k in METRIC_KEYS}
 
 

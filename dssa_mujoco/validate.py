@@ -25,7 +25,6 @@ road          the generated road's PSD against its ISO 8608 class.
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -65,9 +64,17 @@ def _with(scn, **info):
     return dataclasses.replace(scn, scenario=dataclasses.replace(scn.scenario, **info))
 
 
-def check_convergence(scn, tol=0.01):
+# Tolerance of the convergence check, for each rms value.
+CONVERGENCE_TOL = {'body acceleration': 0.01, 'damper force': 0.01, 'dynamic tire load': 0.01}
+
+
+def check_convergence(scn, tol=None):
     dt = scn.scenario.timestep_s
     coarse = simulate(scn)
+    if not coarse.complete:
+        return coarse, Check('timestep convergence', float('inf'), 1.0, False, '',
+                             'the run at the scenario\'s step did not complete',
+                             'use a smaller scenario.timestep_s', {'error': coarse.error})
     fine = simulate(dataclasses.replace(
         _with(scn, timestep_s=dt / 10),
         output=dataclasses.replace(scn.output, sample_hz=1.0 / dt)))
@@ -80,12 +87,14 @@ def check_convergence(scn, tol=0.01):
             continue
         a, b = a - a.mean(), b - b.mean()
         out[name] = _rel(_rms(a), _rms(b))
-    worst = max(out.values())
+    tol = tol or CONVERGENCE_TOL
+    # the value is the worst change as a fraction of its own tolerance
+    worst = max(out[k] / tol[k] for k in out)
     return coarse, Check(
-        'timestep convergence', worst, tol, bool(coarse.complete and worst <= tol), '',
+        'timestep convergence', worst, 1.0, bool(coarse.complete and worst <= 1.0), '',
         f'largest relative change of an rms value between a {1000 * dt:g} ms step and '
-        f'{100 * dt:g} ms', 'use a smaller scenario.timestep_s (stiffer mounts or lighter '
-        'parts need one)', {k: round(v, 6) for k, v in out.items()})
+        f'{100 * dt:g} ms, as a fraction of its 1 % tolerance', 'use a smaller scenario.timestep_s '
+        '(stiffer mounts or lighter parts need one)', {k: round(v, 6) for k, v in out.items()})
 
 
 def check_conservation(scn, rec, tol=1e-6):
@@ -111,7 +120,7 @@ def check_conservation(scn, rec, tol=1e-6):
                  {'cavitation_fraction': cav / max(len(x) - 1, 1)})
 
 
-def check_energy(scn, rec, tol=0.02):
+def check_energy(scn, rec, tol=0.005):
     v = scn.vehicle
     c = rec.columns
     dt = rec.sample_dt_s
@@ -185,8 +194,8 @@ def check_linear_limit(scn, tol=0.02):
         scn.damper, mode='linear', linear=dataclasses.replace(
             scn.damper.linear, c_rebound_Ns_per_m=c, c_compression_Ns_per_m=c,
             static_force_N=0.0)))
-    lin = _with(lin, timestep_s=min(scn.scenario.timestep_s / 4, 2.5e-4))
-    freqs = np.array([0.7, 1.2, 3.0, 8.0, 12.0, 18.0])
+    lin = _with(lin, timestep_s=min(scn.scenario.timestep_s / 4, 1e-4))
+    freqs = np.array([0.7, 1.2, 3.0, 8.0, 11.0, 15.0, 18.0])
     tr = stepped_sine(lin, freqs, settle_cycles=4, cycles=4, min_settle_s=1.5)
     if scn.scenario.kind == 'road':
         M, C, K, bk, bc = linear.quarter_car_matrices(scn.vehicle, c)
@@ -252,8 +261,10 @@ def validate(scn) -> list[Check]:
         scn = dataclasses.replace(scn, output=dataclasses.replace(
             scn.output, sample_hz=1.0 / scn.scenario.timestep_s))
         rec, conv = check_convergence(scn)
-        checks += [conv, check_conservation(scn, rec), check_energy(scn, rec),
-                   check_linear_limit(scn)]
+        checks.append(conv)
+        if rec.complete:
+            checks += [check_conservation(scn, rec), check_energy(scn, rec)]
+        checks.append(check_linear_limit(scn))
     checks += [check_bench(scn), check_weighting()]
     if scn.scenario.kind == 'road':
         checks.append(check_road(scn))
@@ -264,7 +275,17 @@ def write(checks: list[Check], scn, out: Path) -> None:
     from . import outputs, plots as P
     data = {'scenario': scn.scenario.name, 'passed': all(c.passed for c in checks),
             'checks': [dataclasses.asdict(c) for c in checks]}
-    outputs.write_json(out / 'validation.json', json.loads(json.dumps(data, default=float)))
+    def finite(x):
+        if isinstance(x, dict):
+            return {k: finite(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [finite(v) for v in x]
+        if isinstance(x, (float, np.floating)):
+            return float(x) if np.isfinite(x) else None
+        if isinstance(x, np.integer):
+            return int(x)
+        return x
+    outputs.write_json(out / 'validation.json', finite(data))
     imgs = []
     lin = next((c for c in checks if c.name == 'linear limit'), None)
     if lin is not None:

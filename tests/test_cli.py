@@ -26,11 +26,11 @@ def test_run_writes_the_contract(tmp_path, capsys):
     cols = read_csv(out / 'timeseries.csv')
     header = (out / 'timeseries.csv').read_text().splitlines()[0].split(',')
     assert header[:len(CONTRACT_COLUMNS)] == CONTRACT_COLUMNS
-    assert len(cols['t_s']) == 2000
+    assert len(cols['t_s']) == 4000          # 2 s at the 2 kHz output rate
     m = json.loads((out / 'metrics.json').read_text())
     for key in CONTRACT_METRICS:
         assert key in m, key
-    assert m['complete'] is True and m['steps'] == 2000
+    assert m['complete'] is True and m['steps'] == 8000   # 0.25 ms steps
     assert m['realtime_factor'] == pytest.approx(m['sim_duration_s'] / m['wall_s'])
     assert set(m['versions']) >= {'package', 'mujoco', 'numpy', 'python'}
     # dissipative damper: the energy it took is positive, and F v >= 0 on average

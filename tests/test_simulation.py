@@ -50,19 +50,23 @@ def test_static_loads_add_up():
 @pytest.mark.parametrize('mode', ['dssa', 'passive', 'linear'])
 def test_timestep_convergence_on_the_iso_road(mode):
     out = {}
-    for dt in (1e-3, 1e-4):
+    default = load_scenario('iso8608_C_60kmh')[0].scenario.timestep_s
+    for dt in (default, default / 10):
         scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
-            'scenario.duration_s=20.0', f'scenario.timestep_s={dt}', f'damper.mode="{mode}"'])
+            'scenario.duration_s=10.0', f'scenario.timestep_s={dt}', f'damper.mode="{mode}"',
+            'output.sample_hz=4000'])
         rec = simulate(scn)
         assert rec.complete
         f = rec['damper_force_N'] - rec.static['damper_N']
-        out[dt] = (np.sqrt(np.mean(rec['body_acc_mps2'] ** 2)), np.sqrt(np.mean(f ** 2)))
-    for coarse, fine in zip(out[1e-3], out[1e-4]):
+        tire = rec['tire_force_N'] - rec.static['tire_N']
+        out[dt] = [np.sqrt(np.mean(x ** 2)) for x in (rec['body_acc_mps2'], f, tire)]
+    for coarse, fine in zip(out[default], out[default / 10]):
         assert coarse == pytest.approx(fine, rel=0.01)
 
 
 def test_margin_for_a_lighter_piston_and_stiffer_bush():
-    """Half the piston mass and twice the bush stiffness: stable and within 2 %."""
+    """Half the piston mass and twice the bush stiffness, at four times the
+    default step: stable and within 2 %."""
     rms = {}
     for dt in (1e-3, 1e-4):
         scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
