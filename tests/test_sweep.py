@@ -64,7 +64,7 @@ def test_sweep_runs_resumes_and_keeps_going_after_a_failure(tmp_path):
     status = {r['variant']: r['status'] for r in rows}
     assert sorted(status.values()) == ['failed', 'failed', 'ok', 'ok']
     failed = [r for r in rows if r['status'] == 'failed']
-    assert all('diverged' in r['error'] for r in failed)
+    assert all('simulation stopped at t =' in r['error'] for r in failed)
     before = (out / 'results.csv').read_text()
     # a re-run retries only the failed ones (which fail again) and keeps the rest
     assert main(['sweep', str(tmp_path / 's.toml'), '--out', str(out), '--quiet']) == 1
