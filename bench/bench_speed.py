@@ -101,7 +101,8 @@ def main(argv=None) -> int:
     rollout.rollout(m, datas[0], s0, ctrl[None, :10])
     floor = median_time(lambda: rollout.rollout(m, datas[0], s0, ctrl[None]), a.repeat)
     steps = ctrl.shape[0]
-    print('1. one run: 60 s ISO C road at 60 km/h, 1 ms step')
+    dt_ms = 1000 * scn.scenario.timestep_s
+    print(f'1. one run: 60 s ISO C road at 60 km/h, default {dt_ms:g} ms step')
     print(f'     dssa loop {dssa:.3f} s ({1e6 * dssa / steps:.2f} us/step), linear damper in the '
           f'same loop {linear:.3f} s, bare linear car in mujoco.rollout {floor:.3f} s '
           f'({1e6 * floor / steps:.2f} us/step)')
@@ -109,6 +110,11 @@ def main(argv=None) -> int:
                           '<= 2x', dssa / floor <= 2.0))
     results.append(report('real-time factor of the dssa run', f'{60.0 / dssa:.0f}x', '>= 100x',
                           60.0 / dssa >= 100))
+    coarse, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.timestep_s=0.001'])
+    simulate(coarse)
+    at_1ms = statistics.median(simulate(coarse).wall_s for _ in range(a.repeat))
+    print(f'     (at a 1 ms step, enough for ride metrics: {at_1ms:.3f} s, '
+          f'{60.0 / at_1ms:.0f}x real time)')
     with tempfile.TemporaryDirectory() as tmp:
         def cli():
             subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'run', 'iso8608_C_60kmh',

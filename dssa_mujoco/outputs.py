@@ -7,7 +7,6 @@ leaves a half-written file behind.
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import time
@@ -61,10 +60,8 @@ def csv_text(columns: dict[str, np.ndarray], order=None) -> str:
     """
     names = list(order or columns)
     data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
-    buf = io.StringIO()
-    buf.write(','.join(names) + '\n')
-    np.savetxt(buf, data, fmt='%.10g', delimiter=',')
-    text = buf.getvalue()
+    fmt = ','.join(['%.10g'] * len(names))
+    text = ','.join(names) + '\n' + ''.join(fmt % tuple(row) + '\n' for row in data.tolist())
     if 'nan' in text:
         lines = text.split('\n')
         text = '\n'.join([lines[0]] + [','.join('' if v == 'nan' else v for v in ln.split(','))

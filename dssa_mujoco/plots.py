@@ -27,6 +27,24 @@ def _plt():
     return plt
 
 
+def envelope(t: np.ndarray, y: np.ndarray, points: int = 4000):
+    """Min-max decimation for drawing: at most ``2 points`` samples that keep
+    every peak of ``y`` (a long run drawn sample by sample looks the same)."""
+    n = len(t)
+    if n <= 2 * points:
+        return t, y
+    k = n // points
+    m = (n // k) * k
+    tb, yb = t[:m].reshape(-1, k), y[:m].reshape(-1, k)
+    i_lo, i_hi = yb.argmin(axis=1), yb.argmax(axis=1)
+    first = np.minimum(i_lo, i_hi)
+    second = np.maximum(i_lo, i_hi)
+    rows = np.arange(len(tb))
+    tt = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
+    yy = np.column_stack([yb[rows, first], yb[rows, second]]).ravel()
+    return tt, yy
+
+
 def _columns(r) -> dict:
     return r.columns if hasattr(r, 'columns') else r
 
@@ -61,16 +79,19 @@ def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=No
                            layout='constrained')
     for i, (label, r) in enumerate(runs.items()):
         t, col = r['t_s'], color(label, i)
+
+        def line(a, y, **kw):
+            a.plot(*envelope(t, np.asarray(y)), **kw)
         if i == 0:
-            ax[0].plot(t, 1000 * r['road_m'], color='0.55', lw=0.8, label='road')
-        ax[0].plot(t, 1000 * r['body_z_m'], color=col, lw=0.9, label=f'body ({label})')
-        ax[1].plot(t, r['body_acc_mps2'], color=col, lw=0.7, label=label)
-        ax[2].plot(t, 1000 * r['damper_stroke_m'], color=col, lw=0.8, label=label)
-        ax[3].plot(t, r['damper_force_N'], color=col, lw=0.7, label=label)
+            line(ax[0], 1000 * r['road_m'], color='0.55', lw=0.8, label='road')
+        line(ax[0], 1000 * r['body_z_m'], color=col, lw=0.9, label=f'body ({label})')
+        line(ax[1], r['body_acc_mps2'], color=col, lw=0.7, label=label)
+        line(ax[2], 1000 * r['damper_stroke_m'], color=col, lw=0.8, label=label)
+        line(ax[3], r['damper_force_N'], color=col, lw=0.7, label=label)
         if hydraulic and np.isfinite(r['p_comp_Pa']).any():
-            ax[4].plot(t, r['p_reb_Pa'] / 1e5, color=col, lw=0.8, label=f'rebound ({label})')
-            ax[4].plot(t, r['p_comp_Pa'] / 1e5, color=col, lw=0.8, ls='--',
-                       label=f'compression ({label})')
+            line(ax[4], r['p_reb_Pa'] / 1e5, color=col, lw=0.8, label=f'rebound ({label})')
+            line(ax[4], r['p_comp_Pa'] / 1e5, color=col, lw=0.8, ls='--',
+                 label=f'compression ({label})')
     if orifice is not None:
         z1, z2, c0 = (1000 * orifice.soft_half_length_m, 1000 * orifice.taper_length_m,
                       1000 * orifice.center_m)
@@ -106,14 +127,18 @@ def psds(runs: dict, path: Path, title: str) -> Path:
         fs = 1.0 / (r['t_s'][1] - r['t_s'][0])
         for a, (key, name) in zip(ax, keys):
             f, p, setting = spectra.psd(r[key], fs)
-            a.loglog(f[1:], p[1:], color=color(label, i), lw=1.0, label=label)
+            shown = (f > 0) & (f <= 60)
+            a.loglog(f[shown], p[shown], color=color(label, i), lw=1.0, label=label)
             a.set_title(name)
         if keys[0][0] == 'body_acc_mps2':
             f, p, _ = spectra.psd(iso2631.weight(r['body_acc_mps2'], fs), fs)
-            ax[0].loglog(f[1:], p[1:], color=color(label, i), lw=0.8, ls=':',
+            shown = (f > 0) & (f <= 60)
+            ax[0].loglog(f[shown], p[shown], color=color(label, i), lw=0.8, ls=':',
                          label=f'{label}, Wk weighted')
     for a in ax:
         a.set_xlim(0.3, 50)
+        top = max(line.get_ydata().max() for line in a.get_lines()) * 3
+        a.set_ylim(top * 1e-6, top)        # six decades: a readable, quick axis
         a.set_xlabel('frequency (Hz)')
         a.legend()
     if setting is not None:
@@ -121,6 +146,16 @@ def psds(runs: dict, path: Path, title: str) -> Path:
                   f'{setting.segments} segments)')
     fig.suptitle(title)
     return _save(fig, path)
+
+
+def _force_axes(ax) -> None:
+    """Labels and zero lines of a (force-velocity, force-stroke) pair of axes."""
+    ax[0].set_xlabel('stroke velocity (m/s), + extension')
+    ax[1].set_xlabel('stroke (mm), + extension')
+    for a in ax:
+        a.set_ylabel('damper force (N), + tension')
+        a.axhline(0, color='0.6', lw=0.6)
+        a.axvline(0, color='0.6', lw=0.6)
 
 
 def force_velocity(runs: dict, path: Path, title: str) -> Path:
@@ -132,12 +167,8 @@ def force_velocity(runs: dict, path: Path, title: str) -> Path:
         step = max(1, len(r['t_s']) // 20000)
         ax[0].scatter(r['damper_vel_mps'][::step], r['damper_force_N'][::step], **kw)
         ax[1].scatter(1000 * r['damper_stroke_m'][::step], r['damper_force_N'][::step], **kw)
-    ax[0].set_xlabel('stroke velocity (m/s), + extension')
-    ax[1].set_xlabel('stroke (mm), + extension')
+    _force_axes(ax)
     for a in ax:
-        a.set_ylabel('damper force (N), + tension')
-        a.axhline(0, color='0.6', lw=0.6)
-        a.axvline(0, color='0.6', lw=0.6)
         leg = a.legend(markerscale=6)
         for h in leg.legend_handles:
             h.set_alpha(1)
@@ -227,14 +258,10 @@ def dyno_loops(tests, path: Path, title: str) -> Path:
         c = colors[t.amplitude_m]
         ax[0].plot(t.vel_mps, t.force_N, color=c, lw=0.8, label=label)
         ax[1].plot(1000 * t.stroke_m, t.force_N, color=c, lw=0.8, label=label)
-    ax[0].set_xlabel('stroke velocity (m/s), + extension')
+    _force_axes(ax)
     ax[0].set_title('force-velocity loops')
-    ax[1].set_xlabel('stroke (mm), + extension')
     ax[1].set_title('work diagrams (force-displacement)')
     for a in ax:
-        a.set_ylabel('damper force (N), + tension')
-        a.axhline(0, color='0.6', lw=0.6)
-        a.axvline(0, color='0.6', lw=0.6)
         a.legend()
     fig.suptitle(title)
     return _save(fig, path)

@@ -169,6 +169,11 @@ def _cosine_ramp(s: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
                                                     * np.sin(np.pi * u), 0.0)
 
 
+def _fade(s: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cosine ramp over ``length`` (none when it is 0), with its derivative."""
+    return _cosine_ramp(s, length) if length > 0 else (np.ones_like(s), np.zeros_like(s))
+
+
 def iso8608_spectrum(road_class: str, n: np.ndarray) -> np.ndarray:
     """Gd(n) = Gd(n0) (n / n0)^-2 in m^3 (n in cycles/m)."""
     return ISO8608_GD_N0[road_class] * (np.asarray(n) / ISO8608_N0) ** -2.0
@@ -266,8 +271,7 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
         spline = CubicSpline(np.append(x, length), np.append(z, z[0]), bc_type='periodic')
 
         def z_of_x(s):
-            w, dw = (_cosine_ramp(s, road.fade_in_m) if road.fade_in_m > 0
-                     else (np.ones_like(s), np.zeros_like(s)))
+            w, dw = _fade(s, road.fade_in_m)
             zz = spline(s)
             return w * zz, w * spline(s, 1) + dw * zz
         return _spatial(z_of_x, v, f'ISO 8608 class {road.road_class} road at '
@@ -297,8 +301,7 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
         w = 2 * np.pi * road.frequency_hz
 
         def fade(t):
-            return (_cosine_ramp(t, road.fade_in_s) if road.fade_in_s > 0
-                    else (np.ones_like(t), np.zeros_like(t)))
+            return _fade(t, road.fade_in_s)
 
         def z(t):
             return road.amplitude_m * fade(t)[0] * np.sin(w * t)
@@ -322,8 +325,7 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
                     2 * np.pi * f0 * k ** (t / T))
 
         def fade(t):
-            return (_cosine_ramp(t, road.fade_in_s) if road.fade_in_s > 0
-                    else (np.ones_like(t), np.zeros_like(t)))
+            return _fade(t, road.fade_in_s)
 
         def z(t):
             return road.amplitude_m * fade(t)[0] * np.sin(phase(t)[0])

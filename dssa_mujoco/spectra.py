@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 # Frequency resolution of the Welch estimates: 0.125 Hz resolves the
 # sprung-mass resonance (~1.2 Hz) and the wheel hop (~11 Hz) with averaging
@@ -36,15 +35,37 @@ def welch_settings(n: int, fs: float, resolution_hz: float = DEFAULT_RESOLUTION_
     return Welch('hann', nperseg, noverlap, fs / nperseg, segments)
 
 
+def cross_spectrum(x: np.ndarray, y: np.ndarray, fs: float, nperseg: int,
+                   noverlap: int) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided cross spectral density S_xy by Welch's method, density scaling.
+
+    Hann window (periodic), each segment's mean removed, segments averaged:
+    the same estimate as ``scipy.signal.csd(x, y, fs, 'hann', nperseg,
+    noverlap, detrend='constant')`` (tested), in NumPy alone.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    step = nperseg - noverlap
+    starts = np.arange(0, len(x) - nperseg + 1, step)
+    win = 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(nperseg) / nperseg)
+    scale = 1.0 / (fs * np.sum(win ** 2))
+    idx = starts[:, None] + np.arange(nperseg)
+    xs, ys = x[idx], y[idx]
+    xs = (xs - xs.mean(axis=1, keepdims=True)) * win
+    ys = (ys - ys.mean(axis=1, keepdims=True)) * win
+    sxy = np.mean(np.conj(np.fft.rfft(xs, axis=1)) * np.fft.rfft(ys, axis=1), axis=0) * scale
+    sxy[1:-1 if nperseg % 2 == 0 else None] *= 2
+    return np.fft.rfftfreq(nperseg, 1.0 / fs), sxy
+
+
 def psd(x: np.ndarray, fs: float, resolution_hz: float = DEFAULT_RESOLUTION_HZ):
     """One-sided PSD by Welch's method (Hann, 50 % overlap, mean removed).
 
     Returns (f in Hz, PSD in unit^2/Hz, the ``Welch`` settings).
     """
     w = welch_settings(len(x), fs, resolution_hz)
-    f, p = signal.welch(x, fs, window=w.window, nperseg=w.nperseg, noverlap=w.noverlap,
-                        detrend='constant')
-    return f, p, w
+    f, p = cross_spectrum(x, x, fs, w.nperseg, w.noverlap)
+    return f, p.real, w
 
 
 def h1(x: np.ndarray, y: np.ndarray, fs: float, resolution_hz: float = DEFAULT_RESOLUTION_HZ):
@@ -55,11 +76,10 @@ def h1(x: np.ndarray, y: np.ndarray, fs: float, resolution_hz: float = DEFAULT_R
     Returns (f, complex H, coherence, ``Welch`` settings).
     """
     w = welch_settings(len(x), fs, resolution_hz)
-    kw = dict(fs=fs, window=w.window, nperseg=w.nperseg, noverlap=w.noverlap,
-              detrend='constant')
-    f, sxx = signal.welch(x, **kw)
-    _, syy = signal.welch(y, **kw)
-    _, sxy = signal.csd(x, y, **kw)
+    f, sxx = cross_spectrum(x, x, fs, w.nperseg, w.noverlap)
+    _, syy = cross_spectrum(y, y, fs, w.nperseg, w.noverlap)
+    _, sxy = cross_spectrum(x, y, fs, w.nperseg, w.noverlap)
+    sxx, syy = sxx.real, syy.real
     with np.errstate(divide='ignore', invalid='ignore'):
         h = sxy / sxx
         coh = np.abs(sxy) ** 2 / (sxx * syy)

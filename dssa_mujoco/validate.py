@@ -245,8 +245,9 @@ def check_road(scn, tol=0.2):
         return Check('road PSD', 0.0, tol, True, '', 'not an ISO 8608 road')
     length = max(scn.road.speed_mps * scn.scenario.duration_s, 200.0)
     x, z = roads.iso8608_heights(scn.road, 2 ** np.ceil(np.log2(length)), scn.scenario.seed)
-    from scipy import signal
-    n, p = signal.welch(z, fs=1 / (x[1] - x[0]), nperseg=min(len(z), 4096))
+    nper = min(len(z), 4096)
+    n, p = spectra.cross_spectrum(z, z, 1 / (x[1] - x[0]), nper, nper // 2)
+    p = p.real
     band = (n >= max(scn.road.n_min_per_m, 2 / x[-1])) & (n <= scn.road.n_max_per_m)
     ratio = float(np.exp(np.mean(np.log(p[band] / roads.iso8608_spectrum(
         scn.road.road_class, n[band])))))

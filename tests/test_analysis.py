@@ -141,3 +141,16 @@ def test_summary_sentence():
     assert text == ('On a test road, DSSA lowers weighted body acceleration by 18.0% and lowers '
                     'dynamic tire load by 6.0%, at 4.0% more suspension travel (rms) than the '
                     'passive damper.')
+
+
+def test_cross_spectrum_equals_scipy():
+    from scipy import signal
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=5000)
+    y = np.convolve(x, [0.5, 0.3, 0.2], mode='same') + 0.1 * rng.normal(size=5000)
+    for nper in (256, 255):
+        f, sxy = spectra.cross_spectrum(x, y, 200.0, nper, nper // 2)
+        f2, ref = signal.csd(x, y, 200.0, window='hann', nperseg=nper, noverlap=nper // 2,
+                             detrend='constant')
+        np.testing.assert_allclose(f, f2)
+        np.testing.assert_allclose(sxy, ref, rtol=1e-10, atol=1e-14)
