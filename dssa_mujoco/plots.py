@@ -181,12 +181,10 @@ def standard_plots(rec, scn, plots_dir: Path) -> list[Path]:
     label = scn.damper.mode
     title = f'{scn.scenario.name}: {label} damper'
     runs = {label: rec}
-    paths = [time_histories(runs, plots_dir / 'time_histories.png', title,
-                            scn.damper.hydraulic.orifice if label == 'dssa' else None),
-             force_velocity(runs, plots_dir / 'force_velocity.png', title)]
-    if rec.steps * rec.timestep_s >= 4.0 and np.std(rec['body_acc_mps2']) > 0:
-        paths.append(psds(runs, plots_dir / 'psd.png', title))
-    return paths
+    # The PSDs and transmissibility belong to `dssa compare`'s report.
+    return [time_histories(runs, plots_dir / 'time_histories.png', title,
+                           scn.damper.hydraulic.orifice if label == 'dssa' else None),
+            force_velocity(runs, plots_dir / 'force_velocity.png', title)]
 
 
 def transmissibility(curves: dict, path: Path, title: str) -> Path:
