@@ -81,6 +81,8 @@ def test_h1_transmissibility_and_resonances_from_a_random_road(linear_car):
     X = spectra.linear_response(*mats, tr.f_hz)
     band = (tr.f_hz >= 0.5) & (tr.f_hz <= 20) & (tr.coherence > 0.99)
     assert band.sum() > 100
+    # the H1 estimate itself carries up to 3 % of spectral-leakage bias (Welch at
+    # 0.125 Hz); the stepped sines above hold the 2 %
     np.testing.assert_allclose(np.abs(tr.body[band]), np.abs(X[band, 3]), rtol=0.03)
     f = np.linspace(0.3, 30, 30000)
     Xf = spectra.linear_response(*mats, f)
