@@ -120,8 +120,9 @@ def test_seed_claims_on_a_random_road(iso_comparison):
     """What the seed claims, and what this model finds (docs and report say which)."""
     from dssa_mujoco.outputs import read_csv
     cols = {m: read_csv(iso_comparison / m / 'timeseries.csv') for m in ('passive', 'dssa')}
-    f, pp, _ = spectra.psd(cols['passive']['susp_defl_m'], 1000.0)
-    _, pd, _ = spectra.psd(cols['dssa']['susp_defl_m'], 1000.0)
+    fs = 1.0 / (cols['passive']['t_s'][1] - cols['passive']['t_s'][0])
+    f, pp, _ = spectra.psd(cols['passive']['susp_defl_m'], fs)
+    _, pd, _ = spectra.psd(cols['dssa']['susp_defl_m'], fs)
 
     def ratio(lo, hi):
         b = (f >= lo) & (f <= hi)
@@ -131,9 +132,9 @@ def test_seed_claims_on_a_random_road(iso_comparison):
     # ... and ride comfort improves.
     m = {k: json.loads((iso_comparison / k / 'metrics.json').read_text()) for k in cols}
     assert m['dssa']['body_acc_wk_rms_mps2'] < m['passive']['body_acc_wk_rms_mps2']
-    # The seed shows less suspension deflection at wheel hop.  Here the effect is
-    # weak (0.98 x passive with the bundled defaults), within 15 % either way.
-    assert abs(ratio(8.0, 15.0) - 1) < 0.15
+    # Not reproduced: the seed shows less suspension deflection at wheel hop; a
+    # softer damper lets the wheel move more, so here it is more (1.12 x).
+    assert ratio(8.0, 15.0) > 1.0
 
 
 def test_summary_sentence():
