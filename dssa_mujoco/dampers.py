@@ -144,9 +144,6 @@ class Damper:
     def cavitating(self, w) -> bool:
         return self.hydraulic and bool(w[hy.W_CAV])
 
-    def orifice_area(self, x):
-        return hy.orifice_area(self.constants, x) if self.hydraulic else NAN
-
 
 def read_table(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Read a ``vel_mps, force_N`` CSV; sorted by velocity, checked."""
