@@ -303,9 +303,9 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
 
 
 # Layout of the workspace of ``coupled_step``.
-W_PC, W_PR, W_PA, W_FORCE, W_F_PRED, W_TANGENT, W_CAV, W_ITER = range(8)
-W_PRED, W_SENS, W_X_PRED, W_STATUS = 8, 11, 14, 15
-WORKSPACE = 16
+W_PC, W_PR, W_PA, W_FORCE, W_F_PRED, W_TANGENT, W_CAV = range(7)
+W_PRED, W_SENS, W_X_PRED, W_STATUS = 7, 10, 13, 14
+WORKSPACE = 15
 
 
 @jit
@@ -330,10 +330,10 @@ def coupled_step(carr, w, x0, x1, v, dt):
         gc = max(w[W_PRED] + w[W_SENS] * dx, _P_MIN)
         gr = max(w[W_PRED + 1] + w[W_SENS + 1] * dx, _P_MIN)
         ga = max(w[W_PRED + 2] + w[W_SENS + 2] * dx, 1.0)
-    pc, pr, pa, _, _, _, it1, ok1 = implicit_step(
+    pc, pr, pa, _, _, _, _, ok1 = implicit_step(
         c, w[W_PC], w[W_PR], w[W_PA], x0, x1, dt, gc, gr, ga)
     x2 = x1 + v * dt
-    qc, qr, qa, s_c, s_r, s_a, it2, ok2 = implicit_step(c, pc, pr, pa, x1, x2, dt, pc, pr, pa)
+    qc, qr, qa, s_c, s_r, s_a, _, ok2 = implicit_step(c, pc, pr, pa, x1, x2, dt, pc, pr, pa)
     w[W_PC], w[W_PR], w[W_PA] = pc, pr, pa
     w[W_FORCE] = rod_force(c, pc, pr, v)
     w[W_F_PRED] = rod_force(c, qc, qr, v)
@@ -341,7 +341,6 @@ def coupled_step(carr, w, x0, x1, v, dt):
     w[W_TANGENT] = (dt * ((c.a_r * s_r if qr > c.p_vap else 0.0)
                           - (c.a_p * s_c if qc > c.p_vap else 0.0)) + friction(c, v)[1])
     w[W_CAV] = 1.0 if min(pc, pr) < c.p_vap else 0.0
-    w[W_ITER] = it1 + it2
     w[W_PRED], w[W_PRED + 1], w[W_PRED + 2] = qc, qr, qa
     w[W_SENS], w[W_SENS + 1], w[W_SENS + 2] = s_c, s_r, s_a
     w[W_X_PRED] = x2
@@ -429,11 +428,6 @@ def steady_state(carr, v: float, x: float = 0.0) -> State:
 def steady_force(carr, v: float, x: float = 0.0) -> float:
     """Quasi-static rod force at stroke velocity v and stroke x, N."""
     return force(carr, steady_state(carr, v, x), v)
-
-
-def orifice_area(carr, x: float) -> float:
-    """Displacement-sensitive orifice area at stroke x, m^2."""
-    return float(ds_area(carr[0], x)[0])
 
 
 def zero_constants() -> np.ndarray:
