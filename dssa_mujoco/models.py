@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import numpy as np
 
 from .resources import model_path
 from .vehicle import StaticLoads, VehicleParams, static_loads
@@ -60,13 +61,34 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
         _set_tendon(spec, 'bush', v.bush_k_N_per_m, v.bush_c_Ns_per_m, loads.bush_N)
     else:
         # The rig: the bush ties the tube to the moving base, a joint spring
-        # on the tube coordinate plus the base force kd x0 + cd x0' (actuator).
+        # on the tube's height plus the base force kd x0 + cd x0' (actuator).
         j = spec.joint('tube_z')
         j.stiffness[0] = v.bush_k_N_per_m
         j.damping[0] = v.bush_c_Ns_per_m
         j.springref = loads.bush_N / v.bush_k_N_per_m
     model = spec.compile()
     return Vehicle(name, model, v, loads)
+
+
+# The parts whose heights the simulation records, bottom to top.
+PARTS = ('wheel', 'tube', 'piston', 'body')
+
+
+def heights_matrix(m: mujoco.MjModel) -> np.ndarray:
+    """``H`` with heights = ``H @ qpos`` (and rates = ``H @ qvel``) of ``PARTS``.
+
+    The models are chains of vertical slide joints, so a part's height from
+    its static pose is the sum of the joint coordinates on its path to the
+    world.  A part the model lacks (the rig has no wheel) has a zero row.
+    """
+    h = np.zeros((len(PARTS), m.nq))
+    for row, name in enumerate(PARTS):
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+        while b > 0:
+            for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]):
+                h[row, m.jnt_qposadr[j]] = m.jnt_axis[j][2]
+            b = m.body_parentid[b]
+    return h
 
 
 @dataclass
@@ -85,16 +107,11 @@ class Vehicle:
             j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)
             return -1 if j < 0 else int(m.jnt_qposadr[j])
 
-        def sensor(n):
-            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, n)
-            return int(m.sensor_adr[i])
-
-        self.q_wheel, self.q_tube = jnt('wheel_z'), jnt('tube_z')
-        self.q_piston, self.q_body = jnt('piston_z'), jnt('body_z')
+        self.q_wheel, self.q_stroke = jnt('wheel_z'), jnt('stroke')
+        self.heights = heights_matrix(m)
         self.act_damper = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'damper')
         self.act_input = mujoco.mj_name2id(
             m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'tire' if self.q_wheel >= 0 else 'base')
-        self.s_acc = sensor('body_acc') + 2
         self.road_mocap = int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY,
                                                                'road')])
         self.gravity = -float(m.opt.gravity[2])

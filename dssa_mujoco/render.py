@@ -101,7 +101,7 @@ class Scene:
 
     def __init__(self, run: Path, width: int, height: int):
         import mujoco
-        from .models import load_spec
+        from .models import PARTS, heights_matrix, load_spec
         from .scenario import MODEL_OF_KIND
         self.cols, self.table = _load(run)
         kind = self.table['scenario']['kind']
@@ -115,11 +115,11 @@ class Scene:
             self.renderer.scene.flags[flag] = 0
         m = self.model
 
-        def jnt(name):
-            j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-            return None if j < 0 else int(m.jnt_qposadr[j])
-        self.q = {c: jnt(j) for c, j in (('wheel_z_m', 'wheel_z'), ('tube_z_m', 'tube_z'),
-                                         ('piston_z_m', 'piston_z'), ('body_z_m', 'body_z'))}
+        # joint coordinates of every frame, from the recorded heights
+        heights = heights_matrix(m)
+        rows = [i for i in range(len(PARTS)) if heights[i].any()]
+        z = np.stack([self.cols[f'{PARTS[i]}_z_m'] for i in rows])
+        self.qpos = np.linalg.solve(heights[rows], z).T
         self.zone_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, 'orifice_zone')
         o = self.table['damper']['hydraulic']['orifice']
         self.orifice = (o['center_m'], o['soft_half_length_m'], o['taper_length_m'])
@@ -136,9 +136,7 @@ class Scene:
     def frame(self, k: int) -> np.ndarray:
         import mujoco
         m, d, c = self.model, self.data, self.cols
-        for col, adr in self.q.items():
-            if adr is not None:
-                d.qpos[adr] = c[col][k]
+        d.qpos[:] = self.qpos[k]
         d.mocap_pos[0, 2] = c['road_m'][k]
         d.mocap_pos[0, 0] = -((self.speed * c['t_s'][k]) % CHECKER_PERIOD_M)
         if self.zone_geom >= 0:

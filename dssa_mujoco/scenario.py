@@ -32,10 +32,9 @@ class ScenarioInfo:
     description: str = ''
     kind: str = field(default='road', metadata={'choices': KINDS})
     duration_s: float = field(default=10.0, metadata=P.positive)
-    # 0.25 ms: every metric of every bundled scenario within 1 % of a 10x finer
-    # step (`dssa validate`); at 1 ms ride metrics still are, but the dynamic
-    # tire load is 1.6-2.8 % off (docs/quarter_car.md).
-    timestep_s: float = field(default=0.00025, metadata={'gt': 0.0, 'le': 0.005})
+    # 1 ms: every metric of every bundled scenario within 1 % of a 10x finer
+    # step (`dssa validate`, docs/quarter_car.md).
+    timestep_s: float = field(default=0.001, metadata={'gt': 0.0, 'le': 0.005})
     seed: int = 1
 
 

@@ -30,6 +30,7 @@ threads, cannot interfere.
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass, field
 
@@ -41,7 +42,7 @@ from ._jit import jit
 from ._mjc import mj_step
 from .dampers import HYDRAULIC, damper_step, make_damper
 from .errors import SimulationError
-from .models import Vehicle, build
+from .models import PARTS, Vehicle, build
 from .progress import Progress
 from .roads import profile
 
@@ -116,33 +117,49 @@ REASONS = {
     DIVERGED: 'the state diverged (non-finite, or a body beyond 100 m/s or 10 m)',
     WARNED: 'MuJoCo reported a bad acceleration and reset the state (the simulation diverged)',
 }
+WHEEL, TUBE, PISTON, BODY = range(4)     # rows of ``Vehicle.heights`` (models.PARTS)
 MAX_SPEED = 100.0       # m/s of any body: beyond it the run has diverged
 MAX_EXCURSION = 10.0    # m from the static pose, likewise
 # Per-loop constants, in this order (see ``_loop``).
-C_KT, C_CT, C_KD, C_CD, C_DELTA0, C_KW, C_CW, C_TOP0, C_G, C_LO, C_HI, C_DT = range(12)
+(C_KT, C_CT, C_KD, C_CD, C_DELTA0, C_KW, C_CW, C_TOP0, C_G, C_LO, C_HI, C_DT, C_TIRE_I,
+ C_TIRE_E) = range(14)
 
 
 @jit
-def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, ctrl, biasprm, sensordata, mocap, zr, vr,
-          kind, carr, w, a, tv, tf, rec, state):
+def _matvec(a, x, out):
+    for i in range(a.shape[0]):
+        s = 0.0
+        for j in range(a.shape[1]):
+            s += a[i, j] * x[j]
+        out[i] = s
+
+
+@jit
+def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, qfrc, ctrl, biasprm, mocap, zr, vr,
+          kind, carr, w, a, tv, tf, heights, explicit, scratch, rec, state):
     """Steps n0 .. n1-1 of the coupled simulation, compiled.
 
-    ``idx`` = (wheel, tube, piston, body qpos addresses, damper and input
-    actuators, accelerometer z address, has tire); ``c`` the constants
-    ``C_*``; ``state`` = (previous stroke, damper energy, samples written,
-    stroke at the stop).  Calls MuJoCo's ``mj_step`` directly.  Returns
-    (status, steps done).
+    ``idx`` = (wheel and stroke qpos addresses, damper and input actuators,
+    has tire); ``c`` the constants ``C_*``; ``heights`` maps joint
+    coordinates to the heights of ``models.PARTS``; ``explicit`` is the
+    explicit half of the linear elements' trapezoidal forces
+    (``trapezoidal_model``); ``scratch`` (4, max(nv, 4)) holds the
+    velocities at the start of a step and the parts' heights and rates;
+    ``state`` = (previous stroke, damper energy, samples written, stroke at
+    the stop).  Calls MuJoCo's ``mj_step`` directly.  Returns (status,
+    steps done).
     """
-    qw, qt, qp, qb, ad, ai, s_acc, has_tire = (idx[0], idx[1], idx[2], idx[3], idx[4],
-                                               idx[5], idx[6], idx[7])
+    qw, qs, ad, ai, has_tire = idx[0], idx[1], idx[2], idx[3], idx[4]
     dt = c[C_DT]
     kt, ct, delta0 = c[C_KT], c[C_CT], c[C_DELTA0]
     hydraulic = kind == HYDRAULIC
     p_vap = carr[0].p_vap
+    nv = len(qvel)
+    v0, z, vz0, vz1 = scratch[0, :nv], scratch[1], scratch[2], scratch[3]
     k = int(state[2])
     for n in range(n0, n1):
-        x = qpos[qp] - qpos[qt]
-        v = qvel[qp] - qvel[qt]
+        x = qpos[qs]
+        v = qvel[qs]
         if not (c[C_LO] < x < c[C_HI]):
             state[3] = x
             return BOTTOMED, n
@@ -151,40 +168,68 @@ def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, ctrl, biasprm, sensordata, 
             state[3] = x
             return SOLVER, n
         state[0] = x
-        state[1] += f_now * v * dt
-        # the damper force over the step, implicit in the velocity
-        ctrl[ad] = -(f_pred - dfdv * v)
-        biasprm[ad, 2] = -dfdv
+        # The damper force over the step: the mean of its value now and its
+        # value at the end of the step, implicit in the end-of-step velocity.
+        f0 = 0.5 * (f_now + f_pred)
+        ctrl[ad] = -(f0 - 0.5 * dfdv * v)
+        biasprm[ad, 2] = -0.5 * dfdv
         z_road, v_road = zr[n], vr[n]
+        in_contact = False
         if has_tire:
-            f_tire = kt * (z_road - qpos[qw] + delta0) + ct * (v_road - qvel[qw])
-            if f_tire > 0.0:
-                ctrl[ai] = kt * (z_road + delta0) + ct * v_road
+            in_contact = kt * (z_road - qpos[qw] + delta0) + ct * (v_road - qvel[qw]) > 0.0
+            if in_contact:
+                ctrl[ai] = kt * (z_road + delta0) + ct * v_road - c[C_TIRE_E] * qvel[qw]
                 biasprm[ai, 1] = -kt
-                biasprm[ai, 2] = -ct
+                biasprm[ai, 2] = -c[C_TIRE_I]
             else:
-                f_tire = 0.0
                 ctrl[ai] = 0.0
                 biasprm[ai, 1] = 0.0
                 biasprm[ai, 2] = 0.0
         else:
-            f_tire = np.nan
             ctrl[ai] = c[C_KD] * z_road + c[C_CD] * v_road
         mocap[0, 2] = z_road
+        for i in range(nv):
+            v0[i] = qvel[i]
+        _matvec(explicit, v0, qfrc)
         record = n % every == 0
         if record:
+            _matvec(heights, qpos, z)
+        mj_step(mp, dp)
+        # Diverging: non-finite, or speeds and excursions no vehicle reaches
+        # (caught before MuJoCo's own bad-acceleration check resets the state).
+        for j in range(nv):
+            if not (abs(qvel[j]) < MAX_SPEED and abs(qpos[j]) < MAX_EXCURSION):
+                state[2] = k
+                state[3] = x
+                return DIVERGED, n
+        v1 = qvel[qs]
+        f_applied = f0 + 0.5 * dfdv * (v1 - v)
+        state[1] += f_applied * v1 * dt
+        if record:
+            # The state at t_n: the positions at the step's start; velocities
+            # the mean of the steps before and after t_n (the trapezoidal
+            # rule's), the acceleration their difference, the forces those
+            # the step applied.
+            _matvec(heights, v0, vz0)
+            _matvec(heights, qvel, vz1)
             row = rec[k]
             row[0] = n * dt
             row[1] = z_road
-            row[2] = qpos[qb]
-            row[4] = qpos[qw] if has_tire else np.nan
-            row[5] = qpos[qt]
-            row[6] = qpos[qp]
-            row[7] = qpos[qb] - (qpos[qw] if has_tire else z_road)
+            row[2] = z[BODY]
+            row[3] = (vz1[BODY] - vz0[BODY]) / dt
+            row[5] = z[TUBE]
+            row[6] = z[PISTON]
             row[8] = x
-            row[9] = v
-            row[10] = f_now
-            row[11] = f_tire
+            row[9] = 0.5 * (v + v1)
+            row[10] = f_applied
+            if has_tire:
+                row[4] = z[WHEEL]
+                row[7] = z[BODY] - z[WHEEL]
+                row[11] = ((ctrl[ai] - kt * z[WHEEL] - c[C_TIRE_I] * qvel[qw]) if in_contact
+                           else 0.0)
+                row[18] = 0.5 * (vz0[WHEEL] + vz1[WHEEL])
+            else:
+                row[7] = z[BODY] - z_road
             if hydraulic:
                 row[12] = max(w[hy.W_PC], p_vap)
                 row[13] = max(w[hy.W_PR], p_vap)
@@ -193,26 +238,58 @@ def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, ctrl, biasprm, sensordata, 
                 row[20] = w[hy.W_CAV]
             else:
                 row[20] = 0.0
-            row[16] = c[C_TOP0] + c[C_KW] * (qpos[qp] - qpos[qb]) + c[C_CW] * (qvel[qp]
-                                                                               - qvel[qb])
-            row[17] = qvel[qb]
-            row[18] = qvel[qw] if has_tire else np.nan
+            vb, vp = 0.5 * (vz0[BODY] + vz1[BODY]), 0.5 * (vz0[PISTON] + vz1[PISTON])
+            row[16] = c[C_TOP0] + c[C_KW] * (z[PISTON] - z[BODY]) + c[C_CW] * (vp - vb)
+            row[17] = vb
             row[19] = v_road
-            row[21] = qvel[qt]
-            row[22] = qvel[qp]
-        mj_step(mp, dp)
-        # Diverging: non-finite, or speeds and excursions no vehicle reaches
-        # (caught before MuJoCo's own bad-acceleration check resets the state).
-        for j in range(len(qvel)):
-            if not (abs(qvel[j]) < MAX_SPEED and abs(qpos[j]) < MAX_EXCURSION):
-                state[2] = k + (1 if record else 0)
-                state[3] = x
-                return DIVERGED, n
-        if record:
-            rec[k, 3] = sensordata[s_acc] - c[C_G]
+            row[21] = 0.5 * (vz0[TUBE] + vz1[TUBE])
+            row[22] = vp
             k += 1
     state[2] = k
     return OK, n1
+
+
+def trapezoidal_model(m: mujoco.MjModel) -> tuple[mujoco.MjModel, np.ndarray]:
+    """A copy of ``m`` whose linear elements step by the trapezoidal rule.
+
+    MuJoCo's ``implicitfast`` step applies a spring's force at the start of
+    the step and a damper's at its end, ``-k q_n - c v_n+1`` (q_n+1 = q_n +
+    h v_n+1): the damping is evaluated half a step late, which acts like an
+    added mass ``c h / 2`` and makes the step first-order accurate.  The
+    trapezoidal rule (Newmark's average acceleration) evaluates both centred
+    at t_n, ``-k (q_n-1 + 2 q_n + q_n+1) / 4 - c (q_n+1 - q_n-1) / (2 h)``, and
+    is second-order accurate and unconditionally stable.  In MuJoCo's form
+    that is
+
+        -k q_n - (c/2 + k h/4) v_n+1 - (c/2 - k h/4) v_n,
+
+    so each spring-damper (stiff tendon or joint) gets the implicit damping
+    ``c/2 + k h/4`` in the copy, and the loop applies the explicit part as
+    ``qfrc_applied = E v_n`` with the returned ``nv x nv`` matrix ``E``.
+    """
+    h = m.opt.timestep
+    m = copy.copy(m)
+    explicit = np.zeros((m.nv, m.nv))
+    for t in range(m.ntendon):
+        k, c = float(m.tendon_stiffness[t]), float(m.tendon_damping[t])
+        if k == 0.0 and c == 0.0:
+            continue
+        jac = np.zeros(m.nv)
+        adr, num = m.tendon_adr[t], m.tendon_num[t]
+        for i in range(adr, adr + num):
+            if m.wrap_type[i] != mujoco.mjtWrap.mjWRAP_JOINT:
+                raise ValueError('only fixed tendons may have stiffness or damping')
+            jac[m.jnt_dofadr[m.wrap_objid[i]]] += m.wrap_prm[i]
+        m.tendon_damping[t] = c / 2 + k * h / 4
+        explicit -= (c / 2 - k * h / 4) * np.outer(jac, jac)
+    for j in range(m.njnt):
+        k, dof = float(m.jnt_stiffness[j]), m.jnt_dofadr[j]
+        c = float(m.dof_damping[dof])
+        if k == 0.0 and c == 0.0:
+            continue
+        m.dof_damping[dof] = c / 2 + k * h / 4
+        explicit[dof, dof] -= c / 2 - k * h / 4
+    return m, explicit
 
 
 def simulate_many(scenarios, *, threads: int = 0) -> list[Record]:
@@ -231,7 +308,8 @@ def simulate_many(scenarios, *, threads: int = 0) -> list[Record]:
 def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float,
              every: int = 1, *, progress: bool = False) -> Record:
     """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step)."""
-    m = vehicle.model
+    m, explicit = trapezoidal_model(vehicle.model)
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR   # nothing reads them
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
     p = vehicle.params
@@ -239,10 +317,9 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     n_steps = len(zr)
     n_samples = (n_steps + every - 1) // every
     rec = np.full((n_samples, len(COLUMNS)), np.nan)
-    idx = np.array([vehicle.q_wheel, vehicle.q_tube, vehicle.q_piston, vehicle.q_body,
-                    vehicle.act_damper, vehicle.act_input, vehicle.s_acc, vehicle.has_tire],
-                   dtype=np.int64)
-    c = np.zeros(12)
+    idx = np.array([vehicle.q_wheel, vehicle.q_stroke, vehicle.act_damper, vehicle.act_input,
+                    vehicle.has_tire], dtype=np.int64)
+    c = np.zeros(14)
     c[C_KT], c[C_CT] = p.tire_k_N_per_m, p.tire_c_Ns_per_m
     c[C_KD], c[C_CD] = p.bush_k_N_per_m, p.bush_c_Ns_per_m
     c[C_DELTA0] = loads.tire_N / p.tire_k_N_per_m
@@ -252,19 +329,24 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     c[C_G] = vehicle.gravity
     c[C_LO], c[C_HI] = damper.travel
     c[C_DT] = dt
+    # the tire's trapezoidal damping, implicit and explicit parts
+    c[C_TIRE_I] = p.tire_c_Ns_per_m / 2 + p.tire_k_N_per_m * dt / 4
+    c[C_TIRE_E] = p.tire_c_Ns_per_m / 2 - p.tire_k_N_per_m * dt / 4
     w = damper.new_state()
     state = np.zeros(4)
     kind, carr, a, tv, tf = damper.kernel
     zr = np.ascontiguousarray(zr, dtype=float)
     vr = np.ascontiguousarray(vr, dtype=float)
-    args = (every, idx, c, d.qpos, d.qvel, d.ctrl, m.actuator_biasprm, d.sensordata,
-            d.mocap_pos, zr, vr, kind, carr, w, a, tv, tf, rec, state)
+    scratch = np.zeros((4, max(m.nv, len(PARTS))))
+    args = (every, idx, c, d.qpos, d.qvel, d.qfrc_applied, d.ctrl, m.actuator_biasprm,
+            d.mocap_pos, zr, vr, kind, carr, w, a, tv, tf, vehicle.heights, explicit, scratch,
+            rec, state)
     # Compile (or load from the cache) outside the timed loop, on a scratch copy.
-    scratch = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, scratch, 0)
-    _loop(m._address, scratch._address, 0, 0, *args[:1], idx, c, scratch.qpos, scratch.qvel,
-          scratch.ctrl, m.actuator_biasprm.copy(), scratch.sensordata, scratch.mocap_pos, zr,
-          vr, kind, carr, w.copy(), a, tv, tf, rec[:0], state.copy())
+    d2 = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d2, 0)
+    _loop(m._address, d2._address, 0, 0, every, idx, c, d2.qpos, d2.qvel, d2.qfrc_applied,
+          d2.ctrl, m.actuator_biasprm.copy(), d2.mocap_pos, zr, vr, kind, carr, w.copy(), a, tv,
+          tf, vehicle.heights, explicit, scratch.copy(), rec[:0], state.copy())
     chunk = max(1000, n_steps // 100)
     failure = None
     n = 0

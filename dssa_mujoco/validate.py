@@ -66,6 +66,9 @@ def _with(scn, **info):
 
 # Tolerance of the convergence check, for each rms value.
 CONVERGENCE_TOL = {'body acceleration': 0.01, 'damper force': 0.01, 'dynamic tire load': 0.01}
+# Below these rms values a signal is rounding error (a flat road), not a response:
+# m/s², N, N.
+CONVERGENCE_FLOOR = {'body acceleration': 1e-6, 'damper force': 1e-3, 'dynamic tire load': 1e-3}
 
 
 def check_convergence(scn, tol=None):
@@ -86,7 +89,7 @@ def check_convergence(scn, tol=None):
         if not np.isfinite(a).all():
             continue
         a, b = a - a.mean(), b - b.mean()
-        out[name] = _rel(_rms(a), _rms(b))
+        out[name] = abs(_rms(a) - _rms(b)) / max(_rms(b), CONVERGENCE_FLOOR[name])
     tol = tol or CONVERGENCE_TOL
     # the value is the worst change as a fraction of its own tolerance
     worst = max(out[k] / tol[k] for k in out)

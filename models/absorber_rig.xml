@@ -1,10 +1,14 @@
 <!--
   The seed's 3-DOF absorber model (its Fig. 6), dssa_mujoco.
 
-  Bodies, each on its own vertical slide joint:
-    body    m1: sprung mass with half the coil spring
+  Bodies, one kinematic chain of vertical slide joints (see quarter_car.xml
+  for why a chain), each joint relative to its parent:
     tube    m2: damper tube, spring tray, rubber bush, half the coil spring
+            joint tube_z: tube height
     piston  m3: piston, rod and the upper and lower rubber washers
+            joint stroke: piston relative to the tube, the damper stroke
+    body    m1: sprung mass with half the coil spring
+            joint mount: body relative to the piston rod
     road    mocap body drawn as the base joint; its height is the base
             motion x0
 
@@ -74,41 +78,39 @@
             rgba="0.2 0.8 0.3 1"/>
       <geom name="spring_seat" type="cylinder" size="0.08 0.006" pos="0 0 0.25" material="steel"/>
       <site name="spring_seat_lower" pos="0 0 0.25"/>
-    </body>
 
-    <body name="piston" pos="0 0 0.4" childclass="rig">
-      <joint name="piston_z"/>
-      <inertial pos="0 0 0.15" mass="1.0" diaginertia="0.01 0.01 0.0001"/>
-      <geom name="piston" type="cylinder" size="0.026 0.01" material="chrome"/>
-      <geom name="rod" type="capsule" fromto="0 0 0 0 0 0.38" size="0.01" material="chrome"/>
-    </body>
+      <body name="piston" pos="0 0 0.3">
+        <joint name="stroke"/>
+        <inertial pos="0 0 0.15" mass="1.0" diaginertia="0.01 0.01 0.0001"/>
+        <geom name="piston" type="cylinder" size="0.026 0.01" material="chrome"/>
+        <geom name="rod" type="capsule" fromto="0 0 0 0 0 0.38" size="0.01" material="chrome"/>
 
-    <body name="body" pos="0 0 0.8" childclass="rig">
-      <joint name="body_z"/>
-      <inertial pos="0 0 0.1" mass="400" diaginertia="40 40 40"/>
-      <geom name="body" type="box" size="0.3 0.3 0.08" pos="0 0 0.1" material="paint"/>
-      <geom name="top_mount" type="cylinder" size="0.05 0.02" pos="0 0 -0.02" material="rubber_mount"/>
-      <site name="spring_seat_upper" pos="0 0 -0.04"/>
-      <site name="body_imu" pos="0 0 0.1"/>
+        <body name="body" pos="0 0 0.4">
+          <joint name="mount"/>
+          <inertial pos="0 0 0.1" mass="400" diaginertia="40 40 40"/>
+          <geom name="body" type="box" size="0.3 0.3 0.08" pos="0 0 0.1" material="paint"/>
+          <geom name="top_mount" type="cylinder" size="0.05 0.02" pos="0 0 -0.02"
+                material="rubber_mount"/>
+          <site name="spring_seat_upper" pos="0 0 -0.04"/>
+          <site name="body_imu" pos="0 0 0.1"/>
+        </body>
+      </body>
     </body>
   </worldbody>
 
   <tendon>
     <fixed name="spring" class="rig" stiffness="25000">
-      <joint joint="body_z" coef="1"/>
-      <joint joint="tube_z" coef="-1"/>
+      <joint joint="stroke" coef="1"/>
+      <joint joint="mount" coef="1"/>
     </fixed>
     <fixed name="washer_upper" class="rig" stiffness="6e5" damping="300">
-      <joint joint="piston_z" coef="1"/>
-      <joint joint="body_z" coef="-1"/>
+      <joint joint="mount" coef="-1"/>
     </fixed>
     <fixed name="washer_lower" class="rig" stiffness="6e5" damping="300">
-      <joint joint="piston_z" coef="1"/>
-      <joint joint="body_z" coef="-1"/>
+      <joint joint="mount" coef="-1"/>
     </fixed>
     <fixed name="damper" class="rig">
-      <joint joint="piston_z" coef="1"/>
-      <joint joint="tube_z" coef="-1"/>
+      <joint joint="stroke" coef="1"/>
     </fixed>
     <spatial name="coil" class="spring_coil">
       <site site="spring_seat_lower"/>
@@ -129,7 +131,7 @@
     <tendonvel name="top_mount_vel" tendon="washer_upper"/>
     <actuatorfrc name="damper_force" actuator="damper"/>
     <actuatorfrc name="base_force" actuator="base"/>
-    <jointpos name="body_z" joint="body_z"/>
+    <framepos name="body_pos" objtype="site" objname="body_imu"/>
   </sensor>
 
   <keyframe>

@@ -1,14 +1,23 @@
 <!--
   Quarter car with a displacement-sensitive twin-tube damper (dssa_mujoco).
 
-  Bodies, bottom to top, each on its own vertical slide joint:
+  Bodies, bottom to top, one kinematic chain of vertical slide joints, each
+  joint the motion of its body relative to its parent:
     road    mocap body; its height is the road profile under the tire
     wheel   unsprung mass: wheel, tire, hub, knuckle, brake
+            joint wheel_z: wheel height
     tube    damper tube with the spring seat (half the coil spring's mass)
+            joint bush: tube relative to the wheel, the bush deflection
     piston  piston with its rod and the top-mount inner sleeve
+            joint stroke: piston relative to the tube, the damper stroke
     body    sprung mass (a quarter of the car)
+            joint mount: body relative to the piston rod, the top mount
+  One chain, not four free-standing bodies, so that MuJoCo's implicit
+  integrators see the damping between bodies: they keep only the damping
+  terms that fit the mass matrix's sparsity, which for separate bodies is
+  diagonal.
 
-  Force elements (fixed tendons on the slide joints, linear):
+  Force elements (fixed tendons on the joints, linear):
     bush           wheel/knuckle to tube, the lower rubber bush
     spring         tube spring seat to body, the coil spring
     washer_upper   piston rod to body, upper rubber washer of the top mount
@@ -78,58 +87,61 @@
       <geom name="tire" type="cylinder" size="0.3 0.1" euler="1.5708 0 0" material="rubber"/>
       <geom name="rim" type="cylinder" size="0.2 0.105" euler="1.5708 0 0" material="rim"/>
       <site name="wheel_center" pos="0 0 0"/>
-    </body>
 
-    <body name="tube" pos="0 0 0.3" childclass="quarter_car">
-      <joint name="tube_z"/>
-      <inertial pos="0 0 0.2" mass="2.5" diaginertia="0.03 0.03 0.001"/>
-      <geom name="bush" type="cylinder" size="0.035 0.03" euler="1.5708 0 0" material="rubber_mount"
-            pos="0 -0.15 0"/>
-      <geom name="tube" type="capsule" fromto="0 -0.15 0.02 0 -0.15 0.42" size="0.03" material="tube"/>
-      <geom name="orifice_zone" type="cylinder" size="0.032 0.007" pos="0 -0.15 0.3"
-            rgba="0.2 0.8 0.3 1"/>
-      <geom name="spring_seat" type="cylinder" size="0.08 0.006" pos="0 -0.15 0.25" material="rim"/>
-      <site name="spring_seat_lower" pos="0 -0.15 0.25"/>
-    </body>
+      <body name="tube" pos="0 0 0">
+        <joint name="bush"/>
+        <inertial pos="0 0 0.2" mass="2.5" diaginertia="0.03 0.03 0.001"/>
+        <geom name="bush" type="cylinder" size="0.035 0.03" euler="1.5708 0 0"
+              material="rubber_mount" pos="0 -0.15 0"/>
+        <geom name="tube" type="capsule" fromto="0 -0.15 0.02 0 -0.15 0.42" size="0.03"
+              material="tube"/>
+        <geom name="orifice_zone" type="cylinder" size="0.032 0.007" pos="0 -0.15 0.3"
+              rgba="0.2 0.8 0.3 1"/>
+        <geom name="spring_seat" type="cylinder" size="0.08 0.006" pos="0 -0.15 0.25"
+              material="rim"/>
+        <site name="spring_seat_lower" pos="0 -0.15 0.25"/>
 
-    <body name="piston" pos="0 0 0.6" childclass="quarter_car">
-      <joint name="piston_z"/>
-      <inertial pos="0 0 0.15" mass="1.0" diaginertia="0.01 0.01 0.0001"/>
-      <geom name="piston" type="cylinder" size="0.026 0.01" pos="0 -0.15 0" material="chrome"/>
-      <geom name="rod" type="capsule" fromto="0 -0.15 0 0 -0.15 0.38" size="0.01" material="chrome"/>
-      <site name="rod_end" pos="0 -0.15 0.38"/>
-    </body>
+        <body name="piston" pos="0 0 0.3">
+          <joint name="stroke"/>
+          <inertial pos="0 0 0.15" mass="1.0" diaginertia="0.01 0.01 0.0001"/>
+          <geom name="piston" type="cylinder" size="0.026 0.01" pos="0 -0.15 0" material="chrome"/>
+          <geom name="rod" type="capsule" fromto="0 -0.15 0 0 -0.15 0.38" size="0.01"
+                material="chrome"/>
+          <site name="rod_end" pos="0 -0.15 0.38"/>
 
-    <body name="body" pos="0 0 1.0" childclass="quarter_car">
-      <joint name="body_z"/>
-      <inertial pos="0 0 0.1" mass="400" diaginertia="40 40 40"/>
-      <geom name="body" type="box" size="0.55 0.35 0.08" pos="0 0 0.1" material="paint"/>
-      <geom name="top_mount" type="cylinder" size="0.05 0.02" pos="0 -0.15 -0.02" material="rubber_mount"/>
-      <site name="spring_seat_upper" pos="0 -0.15 -0.04"/>
-      <site name="body_imu" pos="0 0 0.1"/>
+          <body name="body" pos="0 0 0.4">
+            <joint name="mount"/>
+            <inertial pos="0 0 0.1" mass="400" diaginertia="40 40 40"/>
+            <geom name="body" type="box" size="0.55 0.35 0.08" pos="0 0 0.1" material="paint"/>
+            <geom name="top_mount" type="cylinder" size="0.05 0.02" pos="0 -0.15 -0.02"
+                  material="rubber_mount"/>
+            <site name="spring_seat_upper" pos="0 -0.15 -0.04"/>
+            <site name="body_imu" pos="0 0 0.1"/>
+          </body>
+        </body>
+      </body>
     </body>
   </worldbody>
 
   <tendon>
     <fixed name="bush" class="quarter_car" stiffness="1.5e6" damping="1000">
-      <joint joint="tube_z" coef="1"/>
-      <joint joint="wheel_z" coef="-1"/>
+      <joint joint="bush" coef="1"/>
     </fixed>
+    <!-- body minus tube: the stroke plus the top mount's travel -->
     <fixed name="spring" class="quarter_car" stiffness="25000">
-      <joint joint="body_z" coef="1"/>
-      <joint joint="tube_z" coef="-1"/>
+      <joint joint="stroke" coef="1"/>
+      <joint joint="mount" coef="1"/>
     </fixed>
+    <!-- rod minus body: the washers are compressed (upper) and stretched
+         (lower) as the body moves down on the rod -->
     <fixed name="washer_upper" class="quarter_car" stiffness="6e5" damping="300">
-      <joint joint="piston_z" coef="1"/>
-      <joint joint="body_z" coef="-1"/>
+      <joint joint="mount" coef="-1"/>
     </fixed>
     <fixed name="washer_lower" class="quarter_car" stiffness="6e5" damping="300">
-      <joint joint="piston_z" coef="1"/>
-      <joint joint="body_z" coef="-1"/>
+      <joint joint="mount" coef="-1"/>
     </fixed>
     <fixed name="damper" class="quarter_car">
-      <joint joint="piston_z" coef="1"/>
-      <joint joint="tube_z" coef="-1"/>
+      <joint joint="stroke" coef="1"/>
     </fixed>
     <!-- Drawn only: the coil between the spring seats. -->
     <spatial name="coil" class="spring_coil">
@@ -153,7 +165,7 @@
     <tendonvel name="top_mount_vel" tendon="washer_upper"/>
     <actuatorfrc name="damper_force" actuator="damper"/>
     <actuatorfrc name="tire_force" actuator="tire"/>
-    <jointpos name="body_z" joint="body_z"/>
+    <framepos name="body_pos" objtype="site" objname="body_imu"/>
     <jointpos name="wheel_z" joint="wheel_z"/>
   </sensor>
 

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import anti_damper
 
 from dssa_mujoco.cli import main
 from dssa_mujoco.outputs import read_csv
@@ -26,11 +27,11 @@ def test_run_writes_the_contract(tmp_path, capsys):
     cols = read_csv(out / 'timeseries.csv')
     header = (out / 'timeseries.csv').read_text().splitlines()[0].split(',')
     assert header[:len(CONTRACT_COLUMNS)] == CONTRACT_COLUMNS
-    assert len(cols['t_s']) == 4000          # 2 s at the 2 kHz output rate
+    assert len(cols['t_s']) == 2000          # 2 s at every 1 ms step (under 2 kHz)
     m = json.loads((out / 'metrics.json').read_text())
     for key in CONTRACT_METRICS:
         assert key in m, key
-    assert m['complete'] is True and m['steps'] == 8000   # 0.25 ms steps
+    assert m['complete'] is True and m['steps'] == 2000   # 1 ms steps
     assert m['realtime_factor'] == pytest.approx(m['sim_duration_s'] / m['wall_s'])
     assert set(m['versions']) >= {'package', 'mujoco', 'numpy', 'python'}
     # dissipative damper: the energy it took is positive, and F v >= 0 on average
@@ -85,9 +86,7 @@ def test_existing_results_are_not_overwritten(tmp_path, capsys):
 
 def test_divergence_exits_1_and_keeps_partial_output(tmp_path, capsys):
     out = tmp_path / 'div'
-    code = main(['run', 'bump_30kmh', '--out', str(out), '--quiet', '--damper', 'linear',
-                 '--set', 'scenario.timestep_s=0.005', '--set', 'vehicle.piston_mass_kg=0.01',
-                 '--set', 'vehicle.washer_upper_k_N_per_m=5e8'])
+    code = main(['run', 'bump_30kmh', '--out', str(out), '--quiet'] + anti_damper(tmp_path))
     assert code == 1
     err = capsys.readouterr().err
     assert err.startswith('error: simulation stopped at t = ')

@@ -3,11 +3,12 @@
 import mujoco
 import numpy as np
 import pytest
+from conftest import anti_damper
 
 from dssa_mujoco import linear, roads
 from dssa_mujoco.dampers import make_damper
 from dssa_mujoco.errors import InputError
-from dssa_mujoco.models import build
+from dssa_mujoco.models import PARTS, build
 from dssa_mujoco.runner import write_run
 from dssa_mujoco.scenario import build as build_scenario, load_scenario
 from dssa_mujoco.simulation import simulate
@@ -128,15 +129,18 @@ def test_mujoco_model_matches_the_derived_linear_equations(name):
     vehicle = build(name, v, 0.0, 1e-3)
     M, C, K = _mujoco_linearisation(vehicle, c)
     if name == 'absorber_rig':
-        order = [vehicle.q_body, vehicle.q_tube, vehicle.q_piston]
+        order = ['body', 'tube', 'piston']
         M_, C_, K_, _, _ = linear.rig_matrices(v, c)
     else:
-        order = [vehicle.q_wheel, vehicle.q_tube, vehicle.q_piston, vehicle.q_body]
+        order = ['wheel', 'tube', 'piston', 'body']
         M_, C_, K_, _, _ = linear.quarter_car_matrices(v, c)
-    ix = np.ix_(order, order)
-    np.testing.assert_allclose(M[ix], M_, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(K[ix], K_, rtol=1e-6, atol=1e-3 * np.abs(K_).max() * 1e-6)
-    np.testing.assert_allclose(C[ix], C_, rtol=1e-6, atol=1e-6)
+    # MuJoCo's coordinates are the chain's joints; the derived equations use
+    # the parts' heights z = H q, so A_z = H^-T A_q H^-1.
+    h_inv = np.linalg.inv(vehicle.heights[[PARTS.index(p) for p in order]])
+    M, C, K = (h_inv.T @ A @ h_inv for A in (M, C, K))
+    np.testing.assert_allclose(M, M_, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(K, K_, rtol=1e-6, atol=1e-3 * np.abs(K_).max() * 1e-6)
+    np.testing.assert_allclose(C, C_, rtol=1e-6, atol=1e-6)
 
 
 def test_rig_matrices_follow_from_the_energy_functions():
@@ -171,9 +175,8 @@ def test_rig_matrices_follow_from_the_energy_functions():
 
 
 def test_divergence_stops_with_time_and_reason(tmp_path):
-    scn, _ = load_scenario('bump_30kmh', overrides=[
-        'scenario.timestep_s=0.005', 'vehicle.washer_upper_k_N_per_m=5e8',
-        'vehicle.piston_mass_kg=0.01', 'damper.mode="linear"'])
+    args = anti_damper(tmp_path)
+    scn, _ = load_scenario('bump_30kmh', damper_mode='table', overrides=[args[-1]])
     from dssa_mujoco.errors import SimulationError
     with pytest.raises(SimulationError) as err:
         write_run(scn, tmp_path, plots=False)

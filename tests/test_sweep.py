@@ -51,10 +51,8 @@ def test_bad_variant_is_rejected_before_running(tmp_path):
 
 
 def test_sweep_runs_resumes_and_keeps_going_after_a_failure(tmp_path):
-    text = GRID.replace('"vehicle.body_mass_kg" = [350.0, 450.0]',
-                        '"vehicle.washer_upper_k_N_per_m" = [6e5, 5e9]')
-    text = text.replace('"scenario.duration_s" = 0.8',
-                        '"scenario.duration_s" = 0.8\n"scenario.timestep_s" = 0.002')
+    # a 0.6 m bump bottoms the damper out: those two variants fail
+    text = GRID.replace('"vehicle.body_mass_kg" = [350.0, 450.0]', '"road.height_m" = [0.05, 0.6]')
     (tmp_path / 's.toml').write_text(text)
     out = tmp_path / 'out'
     assert main(['sweep', str(tmp_path / 's.toml'), '--out', str(out), '--quiet',

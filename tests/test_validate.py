@@ -28,7 +28,7 @@ def test_bundled_scenarios_pass_validation(name, tmp_path, capsys):
 
 def test_a_coarse_step_fails_with_a_one_line_summary(tmp_path, capsys):
     code = main(['validate', 'bump_30kmh', '--out', str(tmp_path / 'v'), '--quiet',
-                 '--set', 'scenario.timestep_s=0.004', '--set', 'scenario.duration_s=3.0'])
+                 '--set', 'scenario.timestep_s=0.005', '--set', 'scenario.duration_s=3.0'])
     assert code == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('error: ') and 'timestep convergence' in err[0]
