@@ -110,11 +110,6 @@ def main(argv=None) -> int:
                           '<= 2x', dssa / floor <= 2.0))
     results.append(report('real-time factor of the dssa run', f'{60.0 / dssa:.0f}x', '>= 100x',
                           60.0 / dssa >= 100))
-    coarse, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.timestep_s=0.001'])
-    simulate(coarse)
-    at_1ms = statistics.median(simulate(coarse).wall_s for _ in range(a.repeat))
-    print(f'     (at a 1 ms step, enough for ride metrics: {at_1ms:.3f} s, '
-          f'{60.0 / at_1ms:.0f}x real time)')
     with tempfile.TemporaryDirectory() as tmp:
         def cli():
             subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'run', 'iso8608_C_60kmh',
@@ -145,7 +140,7 @@ def main(argv=None) -> int:
         'scenario.duration_s=20.0', f'scenario.seed={i + 1}'])[0] for i in range(a.batch)]
     simulate_many(batch_scn[:threads], threads=threads)
     t_ours = median_time(lambda: simulate_many(batch_scn, threads=threads), max(1, a.repeat // 2))
-    n_steps = 20000 * a.batch
+    n_steps = int(round(20.0 / batch_scn[0].scenario.timestep_s)) * a.batch
     m20, s20, c20 = bare_linear_car(batch_scn[0])
     ctrls = np.repeat(c20[None], a.batch, axis=0)
     rollout.rollout(m20, datas, np.repeat(s20[None], a.batch, axis=0), ctrls[:, :10])

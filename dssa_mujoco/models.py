@@ -33,9 +33,22 @@ def load_spec(name: str) -> mujoco.MjSpec:
     return mujoco.MjSpec.from_file(str(model_path(name)))
 
 
+def strip_to_mechanics(spec: mujoco.MjSpec) -> None:
+    """Leave out what only draws or reports: geoms (none collide, inertias are
+    explicit), sites, the drawn spatial tendon, sensors; and skip collision
+    and the constraint stage (there are no contacts).  The simulation reads
+    its signals from the state; the renderer compiles the whole model."""
+    coil = [t for t in spec.tendons if t.name == 'coil']
+    for group in (spec.sensors, spec.geoms, coil, spec.sites):
+        for element in list(group):
+            spec.delete(element)
+    spec.option.disableflags |= (mujoco.mjtDisableBit.mjDSBL_CONTACT
+                                 | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+
+
 def build(name: str, v: VehicleParams, damper_tension_N: float,
           timestep_s: float) -> 'Vehicle':
-    """Compile model ``name`` in static equilibrium for these parameters.
+    """Compile model ``name``'s mechanics in static equilibrium for these parameters.
 
     Args:
       name: ``quarter_car`` or ``absorber_rig``.
@@ -44,6 +57,7 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
       timestep_s: physics step.
     """
     spec = load_spec(name)
+    strip_to_mechanics(spec)
     spec.option.timestep = timestep_s
     g = -spec.option.gravity[2]
     loads = static_loads(v, damper_tension_N, g)

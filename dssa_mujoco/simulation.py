@@ -309,7 +309,6 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
              every: int = 1, *, progress: bool = False) -> Record:
     """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step)."""
     m, explicit = trapezoidal_model(vehicle.model)
-    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR   # nothing reads them
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
     p = vehicle.params
