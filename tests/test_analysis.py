@@ -53,7 +53,7 @@ def test_comfort_bands():
 def linear_car():
     scn, _ = load_scenario('chirp_0.5-25Hz', overrides=[
         'damper.mode="linear"', 'damper.linear.c_compression_Ns_per_m=1700',
-        'scenario.timestep_s=0.00025', 'output.sample_hz=1000'])
+        'output.sample_hz=1000'])
     M, C, K, bk, bc = linear.quarter_car_matrices(scn.vehicle, 1700.0)
     return scn, (M, C, K, bk, bc)
 
@@ -63,19 +63,21 @@ def test_stepped_sine_transmissibility_matches_linear_theory(linear_car):
     freqs = np.array([0.5, 0.8, 1.2, 1.6, 2.5, 4.0, 6.3, 9.0, 11.5, 14.0, 17.0, 20.0])
     st = T.stepped_sine(scn, freqs)
     X = spectra.linear_response(*mats, freqs)
-    np.testing.assert_allclose(np.abs(st.body), np.abs(X[:, 3]), rtol=0.02)
+    # at the default step, within 0.5 % of exact linear theory (the step is
+    # second-order accurate: 0.1 % here)
+    np.testing.assert_allclose(np.abs(st.body), np.abs(X[:, 3]), rtol=0.005)
     wheel, body = X[:, 0], X[:, 3]
     k_t, c_t = scn.vehicle.tire_k_N_per_m, scn.vehicle.tire_c_Ns_per_m
     s = 2j * np.pi * freqs
     force = scn.vehicle.body_mass_kg * s ** 2 * body / ((k_t + c_t * s) * (1 - wheel))
-    np.testing.assert_allclose(np.abs(st.force), np.abs(force), rtol=0.02)
+    np.testing.assert_allclose(np.abs(st.force), np.abs(force), rtol=0.005)
 
 
 def test_h1_transmissibility_and_resonances_from_a_random_road(linear_car):
     scn, mats = linear_car
     road, _ = load_scenario('iso8608_C_60kmh', overrides=[
         'damper.mode="linear"', 'damper.linear.c_compression_Ns_per_m=1700',
-        'scenario.timestep_s=0.00025', 'output.sample_hz=1000', 'road.class="A"'])
+        'output.sample_hz=1000', 'road.class="A"'])
     rec = simulate(road)
     tr = T.from_record(rec.columns, 1000.0, scn.vehicle.body_mass_kg, rec.static['tire_N'])
     X = spectra.linear_response(*mats, tr.f_hz)

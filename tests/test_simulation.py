@@ -65,18 +65,66 @@ def test_timestep_convergence_on_the_iso_road(mode):
         assert coarse == pytest.approx(fine, rel=0.01)
 
 
-def test_margin_for_a_lighter_piston_and_stiffer_bush():
-    """Half the piston mass and twice the bush stiffness, at four times the
-    default step: stable and within 2 %."""
+def _rms_values(rec):
+    return np.array([np.sqrt(np.mean((rec[c] - rec[c].mean()) ** 2))
+                     for c in ('body_acc_mps2', 'tire_force_N', 'damper_force_N')])
+
+
+def test_stiff_mounts_and_a_light_piston_stay_accurate_and_stable():
+    """A tenth of the piston mass, 20x the bush and 30x the washer stiffness
+    (mount modes near 2 kHz): within 1 % of a 10x finer step at the default
+    step, and stable at 4x the default step, where such modes are far beyond
+    any explicit method's limit (omega h = 57)."""
+    stiff = ['scenario.duration_s=6.0', 'vehicle.piston_mass_kg=0.1',
+             'vehicle.bush_k_N_per_m=3e7', 'vehicle.washer_upper_k_N_per_m=2e7']
     rms = {}
-    for dt in (1e-3, 1e-4):
-        scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
-            'scenario.duration_s=8.0', f'scenario.timestep_s={dt}',
-            'vehicle.piston_mass_kg=0.5', 'vehicle.bush_k_N_per_m=3e6'])
-        rec = simulate(scn)
+    for dt in (1e-3, 1e-4, 4e-3):
+        rec = simulate(load_scenario('iso8608_C_60kmh',
+                                     overrides=stiff + [f'scenario.timestep_s={dt}'])[0])
         assert rec.complete
-        rms[dt] = np.sqrt(np.mean(rec['body_acc_mps2'] ** 2))
-    assert rms[1e-3] == pytest.approx(rms[1e-4], rel=0.02)
+        rms[dt] = _rms_values(rec)
+    np.testing.assert_allclose(rms[1e-3], rms[1e-4], rtol=0.01)
+    np.testing.assert_allclose(rms[4e-3], rms[1e-4], rtol=0.5)   # bounded, not blown up
+
+
+def test_the_step_is_second_order_accurate():
+    """A smooth road (8 Hz sine) with a symmetric linear damper: halving the
+    step divides the error by about four, and at the default step it is
+    under 0.2 % (the first-order coupling this replaced was 2-5 % off)."""
+    def run(dt):
+        return simulate(build_scenario({
+            'scenario': {'duration_s': 2.0, 'timestep_s': dt},
+            'road': {'type': 'sine', 'amplitude_m': 0.005, 'frequency_hz': 8.0,
+                     'fade_in_s': 1.0},
+            'damper': {'mode': 'linear', 'linear': {'c_compression_Ns_per_m': 1700.0}},
+            'output': {'sample_hz': 1000.0}}, 'test'))
+    ref = run(2e-5)
+    err = {}
+    for dt in (1e-3, 5e-4):
+        rec = run(dt)
+        err[dt] = np.array([np.sqrt(np.mean((rec[c] - ref[c]) ** 2) / np.mean(ref[c] ** 2))
+                            for c in ('body_acc_mps2', 'wheel_z_m', 'damper_force_N')])
+    assert (err[1e-3] < 0.002).all(), err[1e-3]
+    assert (3.0 < err[1e-3] / err[5e-4]).all() and (err[1e-3] / err[5e-4] < 5.0).all()
+
+
+def test_heights_are_the_parts_positions_in_mujoco():
+    """The chain's joints map to the parts' heights as MuJoCo places them."""
+    for name in ('quarter_car', 'absorber_rig'):
+        vehicle = build(name, VehicleParams(), 0.0, 1e-3)
+        m = vehicle.model
+        d = mujoco.MjData(m)
+        mujoco.mj_kinematics(m, d)
+        z0 = d.xpos[:, 2].copy()
+        d.qpos[:] = np.random.default_rng(3).normal(0.0, 0.05, m.nq)
+        mujoco.mj_kinematics(m, d)
+        z = vehicle.heights @ d.qpos
+        for row, part in enumerate(PARTS):
+            b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, part)
+            if b >= 0:
+                assert z[row] == pytest.approx(d.xpos[b, 2] - z0[b], abs=1e-12)
+            else:
+                assert z[row] == 0.0
 
 
 def test_same_seed_same_bytes(tmp_path):
