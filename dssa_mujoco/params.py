@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import typing
 from typing import Any
@@ -25,8 +26,13 @@ positive = {'gt': 0.0}
 non_negative = {'ge': 0.0}
 
 
+@functools.cache
+def _type_hints(cls) -> dict:
+    return typing.get_type_hints(cls)
+
+
 def _type_of(cls, name: str):
-    return typing.get_type_hints(cls)[name]
+    return _type_hints(cls)[name]
 
 
 def key_of(f: dataclasses.Field) -> str:

@@ -1,31 +1,30 @@
 """The simulation: MuJoCo mechanics + damper model + road input.
 
-Coupling
+The step
 --------
-Before every ``mj_step`` the loop reads the stroke ``x`` and stroke velocity
-``v`` of the state at t_n and asks the damper for its force over the coming
-step and the derivative of that force with respect to the stroke velocity at
-the end of the step (``dampers`` module).  The damper actuator is set to the
-affine law::
+Every linear element (springs, mounts, bush, tire) steps by the trapezoidal
+rule inside MuJoCo's ``implicitfast`` step (``trapezoidal_model``), and the
+damper by the mean of its force at the two ends of the step.  Before every
+``mj_step`` the loop reads the stroke ``x`` and its velocity ``v`` (MuJoCo's
+``qvel`` is the velocity over the last step) and asks the damper for its
+force ``F_n`` after committing the step just taken, the predicted force
+``F_pred`` over the coming one and ``c = dF_pred/dv`` (``dampers`` module).
+The damper actuator is set to the affine law::
 
     actuator force = ctrl + biasprm[2] * velocity,
-    ctrl = -(F_pred - c v),  biasprm[2] = -c,  c = dF/dv
+    ctrl = -((F_n + F_pred) / 2 - (c / 2) v),  biasprm[2] = -c / 2
 
 (the actuator pushes the stroke apart, the damper force is tension
-positive).  MuJoCo's ``implicitfast`` integrator includes actuator velocity
-derivatives in its implicit update, so the damper, however stiff, is
-integrated implicitly together with the masses: the scheme is a linearly
-implicit (one Newton step) backward-Euler coupling, stable at any step and
-first-order accurate.  A centred (theta < 1) weighting was tried: it halves
-the error near wheel hop but, with MuJoCo's explicit spring forces, goes
-unstable for a 4 kN s/m damper on a light piston at 1 ms even at theta = 0.8,
-so the fully implicit form is kept.  After the step, the damper commits the stroke MuJoCo actually took.
-The tire uses the same affine law with its stiffness and damping while in
-contact (and zero force off the road).
+positive), so the force applied over the step is ``(F_n + F_pred) / 2 +
+(c / 2) (v' - v)``, implicit in the end-of-step velocity ``v'``: however
+stiff the damper, MuJoCo integrates it implicitly with the masses.  The
+models are chains of relative joints so that MuJoCo's implicit update sees
+the stroke velocity at all (docs/quarter_car.md).  The scheme is
+second-order accurate and unconditionally stable for the linear part.
 
-No callback slot is used: the force is written into ``ctrl`` and the model's
-``actuator_biasprm`` before each step, so simulations in one process, or in
-threads, cannot interfere.
+No callback slot is used: the forces are written into the run's own
+``ctrl``, ``actuator_biasprm`` and ``qfrc_applied`` before each step, so
+simulations in one process, or in threads, cannot interfere.
 """
 
 from __future__ import annotations
