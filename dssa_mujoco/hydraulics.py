@@ -280,6 +280,12 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
         it += 1
         dpc, dpr, dpa = _solve(j11, j22, j33, o12, o13, -r_c, -r_r, -r_a)
         full = max(abs(dpc), abs(dpr), abs(dpa))
+        if full < TOL_PA:
+            # Converged: take the last (tiny) Newton step without another
+            # residual; the Jacobian here serves the sensitivity below.
+            pc, pr, pa = max(pc + dpc, _P_MIN), max(pr + dpr, _P_MIN), max(pa + dpa, 1.0)
+            converged = math.isfinite(pc) and math.isfinite(pr) and math.isfinite(pa)
+            break
         # Backtrack while the residual grows (valve kinks), but always move.
         step = 1.0
         for _ in range(12):
@@ -293,9 +299,6 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
                 break
             step *= 0.5
         pc, pr, pa, norm = npc, npr, npa, new_norm
-        if full < TOL_PA:
-            converged = math.isfinite(pc) and math.isfinite(pr) and math.isfinite(pa)
-            break
     # Sensitivity d(p)/d(x1) = -J^-1 dR/dx1 at the solution.
     s_c, s_r, s_a = _solve(j11, j22, j33, o12, o13,
                            -(c.a_p * ec - dt * dqx), -(-c.a_r * er + dt * dqx), 0.0)
