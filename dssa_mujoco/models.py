@@ -8,6 +8,7 @@ name, so the simulation never indexes ``qpos`` by number.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import mujoco
@@ -35,15 +36,26 @@ def load_spec(name: str) -> mujoco.MjSpec:
 
 def strip_to_mechanics(spec: mujoco.MjSpec) -> None:
     """Leave out what only draws or reports: geoms (none collide, inertias are
-    explicit), sites, the drawn spatial tendon, sensors; and skip collision
-    and the constraint stage (there are no contacts).  The simulation reads
-    its signals from the state; the renderer compiles the whole model."""
+    explicit), sites, the drawn spatial tendon, sensors, textures, materials,
+    lights and cameras; and skip collision and the constraint stage (there
+    are no contacts).  The simulation reads its signals from the state; the
+    renderer compiles the whole model.  (Compiling the textures alone took
+    8 of the 9 ms of a build.)"""
     coil = [t for t in spec.tendons if t.name == 'coil']
-    for group in (spec.sensors, spec.geoms, coil, spec.sites):
+    for group in (spec.sensors, spec.geoms, coil, spec.sites, spec.textures, spec.materials,
+                  spec.lights, spec.cameras):
         for element in list(group):
             spec.delete(element)
     spec.option.disableflags |= (mujoco.mjtDisableBit.mjDSBL_CONTACT
                                  | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+
+
+@functools.cache
+def _mechanics_xml(name: str) -> str:
+    """Model ``name`` stripped to its mechanics, as MJCF (parsed once per process)."""
+    spec = load_spec(name)
+    strip_to_mechanics(spec)
+    return spec.to_xml()
 
 
 def build(name: str, v: VehicleParams, damper_tension_N: float,
@@ -56,8 +68,7 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
       damper_tension_N: static rod force of the damper (its gas force).
       timestep_s: physics step.
     """
-    spec = load_spec(name)
-    strip_to_mechanics(spec)
+    spec = mujoco.MjSpec.from_string(_mechanics_xml(name))
     spec.option.timestep = timestep_s
     g = -spec.option.gravity[2]
     loads = static_loads(v, damper_tension_N, g)
