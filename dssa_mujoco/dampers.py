@@ -9,10 +9,11 @@ algebraic models, a small float workspace for the hydraulic one):
 ``force, f_next, df_dv = damper.step(state, x0, x1, v, dt)``
     the stroke went ``x0 -> x1`` over the last step and its velocity is now
     ``v``.  Commits that step (updating ``state`` in place), returns the rod
-    force now, and the predicted force over the coming step if the stroke
-    velocity over it is ``v``, with its derivative with respect to ``v``: the
-    simulation applies ``f_next + df_dv (v_new - v)`` so that the damper is
-    integrated implicitly together with the mechanics.
+    force now, and the predicted force at the end of the coming step if the
+    stroke velocity over it is ``v``, with its derivative with respect to
+    ``v``: the simulation applies ``(force + f_next) / 2 + df_dv (v_new - v) / 2``
+    (the trapezoidal rule), so that the damper is integrated implicitly
+    together with the mechanics.
 
 Forces are tension positive (``F v >= 0`` for a dissipative damper), strokes
 and velocities positive in extension: see the interface document.
