@@ -37,7 +37,6 @@ sys.path.insert(0, str(Path(__file__).parent))
 from reference_ode import solve  # noqa: E402
 
 from dssa_mujoco.models import build  # noqa: E402
-from dssa_mujoco.roads import profile  # noqa: E402
 from dssa_mujoco.scenario import load_scenario  # noqa: E402
 from dssa_mujoco.simulation import simulate, simulate_many  # noqa: E402
 
@@ -64,8 +63,7 @@ def bare_linear_car(scn):
     m.actuator_biasprm[v.act_input, 2] = -p.tire_c_Ns_per_m
     n = int(round(scn.scenario.duration_s / scn.scenario.timestep_s))
     t = np.arange(n) * scn.scenario.timestep_s
-    zr, vr = profile(scn.road, duration_s=n * scn.scenario.timestep_s, seed=scn.scenario.seed
-                     ).evaluate(t)
+    zr, vr = scn.road_profile(n * scn.scenario.timestep_s).evaluate(t)
     ctrl = np.zeros((n, m.nu))
     ctrl[:, v.act_input] = p.tire_k_N_per_m * (zr + v.loads.tire_N / p.tire_k_N_per_m) \
         + p.tire_c_Ns_per_m * vr

@@ -16,7 +16,6 @@ from scipy.integrate import solve_ivp
 
 from dssa_mujoco import hydraulics as hy
 from dssa_mujoco.dampers import make_damper
-from dssa_mujoco.roads import profile
 from dssa_mujoco.vehicle import GRAVITY_MPS2, static_loads
 
 
@@ -28,7 +27,7 @@ def quarter_car_ode(scn):
     c = carr[0]
     f0 = damper.static_force()
     loads = static_loads(v, f0, GRAVITY_MPS2)
-    road = profile(scn.road, duration_s=scn.scenario.duration_s, seed=scn.scenario.seed)
+    road = scn.road_profile()
     m = np.array([v.wheel_mass_kg, v.tube_mass_kg, v.piston_mass_kg, v.body_mass_kg])
     kw = v.washer_upper_k_N_per_m + v.washer_lower_k_N_per_m
     cw = v.washer_upper_c_Ns_per_m + v.washer_lower_c_Ns_per_m

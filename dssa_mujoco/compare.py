@@ -179,9 +179,8 @@ def _psd_ratios(cols, modes, fs) -> dict:
 
 
 def _road_words(scn) -> str:
-    from .roads import profile
     try:
-        return profile(scn.road, duration_s=1.0, seed=0, base_dir=scn.base_dir).description
+        return scn.road_profile(1.0).description
     except Exception:  # noqa: BLE001 - a description only
         return scn.road.type
 

@@ -201,13 +201,55 @@ def iso8608_heights(road: Iso8608Road, length_m: float, seed: int,
     return np.arange(n_pts) * dx, z
 
 
-def _spatial(z_of_x, speed: float, description: str) -> Profile:
+def _spatial(z_of_x, speed: float, description: str, contact_length_m: float = 0.0) -> Profile:
+    if contact_length_m > 0:
+        z_of_x = enveloped(z_of_x, contact_length_m)
+        description += f', enveloped over {contact_length_m * 1000:.0f} mm'
+
     def z(t):
         return z_of_x(speed * t)[0]
 
     def dz(t):
         return speed * z_of_x(speed * t)[1]
     return Profile(z, dz, description)
+
+
+def enveloped(z_of_x, length_m: float, grid_m: float = 0.002):
+    """The road as a tire with a flat contact patch of ``length_m`` feels it.
+
+    The mean height over the patch and its slope::
+
+        z_e(x) = (Z(x + L/2) - Z(x - L/2)) / L,   Z(x) = integral_0^x z(s) ds
+        z_e'(x) = (z(x + L/2) - z(x - L/2)) / L
+
+    ``Z`` is the exact integral of the cubic Hermite interpolant of z (values
+    and slopes) on a ``grid_m`` grid, itself interpolated as a cubic Hermite
+    with ``Z' = z``; the slope is exact.  Short bumps and potholes are filled
+    in and rounded off; wavelengths much longer than L pass unchanged.
+    """
+    half = 0.5 * length_m
+
+    def z_e(s):
+        s = np.asarray(s, dtype=float)
+        if s.size == 0:
+            return s.copy(), s.copy()
+        lo = float(s.min()) - half
+        n = int(math.ceil((float(s.max()) + half - lo) / grid_m)) + 1
+        x = lo + grid_m * np.arange(n + 1)
+        z, dz = z_of_x(x)
+        h = grid_m
+        big_z = np.concatenate([[0.0], np.cumsum(0.5 * h * (z[:-1] + z[1:])
+                                                 + h * h / 12.0 * (dz[:-1] - dz[1:]))])
+
+        def antiderivative(q):
+            i = np.clip(((q - lo) / h).astype(np.int64), 0, n - 1)
+            u = (q - x[i]) / h
+            u2, u3 = u * u, u * u * u
+            return ((2 * u3 - 3 * u2 + 1) * big_z[i] + (u3 - 2 * u2 + u) * h * z[i]
+                    + (3 * u2 - 2 * u3) * big_z[i + 1] + (u3 - u2) * h * z[i + 1])
+        mean = (antiderivative(s + half) - antiderivative(s - half)) / length_m
+        return mean, (z_of_x(s + half)[0] - z_of_x(s - half)[0]) / length_m
+    return z_e
 
 
 def _read_csv_profile(road: CsvRoad, base_dir: Path | None, source: str):
@@ -253,9 +295,14 @@ def _read_csv_profile(road: CsvRoad, base_dir: Path | None, source: str):
 
 
 def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
-            source: str = 'scenario') -> Profile:
-    """The height under the tire over a run of ``duration_s``."""
+            source: str = 'scenario', contact_length_m: float = 0.0) -> Profile:
+    """The height under the tire over a run of ``duration_s``.
+
+    ``contact_length_m`` > 0: the profile a tire with that contact patch
+    feels (``enveloped``), for roads given along the distance.
+    """
     v = road.speed_mps
+    L = contact_length_m
     travel = v * duration_s
     if isinstance(road, FlatRoad):
         return Profile(np.zeros_like, np.zeros_like, 'flat road')
@@ -275,7 +322,7 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
             zz = spline(s)
             return w * zz, w * spline(s, 1) + dw * zz
         return _spatial(z_of_x, v, f'ISO 8608 class {road.road_class} road at '
-                                   f'{v * 3.6:.0f} km/h')
+                                   f'{v * 3.6:.0f} km/h', L)
     if isinstance(road, BumpRoad):
         def z_of_x(s):
             u = s - road.start_m
@@ -283,7 +330,8 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
             k = 2 * np.pi / road.length_m
             return (np.where(inside, 0.5 * road.height_m * (1 - np.cos(k * u)), 0.0),
                     np.where(inside, 0.5 * road.height_m * k * np.sin(k * u), 0.0))
-        return _spatial(z_of_x, v, f'{road.height_m * 1000:.0f} mm bump at {v * 3.6:.0f} km/h')
+        return _spatial(z_of_x, v, f'{road.height_m * 1000:.0f} mm bump at {v * 3.6:.0f} km/h',
+                        L)
     if isinstance(road, PotholeRoad):
         def z_of_x(s):
             u = s - road.start_m
@@ -291,12 +339,13 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
             up, dup = _cosine_ramp(u - (road.length_m - road.edge_m), road.edge_m)
             return -road.depth_m * (down - up), -road.depth_m * (ddown - dup)
         return _spatial(z_of_x, v, f'{road.depth_m * 1000:.0f} mm pothole at '
-                                   f'{v * 3.6:.0f} km/h')
+                                   f'{v * 3.6:.0f} km/h', L)
     if isinstance(road, StepRoad):
         def z_of_x(s):
             w, dw = _cosine_ramp(s - road.start_m, road.ramp_m)
             return road.height_m * w, road.height_m * dw
-        return _spatial(z_of_x, v, f'{road.height_m * 1000:.0f} mm step at {v * 3.6:.0f} km/h')
+        return _spatial(z_of_x, v, f'{road.height_m * 1000:.0f} mm step at {v * 3.6:.0f} km/h',
+                        L)
     if isinstance(road, SineRoad):
         w = 2 * np.pi * road.frequency_hz
 
@@ -347,6 +396,9 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
         p = PchipInterpolator(a - a[0], zz - zz[0])
         if road.t_column:
             return Profile(lambda t: p(t), lambda t: p(t, 1), f'measured profile {path.name}')
-        return _spatial(lambda s: (p(s), p(s, 1)), v, f'measured profile {path.name} at '
-                                                      f'{v * 3.6:.0f} km/h')
+        def z_of_x(s):
+            inside = (s >= 0) & (s <= span)       # level beyond the ends
+            c = np.clip(s, 0.0, span)
+            return p(c), np.where(inside, p(c, 1), 0.0)
+        return _spatial(z_of_x, v, f'measured profile {path.name} at {v * 3.6:.0f} km/h', L)
     raise TypeError(f'unknown road {road!r}')

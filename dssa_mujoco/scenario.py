@@ -19,7 +19,7 @@ from .damper_params import DamperParams
 from .dyno import DynoParams
 from .errors import InputError
 from .resources import scenarios_dir
-from .roads import ROAD_TYPES, load_road
+from .roads import ROAD_TYPES, Profile, load_road, profile
 from .vehicle import VehicleParams
 
 KINDS = ('road', 'rig', 'dyno')
@@ -78,6 +78,14 @@ class Scenario:
         t['damper'] = P.to_table(self.damper)
         t['output'] = P.to_table(self.output)
         return t
+
+    def road_profile(self, duration_s: float | None = None) -> Profile:
+        """The height under the tire (for the rig: the base motion), enveloped
+        over the tire's contact patch when it has one."""
+        contact = self.vehicle.tire_contact_length_m if self.scenario.kind == 'road' else 0.0
+        return profile(self.road, seed=self.scenario.seed, base_dir=self.base_dir,
+                       duration_s=self.scenario.duration_s if duration_s is None else duration_s,
+                       contact_length_m=contact)
 
     def with_damper_mode(self, mode: str) -> 'Scenario':
         import dataclasses

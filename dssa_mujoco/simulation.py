@@ -43,7 +43,6 @@ from .dampers import HYDRAULIC, damper_step, make_damper
 from .errors import SimulationError
 from .models import PARTS, Vehicle, build
 from .progress import Progress
-from .roads import profile
 
 COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'tube_z_m', 'piston_z_m',
            'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps', 'damper_force_N',
@@ -100,9 +99,7 @@ def simulate(scn, *, progress: bool = False) -> Record:
     vehicle = build(scn.model_name, scn.vehicle, damper.static_force(), dt)
     n_steps = int(round(scn.scenario.duration_s / dt))
     t = np.arange(n_steps) * dt
-    road = profile(scn.road, duration_s=n_steps * dt, seed=scn.scenario.seed,
-                   base_dir=scn.base_dir)
-    zr, vr = road.evaluate(t)
+    zr, vr = scn.road_profile(n_steps * dt).evaluate(t)
     return run_loop(vehicle, damper, zr, vr, dt, sample_every(dt, scn.output.sample_hz),
                     progress=progress)
 

@@ -269,6 +269,42 @@ def test_road_profile_rate_is_the_derivative_of_height():
         assert np.abs(fd - dz)[5:-5].max() < 0.02 * scale, table['type']
 
 
+@pytest.mark.parametrize('road', ['iso8608', 'bump', 'pothole', 'step'])
+def test_enveloped_profile_rate_is_the_derivative_of_height(road):
+    r = roads.load_road({'type': road}, 'test')
+    prof = roads.profile(r, duration_s=10.0, seed=1, contact_length_m=0.15)
+    t = np.linspace(0.2, 9.5, 400001)
+    z, dz = prof.evaluate(t)
+    fd = np.gradient(z, t)
+    assert np.abs(fd - dz)[5:-5].max() < 0.005 * np.abs(dz).max()
+    assert 'enveloped over 150 mm' in prof.description
+
+
+def test_enveloping_fills_in_what_is_shorter_than_the_contact_patch():
+    """A 50 mm x 0.1 m bump under a 0.25 m patch peaks at its area over the
+    patch length; a 10 m wave is left as it was (within the filter's sinc)."""
+    bump = roads.load_road({'type': 'bump', 'height_m': 0.05, 'length_m': 0.1,
+                            'speed_mps': 10.0}, 'test')
+    t = np.linspace(0.0, 1.0, 200001)
+    z = roads.profile(bump, duration_s=1.0, seed=1, contact_length_m=0.25).evaluate(t)[0]
+    assert z.max() == pytest.approx(0.05 * 0.1 / 2 / 0.25, rel=1e-5)
+    L, k = 0.25, 2 * np.pi / 10.0
+    prof = roads.enveloped(lambda s: (0.01 * np.sin(k * s), 0.01 * k * np.cos(k * s)), L)
+    x = np.linspace(0.0, 100.0, 10001)
+    # a moving mean of a sine is the sine times sinc(L / wavelength)
+    np.testing.assert_allclose(prof(x)[0], 0.01 * np.sin(k * x) * np.sinc(L / 10.0),
+                               atol=1e-9)
+
+
+def test_a_contact_patch_softens_the_pothole_hit():
+    peaks = []
+    for length in (0.0, 0.2):
+        rec = simulate(load_scenario('pothole_40kmh', overrides=[
+            'scenario.duration_s=1.5', f'vehicle.tire_contact_length_m={length}'])[0])
+        peaks.append((rec['tire_force_N'] - rec.static['tire_N']).max())
+    assert peaks[1] < 0.9 * peaks[0]
+
+
 def test_csv_road_is_checked(tmp_path):
     good = tmp_path / 'road.csv'
     good.write_text('x_m,z_mm\n0,0\n1,2\n2,1\n3,0\n200,0\n')
