@@ -75,7 +75,16 @@ def write_csv(path: Path, columns: dict[str, np.ndarray], order=None) -> None:
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
     """Read a numeric CSV with a header row (empty fields become NaN)."""
+    import io
     with open(path) as f:
         header = f.readline().strip().split(',')
-    data = np.genfromtxt(path, delimiter=',', skip_header=1, ndmin=2)
+        body = '\n' + f.read()
+    # empty fields -> nan, so that NumPy's fast parser takes the file (twice:
+    # each pass leaves every other one of a run of empty fields)
+    for _ in range(2):
+        body = body.replace(',,', ',nan,')
+    body = body.replace(',\n', ',nan\n').replace('\n,', '\nnan,')
+    if body.endswith(','):
+        body += 'nan'
+    data = np.loadtxt(io.StringIO(body), delimiter=',', ndmin=2)
     return {name: data[:, i] for i, name in enumerate(header)}

@@ -152,49 +152,63 @@ class Scene:
 
 
 class Panel:
-    """Text and a strip chart of body acceleration, drawn with matplotlib blitting."""
+    """Text and a strip chart of body acceleration under a scene.
+
+    matplotlib draws the static part once (label, strip chart); each frame
+    then only copies it, writes the text with Pillow and draws the time
+    cursor as a pixel column (15 ms a frame with matplotlib blitting, under
+    1 ms so).
+    """
 
     def __init__(self, cols, label: str, width: int, height: int, t0: float, t1: float,
                  strip: bool, speed: float):
         import matplotlib
         matplotlib.use('Agg')
         import matplotlib.pyplot as plt
+        from matplotlib import font_manager
+        from PIL import ImageFont
         dpi = 100
-        self.fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
-        self.fig.patch.set_facecolor('white')
+        fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+        fig.patch.set_facecolor('white')
         self.cols, self.speed = cols, speed
-        self.text = self.fig.text(0.01, 0.96, '', va='top', ha='left', family='monospace',
-                                  fontsize=max(7, height // 16), animated=True)
-        self.fig.text(0.99, 0.96, label, va='top', ha='right', fontsize=max(8, height // 12),
-                      weight='bold')
+        fig.text(0.99, 0.96, label, va='top', ha='right', fontsize=max(8, height // 12),
+                 weight='bold')
         self.cursor = None
         if strip:
-            ax = self.fig.add_axes([0.07, 0.14, 0.9, 0.48])
+            ax = fig.add_axes([0.07, 0.14, 0.9, 0.48])
             m = (cols['t_s'] >= t0) & (cols['t_s'] <= t1)
             ax.plot(cols['t_s'][m], cols['body_acc_mps2'][m], lw=0.7, color='#dd5f32')
             ax.set_xlim(t0, t1)
             ax.set_ylabel('body acc.\n(m/s²)', fontsize=7)
             ax.tick_params(labelsize=7)
             ax.grid(alpha=0.3)
-            self.cursor = ax.axvline(t0, color='k', lw=1, animated=True)
-            self.ax = ax
-        self.fig.canvas.draw()
-        self.background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+            fig.canvas.draw()
+            # the time axis in image pixels: columns for t0, t1; rows of the axes
+            (x0, y0), (x1, y1) = ax.transData.transform([(t0, ax.get_ylim()[0]),
+                                                        (t1, ax.get_ylim()[1])])
+            self.cursor = (t0, t1, x0, x1, int(round(height - y1)), int(round(height - y0)))
+        fig.canvas.draw()
+        self.background = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        plt.close(fig)
+        mono = font_manager.findfont(font_manager.FontProperties(family='monospace'))
+        self.font = ImageFont.truetype(mono, size=round(max(7, height // 16) * dpi / 72))
+        self.origin = (round(0.01 * width), round(0.04 * height))
 
     def frame(self, k: int) -> np.ndarray:
+        from PIL import Image, ImageDraw
         c = self.cols
-        cv = self.fig.canvas
-        cv.restore_region(self.background)
-        self.text.set_text(
+        image = Image.fromarray(self.background)
+        ImageDraw.Draw(image).multiline_text(
+            self.origin,
             f't = {c["t_s"][k]:6.2f} s   v = {3.6 * self.speed:5.1f} km/h\n'
             f'damper force {c["damper_force_N"][k]:7.0f} N   '
-            f'body acc. {c["body_acc_mps2"][k]:6.2f} m/s²')
-        self.fig.draw_artist(self.text)
+            f'body acc. {c["body_acc_mps2"][k]:6.2f} m/s²', font=self.font, fill=(0, 0, 0))
+        out = np.array(image)
         if self.cursor is not None:
-            self.cursor.set_xdata([c['t_s'][k]] * 2)
-            self.ax.draw_artist(self.cursor)
-        cv.blit(self.fig.bbox)
-        return np.asarray(cv.buffer_rgba())[..., :3].copy()
+            t0, t1, x0, x1, top, bottom = self.cursor
+            col = int(round(x0 + (c['t_s'][k] - t0) / (t1 - t0) * (x1 - x0)))
+            out[top:bottom, max(col, 0):col + 1] = 0
+        return out
 
 
 def use_bundled_ffmpeg() -> None:
@@ -226,7 +240,8 @@ def _child(argv) -> int:
     a = ap.parse_args(argv)
     run_dir = Path(a.run_dir)
     runs = _runs(run_dir)
-    first = _load(runs[0])[1]
+    from .scenario import read_toml
+    first = read_toml(runs[0] / 'scenario.resolved.toml')
     fps = a.fps or int(first.get('output', {}).get('fps', 30))
     size = a.size or first.get('output', {}).get('size', '960x540')
     width, height = (int(v) for v in size.lower().split('x'))

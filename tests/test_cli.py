@@ -97,3 +97,14 @@ def test_console_entry_point_and_module():
     r = subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'scenarios'], capture_output=True,
                        text=True, check=True)
     assert 'iso8608_C_60kmh' in r.stdout and 'bump_30kmh' in r.stdout
+
+
+def test_csv_round_trip_keeps_empty_fields_as_nan(tmp_path):
+    from dssa_mujoco.outputs import write_csv
+    cols = {'a': np.array([np.nan, 1.5, np.nan]), 'b': np.array([np.nan, np.nan, 2.0]),
+            'c': np.array([np.nan, -3.0, np.nan]), 'd': np.array([1e-17, np.nan, np.nan])}
+    write_csv(tmp_path / 'x.csv', cols)
+    back = read_csv(tmp_path / 'x.csv')
+    assert list(back) == list(cols)
+    for name in cols:
+        np.testing.assert_array_equal(back[name], cols[name])
