@@ -137,9 +137,6 @@ class Vehicle:
         self.act_damper = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'damper')
         self.act_input = mujoco.mj_name2id(
             m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'tire' if self.q_wheel >= 0 else 'base')
-        self.road_mocap = int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY,
-                                                               'road')])
-        self.gravity = -float(m.opt.gravity[2])
 
     @property
     def has_tire(self) -> bool:

@@ -117,8 +117,8 @@ WHEEL, TUBE, PISTON, BODY = range(4)     # rows of ``Vehicle.heights`` (models.P
 MAX_SPEED = 100.0       # m/s of any body: beyond it the run has diverged
 MAX_EXCURSION = 10.0    # m from the static pose, likewise
 # Per-loop constants, in this order (see ``_loop``).
-(C_KT, C_CT, C_KD, C_CD, C_DELTA0, C_KW, C_CW, C_TOP0, C_G, C_LO, C_HI, C_DT, C_TIRE_I,
- C_TIRE_E) = range(14)
+(C_KT, C_CT, C_KD, C_CD, C_DELTA0, C_KW, C_CW, C_TOP0, C_LO, C_HI, C_DT, C_TIRE_I,
+ C_TIRE_E) = range(13)
 
 
 @jit
@@ -131,7 +131,7 @@ def _matvec(a, x, out):
 
 
 @jit
-def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, qfrc, ctrl, biasprm, mocap, zr, vr,
+def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, qfrc, ctrl, biasprm, zr, vr,
           kind, carr, w, a, tv, tf, heights, explicit, scratch, rec, state):
     """Steps n0 .. n1-1 of the coupled simulation, compiled.
 
@@ -183,7 +183,6 @@ def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, qfrc, ctrl, biasprm, mocap,
                 biasprm[ai, 2] = 0.0
         else:
             ctrl[ai] = c[C_KD] * z_road + c[C_CD] * v_road
-        mocap[0, 2] = z_road
         for i in range(nv):
             v0[i] = qvel[i]
         _matvec(explicit, v0, qfrc)
@@ -314,14 +313,13 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     rec = np.full((n_samples, len(COLUMNS)), np.nan)
     idx = np.array([vehicle.q_wheel, vehicle.q_stroke, vehicle.act_damper, vehicle.act_input,
                     vehicle.has_tire], dtype=np.int64)
-    c = np.zeros(14)
+    c = np.zeros(13)
     c[C_KT], c[C_CT] = p.tire_k_N_per_m, p.tire_c_Ns_per_m
     c[C_KD], c[C_CD] = p.bush_k_N_per_m, p.bush_c_Ns_per_m
     c[C_DELTA0] = loads.tire_N / p.tire_k_N_per_m
     c[C_KW] = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
     c[C_CW] = p.washer_upper_c_Ns_per_m + p.washer_lower_c_Ns_per_m
     c[C_TOP0] = -loads.washers_N
-    c[C_G] = vehicle.gravity
     c[C_LO], c[C_HI] = damper.travel
     c[C_DT] = dt
     # the tire's trapezoidal damping, implicit and explicit parts
@@ -333,15 +331,14 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     zr = np.ascontiguousarray(zr, dtype=float)
     vr = np.ascontiguousarray(vr, dtype=float)
     scratch = np.zeros((4, max(m.nv, len(PARTS))))
-    args = (every, idx, c, d.qpos, d.qvel, d.qfrc_applied, d.ctrl, m.actuator_biasprm,
-            d.mocap_pos, zr, vr, kind, carr, w, a, tv, tf, vehicle.heights, explicit, scratch,
-            rec, state)
+    args = (every, idx, c, d.qpos, d.qvel, d.qfrc_applied, d.ctrl, m.actuator_biasprm, zr, vr,
+            kind, carr, w, a, tv, tf, vehicle.heights, explicit, scratch, rec, state)
     # Compile (or load from the cache) outside the timed loop, on a scratch copy.
     d2 = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d2, 0)
     _loop(m._address, d2._address, 0, 0, every, idx, c, d2.qpos, d2.qvel, d2.qfrc_applied,
-          d2.ctrl, m.actuator_biasprm.copy(), d2.mocap_pos, zr, vr, kind, carr, w.copy(), a, tv,
-          tf, vehicle.heights, explicit, scratch.copy(), rec[:0], state.copy())
+          d2.ctrl, m.actuator_biasprm.copy(), zr, vr, kind, carr, w.copy(), a, tv, tf,
+          vehicle.heights, explicit, scratch.copy(), rec[:0], state.copy())
     chunk = max(1000, n_steps // 100)
     failure = None
     n = 0
