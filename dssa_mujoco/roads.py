@@ -151,14 +151,13 @@ def load_road(table: dict, source: str):
 class Profile:
     """Road height under the tire as a function of time."""
 
-    def __init__(self, z_fun, dz_fun, description: str):
-        self._z, self._dz = z_fun, dz_fun
+    def __init__(self, fun, description: str):
+        self._fun = fun     # t -> (height, rate)
         self.description = description
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(height in m, rate in m/s) at times t."""
-        t = np.asarray(t, dtype=float)
-        return self._z(t), self._dz(t)
+        return self._fun(np.asarray(t, dtype=float))
 
 
 def _cosine_ramp(s: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
@@ -206,12 +205,10 @@ def _spatial(z_of_x, speed: float, description: str, contact_length_m: float = 0
         z_of_x = enveloped(z_of_x, contact_length_m)
         description += f', enveloped over {contact_length_m * 1000:.0f} mm'
 
-    def z(t):
-        return z_of_x(speed * t)[0]
-
-    def dz(t):
-        return speed * z_of_x(speed * t)[1]
-    return Profile(z, dz, description)
+    def fun(t):
+        z, dz_dx = z_of_x(speed * t)
+        return z, speed * dz_dx
+    return Profile(fun, description)
 
 
 def enveloped(z_of_x, length_m: float, grid_m: float = 0.002):
@@ -305,7 +302,7 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
     L = contact_length_m
     travel = v * duration_s
     if isinstance(road, FlatRoad):
-        return Profile(np.zeros_like, np.zeros_like, 'flat road')
+        return Profile(lambda t: (np.zeros_like(t), np.zeros_like(t)), 'flat road')
     if isinstance(road, Iso8608Road):
         if v <= 0:
             raise InputError(f'{source}: road.speed_mps must be > 0 for an iso8608 road')
@@ -349,17 +346,10 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
     if isinstance(road, SineRoad):
         w = 2 * np.pi * road.frequency_hz
 
-        def fade(t):
-            return _fade(t, road.fade_in_s)
-
-        def z(t):
-            return road.amplitude_m * fade(t)[0] * np.sin(w * t)
-
-        def dz(t):
-            f, df = fade(t)
-            return road.amplitude_m * (f * w * np.cos(w * t) + df * np.sin(w * t))
-        return Profile(z, dz, f'{road.amplitude_m * 1000:.1f} mm sine at '
-                              f'{road.frequency_hz:g} Hz')
+        def sine(t):
+            (f, df), a = _fade(t, road.fade_in_s), road.amplitude_m
+            return a * f * np.sin(w * t), a * (f * w * np.cos(w * t) + df * np.sin(w * t))
+        return Profile(sine, f'{road.amplitude_m * 1000:.1f} mm sine at {road.frequency_hz:g} Hz')
     if isinstance(road, ChirpRoad):
         f0, f1, T = road.f0_hz, road.f1_hz, duration_s
 
@@ -373,16 +363,10 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
             return (2 * np.pi * f0 * T / np.log(k) * (k ** (t / T) - 1),
                     2 * np.pi * f0 * k ** (t / T))
 
-        def fade(t):
-            return _fade(t, road.fade_in_s)
-
-        def z(t):
-            return road.amplitude_m * fade(t)[0] * np.sin(phase(t)[0])
-
-        def dz(t):
-            (f, df), (p, dp) = fade(t), phase(t)
-            return road.amplitude_m * (f * dp * np.cos(p) + df * np.sin(p))
-        return Profile(z, dz, f'{road.amplitude_m * 1000:.1f} mm {road.sweep} chirp '
+        def chirp(t):
+            (f, df), (p, dp), a = _fade(t, road.fade_in_s), phase(t), road.amplitude_m
+            return a * f * np.sin(p), a * (f * dp * np.cos(p) + df * np.sin(p))
+        return Profile(chirp, f'{road.amplitude_m * 1000:.1f} mm {road.sweep} chirp '
                               f'{f0:g}-{f1:g} Hz')
     if isinstance(road, CsvRoad):
         from scipy.interpolate import PchipInterpolator
@@ -395,7 +379,7 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
                              f'{needed:g} {unit}')
         p = PchipInterpolator(a - a[0], zz - zz[0])
         if road.t_column:
-            return Profile(lambda t: p(t), lambda t: p(t, 1), f'measured profile {path.name}')
+            return Profile(lambda t: (p(t), p(t, 1)), f'measured profile {path.name}')
         def z_of_x(s):
             inside = (s >= 0) & (s <= span)       # level beyond the ends
             c = np.clip(s, 0.0, span)
