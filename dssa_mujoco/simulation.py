@@ -244,6 +244,13 @@ def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, qfrc, ctrl, biasprm, zr, vr
     return OK, n1
 
 
+def trapezoidal_split(k: float, c: float, h: float) -> tuple[float, float]:
+    """(implicit, explicit) damping of a spring-damper stepped by the
+    trapezoidal rule: its force is ``-k q_n - implicit v_n+1 - explicit v_n``
+    (``trapezoidal_model``)."""
+    return c / 2 + k * h / 4, c / 2 - k * h / 4
+
+
 def trapezoidal_model(m: mujoco.MjModel) -> tuple[mujoco.MjModel, np.ndarray]:
     """A copy of ``m`` whose linear elements step by the trapezoidal rule.
 
@@ -275,15 +282,15 @@ def trapezoidal_model(m: mujoco.MjModel) -> tuple[mujoco.MjModel, np.ndarray]:
             if m.wrap_type[i] != mujoco.mjtWrap.mjWRAP_JOINT:
                 raise ValueError('only fixed tendons may have stiffness or damping')
             jac[m.jnt_dofadr[m.wrap_objid[i]]] += m.wrap_prm[i]
-        m.tendon_damping[t] = c / 2 + k * h / 4
-        explicit -= (c / 2 - k * h / 4) * np.outer(jac, jac)
+        m.tendon_damping[t], e = trapezoidal_split(k, c, h)
+        explicit -= e * np.outer(jac, jac)
     for j in range(m.njnt):
         k, dof = float(m.jnt_stiffness[j]), m.jnt_dofadr[j]
         c = float(m.dof_damping[dof])
         if k == 0.0 and c == 0.0:
             continue
-        m.dof_damping[dof] = c / 2 + k * h / 4
-        explicit[dof, dof] -= c / 2 - k * h / 4
+        m.dof_damping[dof], e = trapezoidal_split(k, c, h)
+        explicit[dof, dof] -= e
     return m, explicit
 
 
@@ -322,9 +329,7 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     c[C_TOP0] = -loads.washers_N
     c[C_LO], c[C_HI] = damper.travel
     c[C_DT] = dt
-    # the tire's trapezoidal damping, implicit and explicit parts
-    c[C_TIRE_I] = p.tire_c_Ns_per_m / 2 + p.tire_k_N_per_m * dt / 4
-    c[C_TIRE_E] = p.tire_c_Ns_per_m / 2 - p.tire_k_N_per_m * dt / 4
+    c[C_TIRE_I], c[C_TIRE_E] = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)
     w = damper.new_state()
     state = np.zeros(4)
     kind, carr, a, tv, tf = damper.kernel
