@@ -36,7 +36,7 @@ class VehicleParams:
     washer_lower_k_N_per_m: float = field(default=6e5, metadata=positive)
     washer_lower_c_Ns_per_m: float = field(default=300.0, metadata=non_negative)
     # Contact patch length over which the tire averages the road (enveloping);
-    # 0: a point follower.  About 0.1-0.15 m for this tire.
+    # 0: a point follower.  Passenger-car tires: typically 0.1-0.15 m.
     tire_contact_length_m: float = field(default=0.0, metadata=non_negative)
 
 
