@@ -139,13 +139,15 @@ ROAD_TYPES = {cls.type: cls for cls in (FlatRoad, Iso8608Road, BumpRoad, Pothole
                                           StepRoad, SineRoad, ChirpRoad, CsvRoad)}
 
 
-def load_road(table: dict, source: str):
-    """The road dataclass of ``table['type']``."""
+def load_road(table: dict, source: str, types: dict | None = None):
+    """The road dataclass of ``table['type']`` (``types``: the one-track
+    ``ROAD_TYPES`` unless given, e.g. ``TWO_TRACK_ROAD_TYPES``)."""
+    types = ROAD_TYPES if types is None else types
     kind = table.get('type', 'flat')
-    if kind not in ROAD_TYPES:
+    if kind not in types:
         raise InputError(f'{source}: road.type = {kind!r} must be one of '
-                         f'{", ".join(map(repr, ROAD_TYPES))}')
-    return load(ROAD_TYPES[kind], table, where='road', source=source)
+                         f'{", ".join(map(repr, types))}')
+    return load(types[kind], table, where='road', source=source)
 
 
 class Profile:
@@ -178,6 +180,18 @@ def iso8608_spectrum(road_class: str, n: np.ndarray) -> np.ndarray:
     return ISO8608_GD_N0[road_class] * (np.asarray(n) / ISO8608_N0) ** -2.0
 
 
+def _iso8608_grid(road: Iso8608Road, length_m: float, dx_m: float | None):
+    """(points, spacing, amplitudes) of the cosines at n_k = k / L: sqrt(2 Gd(n_k) dn)."""
+    dx = dx_m or 1.0 / (10.0 * road.n_max_per_m)
+    n_pts = int(2 ** math.ceil(math.log2(length_m / dx)))
+    dx = length_m / n_pts
+    n = np.arange(n_pts // 2 + 1) / length_m
+    band = (n >= road.n_min_per_m) & (n <= road.n_max_per_m)
+    amp = np.zeros_like(n)
+    amp[band] = np.sqrt(2.0 * iso8608_spectrum(road.road_class, n[band]) / length_m)
+    return n_pts, dx, n, amp
+
+
 def iso8608_heights(road: Iso8608Road, length_m: float, seed: int,
                     dx_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A periodic ISO 8608 profile sampled on a grid: (x in m, z in m).
@@ -185,19 +199,66 @@ def iso8608_heights(road: Iso8608Road, length_m: float, seed: int,
     Sum of cosines at n_k = k / L with amplitudes sqrt(2 Gd(n_k) dn) and
     uniform random phases, evaluated by an inverse FFT.
     """
-    dx = dx_m or 1.0 / (10.0 * road.n_max_per_m)
-    n_pts = int(2 ** math.ceil(math.log2(length_m / dx)))
-    dx = length_m / n_pts
-    k = np.arange(n_pts // 2 + 1)
-    n = k / length_m
-    band = (n >= road.n_min_per_m) & (n <= road.n_max_per_m)
-    amp = np.zeros_like(n)
-    amp[band] = np.sqrt(2.0 * iso8608_spectrum(road.road_class, n[band]) / length_m)
+    x, n, (spectrum,) = _iso8608_spectra(road, length_m, seed, dx_m, 1)
+    return x, np.fft.irfft(spectrum, n=len(x))
+
+
+def _iso8608_spectra(road, length_m, seed, dx_m, count):
+    """The grid x, the frequencies n and ``count`` independent random-phase
+    spectra of the class (the first as ``iso8608_heights`` draws it)."""
+    n_pts, dx, n, amp = _iso8608_grid(road, length_m, dx_m)
     rng = np.random.default_rng(seed)
-    phase = rng.uniform(0.0, 2 * np.pi, size=n.shape)
-    spectrum = 0.5 * n_pts * amp * np.exp(1j * phase)
-    z = np.fft.irfft(spectrum, n=n_pts)
-    return np.arange(n_pts) * dx, z
+    spectra = [0.5 * n_pts * amp * np.exp(1j * rng.uniform(0.0, 2 * np.pi, size=n.shape))
+               for _ in range(count)]
+    return np.arange(n_pts) * dx, n, spectra
+
+
+def isotropic_coherency(n: np.ndarray, track_m: float) -> np.ndarray:
+    """Coherency of two parallel tracks ``track_m`` apart on an isotropic road
+    whose profile spectrum is Gd(n) ~ n^-2 (ISO 8608 waviness 2)::
+
+        gamma(n) = G_lr(n) / Gd(n) = 2 pi n B K1(2 pi n B)
+
+    (real: the cross spectrum of an isotropic surface has no phase).  Kamash
+    & Robson, "The application of isotropy in road surface modelling", J.
+    Sound Vib. 57(1), 1978, 89-100: the 2-D spectrum of an isotropic surface
+    with a 1-D spectrum C n^-2 is C/2 |kappa|^-3, and its line integral with
+    cos(2 pi m B) is C (2 pi B / n) K1(2 pi n B).  gamma -> 1 for long waves.
+    """
+    from scipy.special import k1
+    u = 2 * np.pi * np.asarray(n, dtype=float) * track_m
+    with np.errstate(invalid='ignore', over='ignore'):
+        g = np.where(u > 0, u * k1(np.where(u > 0, u, 1.0)), 1.0)
+    return np.where(u > 700, 0.0, g)
+
+
+TRACK_COHERENCE = ('isotropic', 'identical', 'independent')
+
+
+def iso8608_track_heights(road: Iso8608Road, length_m: float, seed: int, track_m: float,
+                          coherence: str = 'isotropic', dx_m: float | None = None):
+    """Left and right tracks of an ISO 8608 road: (x, z_left, z_right), m.
+
+    The left track is the one-track profile of ``iso8608_heights`` (same
+    seed).  ``isotropic``: the right track is two lines ``track_m`` apart of
+    one isotropic surface, ``Z_r = gamma Z_l + sqrt(1 - gamma^2) Z_i`` per
+    frequency with ``Z_i`` an independent track of the same spectrum and
+    gamma the coherency of ``isotropic_coherency``: both tracks have the
+    class's spectrum and their cross spectrum is gamma Gd.  ``identical``:
+    Z_r = Z_l; ``independent``: Z_r = Z_i.
+    """
+    if coherence not in TRACK_COHERENCE:
+        raise ValueError(f'unknown track coherence {coherence!r}')
+    x, n, (left, other) = _iso8608_spectra(road, length_m, seed, dx_m, 2)
+    if coherence == 'identical':
+        right = left
+    elif coherence == 'independent':
+        right = other
+    else:
+        g = isotropic_coherency(n, track_m)
+        right = g * left + np.sqrt(1.0 - g * g) * other
+    left, right = (np.fft.irfft(z, n=len(x)) for z in (left, right))
+    return x, left, right
 
 
 def _spatial(z_of_x, speed: float, description: str, contact_length_m: float = 0.0) -> Profile:
@@ -291,35 +352,43 @@ def _read_csv_profile(road: CsvRoad, base_dir: Path | None, source: str):
     return path, a, z
 
 
-def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
-            source: str = 'scenario', contact_length_m: float = 0.0) -> Profile:
-    """The height under the tire over a run of ``duration_s``.
+def _iso8608_length(road: Iso8608Road, duration_s: float, source: str) -> float:
+    """The road's length: ``length_m``, or a power of two covering the run."""
+    v = road.speed_mps
+    if v <= 0:
+        raise InputError(f'{source}: road.speed_mps must be > 0 for an iso8608 road')
+    travel = v * duration_s
+    length = road.length_m or max(2.0 ** math.ceil(math.log2(travel + 1.0)), 64.0)
+    if length < travel:
+        raise InputError(f'{source}: road.length_m = {road.length_m!r} is shorter than '
+                         f'the run ({travel:.1f} m at {v} m/s for {duration_s} s)')
+    return length
 
-    ``contact_length_m`` > 0: the profile a tire with that contact patch
-    feels (``enveloped``), for roads given along the distance.
+
+def _iso8608_track(road: Iso8608Road, x: np.ndarray, z: np.ndarray, length: float):
+    """z(s), z'(s) of a periodic grid profile, faded in over ``road.fade_in_m``."""
+    from scipy.interpolate import CubicSpline
+    spline = CubicSpline(np.append(x, length), np.append(z, z[0]), bc_type='periodic')
+
+    def z_of_x(s):
+        w, dw = _fade(s, road.fade_in_m)
+        zz = spline(s)
+        return w * zz, w * spline(s, 1) + dw * zz
+    return z_of_x
+
+
+def _along_distance(road, *, duration_s: float, seed: int, base_dir: Path | None,
+                    source: str):
+    """(z_of_x, description) of a road given along the distance, None otherwise.
+
+    ``z_of_x(s)`` is (height, slope) at distances s (m) from the start.
     """
     v = road.speed_mps
-    L = contact_length_m
-    travel = v * duration_s
-    if isinstance(road, FlatRoad):
-        return Profile(lambda t: (np.zeros_like(t), np.zeros_like(t)), 'flat road')
     if isinstance(road, Iso8608Road):
-        if v <= 0:
-            raise InputError(f'{source}: road.speed_mps must be > 0 for an iso8608 road')
-        length = road.length_m or max(2.0 ** math.ceil(math.log2(travel + 1.0)), 64.0)
-        if length < travel:
-            raise InputError(f'{source}: road.length_m = {road.length_m!r} is shorter than '
-                             f'the run ({travel:.1f} m at {v} m/s for {duration_s} s)')
-        from scipy.interpolate import CubicSpline
+        length = _iso8608_length(road, duration_s, source)
         x, z = iso8608_heights(road, length, seed)
-        spline = CubicSpline(np.append(x, length), np.append(z, z[0]), bc_type='periodic')
-
-        def z_of_x(s):
-            w, dw = _fade(s, road.fade_in_m)
-            zz = spline(s)
-            return w * zz, w * spline(s, 1) + dw * zz
-        return _spatial(z_of_x, v, f'ISO 8608 class {road.road_class} road at '
-                                   f'{v * 3.6:.0f} km/h', L)
+        return _iso8608_track(road, x, z, length), (f'ISO 8608 class {road.road_class} road '
+                                                    f'at {v * 3.6:.0f} km/h')
     if isinstance(road, BumpRoad):
         def z_of_x(s):
             u = s - road.start_m
@@ -327,22 +396,38 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
             k = 2 * np.pi / road.length_m
             return (np.where(inside, 0.5 * road.height_m * (1 - np.cos(k * u)), 0.0),
                     np.where(inside, 0.5 * road.height_m * k * np.sin(k * u), 0.0))
-        return _spatial(z_of_x, v, f'{road.height_m * 1000:.0f} mm bump at {v * 3.6:.0f} km/h',
-                        L)
+        return z_of_x, f'{road.height_m * 1000:.0f} mm bump at {v * 3.6:.0f} km/h'
     if isinstance(road, PotholeRoad):
         def z_of_x(s):
             u = s - road.start_m
             down, ddown = _cosine_ramp(u, road.edge_m)
             up, dup = _cosine_ramp(u - (road.length_m - road.edge_m), road.edge_m)
             return -road.depth_m * (down - up), -road.depth_m * (ddown - dup)
-        return _spatial(z_of_x, v, f'{road.depth_m * 1000:.0f} mm pothole at '
-                                   f'{v * 3.6:.0f} km/h', L)
+        return z_of_x, f'{road.depth_m * 1000:.0f} mm pothole at {v * 3.6:.0f} km/h'
     if isinstance(road, StepRoad):
         def z_of_x(s):
             w, dw = _cosine_ramp(s - road.start_m, road.ramp_m)
             return road.height_m * w, road.height_m * dw
-        return _spatial(z_of_x, v, f'{road.height_m * 1000:.0f} mm step at {v * 3.6:.0f} km/h',
-                        L)
+        return z_of_x, f'{road.height_m * 1000:.0f} mm step at {v * 3.6:.0f} km/h'
+    if isinstance(road, CsvRoad) and not road.t_column:
+        from scipy.interpolate import PchipInterpolator
+        path, a, zz = _read_csv_profile(road, base_dir, source)
+        span = a[-1] - a[0]
+        if v * duration_s > span + 1e-9:
+            raise InputError(f'{path}: the profile covers {span:g} m, the run needs '
+                             f'{v * duration_s:g} m')
+        p = PchipInterpolator(a - a[0], zz - zz[0])
+
+        def z_of_x(s):
+            inside = (s >= 0) & (s <= span)       # level beyond the ends
+            c = np.clip(s, 0.0, span)
+            return p(c), np.where(inside, p(c, 1), 0.0)
+        return z_of_x, f'measured profile {path.name} at {v * 3.6:.0f} km/h'
+    return None
+
+
+def _in_time(road, *, duration_s: float, base_dir: Path | None, source: str) -> Profile:
+    """The profile of a road given in time (sine, chirp, a timed CSV)."""
     if isinstance(road, SineRoad):
         w = 2 * np.pi * road.frequency_hz
 
@@ -372,17 +457,150 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
         from scipy.interpolate import PchipInterpolator
         path, a, zz = _read_csv_profile(road, base_dir, source)
         span = a[-1] - a[0]
-        needed = duration_s if road.t_column else travel
-        if needed > span + 1e-9:
-            unit = 's' if road.t_column else 'm'
-            raise InputError(f'{path}: the profile covers {span:g} {unit}, the run needs '
-                             f'{needed:g} {unit}')
+        if duration_s > span + 1e-9:
+            raise InputError(f'{path}: the profile covers {span:g} s, the run needs '
+                             f'{duration_s:g} s')
         p = PchipInterpolator(a - a[0], zz - zz[0])
-        if road.t_column:
-            return Profile(lambda t: (p(t), p(t, 1)), f'measured profile {path.name}')
-        def z_of_x(s):
-            inside = (s >= 0) & (s <= span)       # level beyond the ends
-            c = np.clip(s, 0.0, span)
-            return p(c), np.where(inside, p(c, 1), 0.0)
-        return _spatial(z_of_x, v, f'measured profile {path.name} at {v * 3.6:.0f} km/h', L)
+        return Profile(lambda t: (p(t), p(t, 1)), f'measured profile {path.name}')
     raise TypeError(f'unknown road {road!r}')
+
+
+FLAT = Profile(lambda t: (np.zeros_like(t), np.zeros_like(t)), 'flat road')
+
+
+def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
+            source: str = 'scenario', contact_length_m: float = 0.0) -> Profile:
+    """The height under the tire over a run of ``duration_s``.
+
+    ``contact_length_m`` > 0: the profile a tire with that contact patch
+    feels (``enveloped``), for roads given along the distance.
+    """
+    if isinstance(road, FlatRoad):
+        return FLAT
+    spatial = _along_distance(road, duration_s=duration_s, seed=seed, base_dir=base_dir,
+                              source=source)
+    if spatial is not None:
+        z_of_x, words = spatial
+        return _spatial(z_of_x, road.speed_mps, words, contact_length_m)
+    return _in_time(road, duration_s=duration_s, base_dir=base_dir, source=source)
+
+
+# -- Two tracks: the full car -------------------------------------------------
+
+SIDES = ('both', 'left', 'right')
+
+
+@dataclass(frozen=True)
+class TwoTrackIso8608Road(Iso8608Road):
+    """An ISO 8608 road under both tracks.  ``track_coherence``: ``isotropic``
+    (two lines of one isotropic surface, ``iso8608_track_heights``),
+    ``identical`` or ``independent`` tracks."""
+
+    track_coherence: str = field(default='isotropic', metadata={'choices': TRACK_COHERENCE})
+
+
+@dataclass(frozen=True)
+class TwoTrackBumpRoad(BumpRoad):
+    """The bump under the left, right or both tracks (the other one flat)."""
+
+    side: str = field(default='both', metadata={'choices': SIDES})
+
+
+@dataclass(frozen=True)
+class TwoTrackPotholeRoad(PotholeRoad):
+    """The pothole under the left, right or both tracks."""
+
+    side: str = field(default='both', metadata={'choices': SIDES})
+
+
+@dataclass(frozen=True)
+class TwoTrackStepRoad(StepRoad):
+    """The step under the left, right or both tracks."""
+
+    side: str = field(default='both', metadata={'choices': SIDES})
+
+
+@dataclass(frozen=True)
+class TwoTrackCsvRoad(CsvRoad):
+    """A measured profile per track: ``z_left_column`` and ``z_right_column``
+    (empty: ``z_column`` for that track)."""
+
+    z_left_column: str = ''
+    z_right_column: str = ''
+
+
+TWO_TRACK_ROAD_TYPES = {**ROAD_TYPES, 'iso8608': TwoTrackIso8608Road, 'bump': TwoTrackBumpRoad,
+                        'pothole': TwoTrackPotholeRoad, 'step': TwoTrackStepRoad,
+                        'csv': TwoTrackCsvRoad}
+WHEELS = {'fl': ('front', 'left'), 'fr': ('front', 'right'), 'rl': ('rear', 'left'),
+          'rr': ('rear', 'right')}
+
+
+def _track_roads(road, side: str):
+    """The one-track road under ``side`` ('left' or 'right')."""
+    import dataclasses
+    if getattr(road, 'side', side) not in ('both', side):
+        return FlatRoad(speed_mps=road.speed_mps)
+    if isinstance(road, TwoTrackCsvRoad):
+        column = getattr(road, f'z_{side}_column') or road.z_column
+        return dataclasses.replace(road, z_column=column)
+    return road
+
+
+def _delayed(p: Profile, delay_s: float) -> Profile:
+    """The profile ``delay_s`` later; level (its start) before."""
+    if delay_s <= 0:
+        return p
+
+    def fun(t):
+        late = t - delay_s
+        z, dz = p.evaluate(np.maximum(late, 0.0))
+        return z, np.where(late >= 0.0, dz, 0.0)
+    return Profile(fun, p.description)
+
+
+def track_profiles(road, *, wheelbase_m: float, track_m: float, duration_s: float, seed: int,
+                   base_dir: Path | None = None, source: str = 'scenario',
+                   contact_length_m: tuple[float, float] = (0.0, 0.0)) -> dict[str, Profile]:
+    """The height under each wheel of a car: {'fl', 'fr', 'rl', 'rr': Profile}.
+
+    The rear wheels follow the front ones on the same tracks, ``wheelbase_m``
+    behind (delayed by wheelbase / speed; a road given in time at speed 0
+    moves all four wheels together).  ``track_m`` is the distance between
+    the tracks (the isotropic coherence depends on it);
+    ``contact_length_m`` the (front, rear) tire contact patch lengths.
+    """
+    if isinstance(road, FlatRoad):
+        return {w: FLAT for w in WHEELS}
+    v = road.speed_mps
+    if isinstance(road, TwoTrackIso8608Road):
+        length = _iso8608_length(road, duration_s, source)
+        x, zl, zr = iso8608_track_heights(road, length, seed, track_m, road.track_coherence)
+        words = (f'ISO 8608 class {road.road_class} road at {v * 3.6:.0f} km/h, '
+                 f'{road.track_coherence} tracks')
+        tracks = {'left': (_iso8608_track(road, x, zl, length), words),
+                  'right': (_iso8608_track(road, x, zr, length), words)}
+    else:
+        tracks = {}
+        for side in ('left', 'right'):
+            one = _track_roads(road, side)
+            tracks[side] = FLAT if isinstance(one, FlatRoad) else (_along_distance(
+                one, duration_s=duration_s, seed=seed, base_dir=base_dir, source=source)
+                or _in_time(one, duration_s=duration_s, base_dir=base_dir, source=source))
+    out = {}
+    for wheel, (axle, side) in WHEELS.items():
+        lag = 0.0 if axle == 'front' else wheelbase_m
+        track = tracks[side]
+        if isinstance(track, Profile):      # flat, or given in time
+            out[wheel] = _delayed(track, lag / v if v > 0 else 0.0)
+            continue
+        z_of_x, words = track
+        if lag:
+            z_of_x = _shifted(z_of_x, lag)
+        out[wheel] = _spatial(z_of_x, v, words, contact_length_m[0 if axle == 'front' else 1])
+    return out
+
+
+def _shifted(z_of_x, lag_m: float):
+    """The road ``lag_m`` behind: z(s - lag)."""
+    return lambda s: z_of_x(np.asarray(s, dtype=float) - lag_m)
