@@ -9,3 +9,14 @@ analysis (``metrics``, ``spectra``, ``iso2631``) -> outputs (``outputs``,
 """
 
 __version__ = '0.1.0'
+
+
+def __getattr__(name):
+    # DamperPlugin on first use: importing it loads MuJoCo and the compiled kernels.
+    if name == 'DamperPlugin':
+        from .plugin import DamperPlugin
+        return DamperPlugin
+    raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+
+
+__all__ = ['DamperPlugin']

@@ -73,6 +73,21 @@ def table_force(tv, tf, v):
 
 
 @jit
+def rest_state(kind, carr, w, x):
+    """Fill the workspace ``w`` for a damper at rest at stroke ``x``: for the
+    hydraulic model every pressure at the gas pressure, the gas having taken
+    up the rod volume, ``p = p_g0 (V_g0 / (V_g0 + A_rod x))^n``, no
+    prediction yet (``hydraulics.new_workspace``); zeros otherwise."""
+    w[:] = 0.0
+    if kind == HYDRAULIC:
+        c = carr[0]
+        p0 = c.p_g0 * (c.v_g0 / (c.v_g0 + c.a_rod * x)) ** c.n_gas
+        w[hy.W_PC] = w[hy.W_PR] = w[hy.W_PA] = p0
+        w[hy.W_PRED] = w[hy.W_PRED + 1] = w[hy.W_PRED + 2] = p0
+        w[hy.W_X_PRED] = np.nan
+
+
+@jit
 def damper_step(kind, carr, w, a, tv, tf, x0, x1, v, dt):
     """One step of any damper: (force now, predicted force, dF/dv, ok).
 
@@ -109,9 +124,9 @@ class Damper:
     def new_state(self, x: float = 0.0) -> np.ndarray:
         """At rest at stroke x (for the hydraulic model: the gas has taken up
         the rod volume).  The algebraic dampers get an unused workspace."""
-        if self.hydraulic:
-            return hy.new_workspace(self.constants, x)
-        return np.zeros(hy.WORKSPACE)
+        w = np.empty(hy.WORKSPACE)
+        rest_state(self.kind, self.constants, w, x)
+        return w
 
     @property
     def kernel(self):
