@@ -185,35 +185,60 @@ POINTERS = {R_CTRL: 'ctrl', R_LENGTH: 'actuator_length', R_VELOCITY: 'actuator_v
 
 
 def _find(d: mujoco.MjData, time_s: float) -> dict[int, int]:
-    """Byte offsets in ``d``'s C struct of ``time`` and the ``POINTERS``."""
+    """Byte offsets in ``d``'s C struct of ``time`` and the ``POINTERS``.
+
+    The struct is read up to its last field, ``signature``.  An empty array
+    has the same address as the array after it, so of the fields holding
+    an array's address the last is the array's own.
+    """
     d.time = time_s
     want = {k: getattr(d, name).ctypes.data for k, name in POINTERS.items()}
     found: dict[int, int] = {}
-    page, offset = 4096, 0
-    # Read on until every field is found (they lie inside the struct).
-    while len(found) < len(POINTERS) + 1 and offset < 1 << 24:
+    page, offset, end = 4096, 0, None
+    while end is None and offset < 1 << 24:
         raw = ctypes.string_at(d._address + offset, page)
         words, values = np.frombuffer(raw, np.uint64), np.frombuffer(raw, np.float64)
+        hit = np.flatnonzero(words == np.uint64(d.signature))
+        last = int(hit[0]) if len(hit) else len(words)
         for k, value in want.items():
-            hit = np.flatnonzero(words == np.uint64(value))
-            if k not in found and len(hit):
-                found[k] = offset + 8 * int(hit[0])
-        hit = np.flatnonzero(values == time_s)
-        if R_TIME not in found and len(hit):
-            found[R_TIME] = offset + 8 * int(hit[0])
+            hits = np.flatnonzero(words[:last] == np.uint64(value))
+            if len(hits):
+                found[k] = offset + 8 * int(hits[-1])
+        hits = np.flatnonzero(values[:last] == time_s)
+        if R_TIME not in found and len(hits):
+            found[R_TIME] = offset + 8 * int(hits[0])
+        if len(hit):
+            end = offset + 8 * last
         offset += page
     return found
 
 
+CHECK_XML = """
+<mujoco>
+  <size nuserdata="5"/>
+  <worldbody><body><joint name="a" type="slide"/><joint name="b" type="hinge"/>
+    <geom size="0.1" mass="1"/><site name="s"/></body></worldbody>
+  <tendon><fixed name="t"><joint joint="a" coef="1"/></fixed></tendon>
+  <actuator><motor joint="a"/><motor tendon="t"/><position joint="b"/></actuator>
+  <sensor><jointpos joint="a"/></sensor>
+</mujoco>"""
+
+
 def field_offsets() -> dict[int, int]:
-    """Offsets of the ``mjData`` fields the callback reads, checked twice."""
+    """Offsets of the ``mjData`` fields the callback reads, checked on other data."""
     m = mujoco.MjModel.from_xml_string(PROBE_XML)
-    first = _find(mujoco.MjData(m), 1234.5678912345)
-    second = _find(mujoco.MjData(m), 8765.4321987654)
-    if len(first) != len(POINTERS) + 1 or first != second:
+    found = _find(mujoco.MjData(m), 1234.5678912345)
+    check = mujoco.MjData(mujoco.MjModel.from_xml_string(CHECK_XML))
+    check.time = 8765.4321987654
+    ok = len(found) == len(POINTERS) + 1
+    for k, offset in found.items():
+        raw = ctypes.string_at(check._address + offset, 8)
+        ok &= (np.frombuffer(raw, np.float64)[0] == check.time if k == R_TIME else
+               np.frombuffer(raw, np.uint64)[0] == getattr(check, POINTERS[k]).ctypes.data)
+    if not ok:
         raise RuntimeError('cannot locate the fields of mjData that the damper callback reads '
                            f'(MuJoCo {mujoco.__version__})')
-    return first
+    return found
 
 
 class Slot:

@@ -21,3 +21,13 @@ class SimulationError(Exception):
         self.time_s = time_s
         self.reason = reason
 
+
+
+class Interrupted(SimulationError):
+    """A run stopped on request (``should_stop``) at simulated time ``time_s``."""
+
+    def __init__(self, time_s: float):
+        super().__init__(time_s, 'interrupted')
+
+    def __str__(self) -> str:
+        return f'interrupted at t = {self.time_s:.3f} s'

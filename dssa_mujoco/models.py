@@ -1,8 +1,8 @@
 """MuJoCo models from ``models/*.xml``, with the scenario's parameters.
 
 The MJCF files define the mechanism; ``build`` loads one with ``MjSpec``, sets
-masses, stiffnesses, damping and the static preloads from the parameters, and
-compiles it.  ``Vehicle`` then answers questions about the compiled model by
+masses, stiffnesses, damping and the static preloads from the parameters,
+prepares the actuator ``damper`` for the ``DamperPlugin`` and compiles it.  ``Vehicle`` then answers questions about the compiled model by
 name, so the simulation never indexes ``qpos`` by number.
 """
 
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .plugin import DamperPlugin
 from .resources import model_path
 from .vehicle import StaticLoads, VehicleParams, static_loads
 
@@ -91,6 +92,7 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
         j.stiffness[0] = v.bush_k_N_per_m
         j.damping[0] = v.bush_c_Ns_per_m
         j.springref = loads.bush_N / v.bush_k_N_per_m
+    DamperPlugin.prepare(spec, ['damper'])
     model = spec.compile()
     return Vehicle(name, model, v, loads)
 
@@ -134,9 +136,13 @@ class Vehicle:
 
         self.q_wheel, self.q_stroke = jnt('wheel_z'), jnt('stroke')
         self.heights = heights_matrix(m)
-        self.act_damper = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'damper')
-        self.act_input = mujoco.mj_name2id(
-            m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'tire' if self.q_wheel >= 0 else 'base')
+        def act(n):
+            return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n)
+
+        self.act_damper = act('damper')
+        self.act_input = act('tire' if self.q_wheel >= 0 else 'base')
+        # The tire's stiffness and damping: force = ctrl * length, ctrl * rate.
+        self.act_tire_k, self.act_tire_c = act('tire_stiffness'), act('tire_damping')
 
     @property
     def has_tire(self) -> bool:

@@ -129,6 +129,8 @@ class DamperPlugin:
                 'Euler would call it several times a step or treat it explicitly)')
         if not dampers:
             raise ValueError('no dampers given')
+        if getattr(model, 'nout', model.nu) != model.nu:
+            raise ValueError('actuators with several force outputs are not supported')
         self.model = model
         self.names = list(dampers)
         ride = mujoco.MjData(model)

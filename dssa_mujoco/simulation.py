@@ -4,17 +4,18 @@ The step
 --------
 Every linear element (springs, mounts, bush, tire) steps by the trapezoidal
 rule inside MuJoCo's ``implicitfast`` step (``trapezoidal_model``), and the
-damper by the mean of its force at the two ends of the step.  Before every
-``mj_step`` the loop reads the stroke ``x`` and its velocity ``v`` (MuJoCo's
-``qvel`` is the velocity over the last step) and asks the damper for its
-force ``F_n`` after committing the step just taken, the predicted force
-``F_pred`` over the coming one and ``c = dF_pred/dv`` (``dampers`` module).
-The damper actuator is set to the affine law::
+damper by the mean of its force at the two ends of the step.  The damper is
+a ``DamperPlugin`` (module ``plugin``) on the actuator ``damper``: inside
+every ``mj_step`` MuJoCo's control callback reads the stroke ``x`` and its
+velocity ``v`` (MuJoCo's ``qvel`` is the velocity over the last step) and
+asks the damper for its force ``F_n`` after committing the step just taken,
+the predicted force ``F_pred`` over the coming one and ``c = dF_pred/dv``
+(``dampers`` module).  It sets::
 
-    actuator force = ctrl + biasprm[2] * velocity,
-    ctrl = -((F_n + F_pred) / 2 - (c / 2) v),  biasprm[2] = -c / 2
+    ctrl[damper] = -((F_n + F_pred) / 2 - (c / 2) v),
+    ctrl[damper:dssa_tangent] = -c / 2   (force = ctrl * stroke velocity)
 
-(the actuator pushes the stroke apart, the damper force is tension
+(the actuators push the stroke apart, the damper force is tension
 positive), so the force applied over the step is ``(F_n + F_pred) / 2 +
 (c / 2) (v' - v)``, implicit in the end-of-step velocity ``v'``: however
 stiff the damper, MuJoCo integrates it implicitly with the masses.  The
@@ -22,9 +23,12 @@ models are chains of relative joints so that MuJoCo's implicit update sees
 the stroke velocity at all (docs/quarter_car.md).  The scheme is
 second-order accurate and unconditionally stable for the linear part.
 
-No callback slot is used: the forces are written into the run's own
-``ctrl``, ``actuator_biasprm`` and ``qfrc_applied`` before each step, so
-simulations in one process, or in threads, cannot interfere.
+This loop only sets the road input before each step (the tire's, or the
+rig base's, force and its stiffness and damping through the controls of
+the actuators ``tire``, ``tire_stiffness`` and ``tire_damping``) and the
+explicit half of the linear elements (``qfrc_applied``), and records.  All
+of it is per ``MjData``; the shared ``MjModel`` is never written, so runs in
+threads cannot interfere.
 """
 
 from __future__ import annotations
@@ -36,12 +40,14 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from . import _callback as cb
 from . import hydraulics as hy
 from ._jit import jit
 from ._mjc import mj_step
-from .dampers import HYDRAULIC, damper_step, make_damper
-from .errors import SimulationError
+from .dampers import make_damper
+from .errors import Interrupted, SimulationError
 from .models import PARTS, Vehicle, build
+from .plugin import DamperPlugin
 from .progress import Progress
 
 COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'tube_z_m', 'piston_z_m',
@@ -83,12 +89,13 @@ def sample_every(timestep_s: float, sample_hz: float) -> int:
     return max(1, int(round(1.0 / (timestep_s * sample_hz))))
 
 
-def simulate(scn, *, progress: bool = False) -> Record:
+def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None) -> Record:
     """Run a road or rig scenario.
 
     Args:
       scn: a validated ``Scenario`` (kind ``road`` or ``rig``).
       progress: show a progress bar for long runs.
+      on_chunk, should_stop: see ``run_loop``.
 
     Returns:
       the ``Record``; if the run diverged, ``complete`` is False, ``error``
@@ -101,7 +108,7 @@ def simulate(scn, *, progress: bool = False) -> Record:
     t = np.arange(n_steps) * dt
     zr, vr = scn.road_profile(n_steps * dt).evaluate(t)
     return run_loop(vehicle, damper, zr, vr, dt, sample_every(dt, scn.output.sample_hz),
-                    progress=progress)
+                    progress=progress, on_chunk=on_chunk, should_stop=should_stop)
 
 
 # Status codes of the compiled loop.
@@ -119,6 +126,10 @@ MAX_EXCURSION = 10.0    # m from the static pose, likewise
 # Per-loop constants, in this order (see ``_loop``).
 (C_KT, C_CT, C_KD, C_CD, C_DELTA0, C_KW, C_CW, C_TOP0, C_LO, C_HI, C_DT, C_TIRE_I,
  C_TIRE_E) = range(13)
+# Per-loop indices: joints' qpos addresses, actuators, has tire, the damper's
+# block in userdata, whether it is hydraulic.
+I_QW, I_QS, I_INPUT, I_TIRE_K, I_TIRE_C, I_HAS_TIRE, I_BLOCK, I_HYDRAULIC = range(8)
+CHUNK_STEPS = 10000     # steps between returns to Python (a few tens of ms)
 
 
 @jit
@@ -131,56 +142,46 @@ def _matvec(a, x, out):
 
 
 @jit
-def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, qfrc, ctrl, biasprm, zr, vr,
-          kind, carr, w, a, tv, tf, heights, explicit, scratch, rec, state):
+def _loop(mp, dp, n0, n1, every, idx, c, io, road, carr, mats, scratch, rec, state):
     """Steps n0 .. n1-1 of the coupled simulation, compiled.
 
-    ``idx`` = (wheel and stroke qpos addresses, damper and input actuators,
-    has tire); ``c`` the constants ``C_*``; ``heights`` maps joint
-    coordinates to the heights of ``models.PARTS``; ``explicit`` is the
-    explicit half of the linear elements' trapezoidal forces
-    (``trapezoidal_model``); ``scratch`` (4, max(nv, 4)) holds the
-    velocities at the start of a step and the parts' heights and rates;
-    ``state`` = (previous stroke, damper energy, samples written, stroke at
-    the stop).  Calls MuJoCo's ``mj_step`` directly.  Returns (status,
-    steps done).
+    ``idx`` the indices ``I_*``; ``c`` the constants ``C_*``; ``io`` the
+    data's (qpos, qvel, qfrc_applied, ctrl, userdata); ``road`` the road's
+    (heights, rates) per step; ``carr`` the damper's hydraulic constants;
+    ``mats`` = (``heights``, mapping joint coordinates to the heights of
+    ``models.PARTS``; ``explicit``, the explicit half of the linear elements'
+    trapezoidal forces, ``trapezoidal_model``); ``scratch`` (4, max(nv, 4))
+    holds the velocities at the start of a step and the parts' heights and
+    rates; ``state`` = (unused, damper energy, rows written to ``rec``,
+    stroke at the stop).  Calls MuJoCo's ``mj_step`` directly; the damper
+    plugin's callback steps the damper inside it.  Returns (status, steps
+    done).
     """
-    qw, qs, ad, ai, has_tire = idx[0], idx[1], idx[2], idx[3], idx[4]
+    qpos, qvel, qfrc, ctrl, userdata = io
+    zr, vr = road
+    heights, explicit = mats
+    qw, qs, ai = idx[I_QW], idx[I_QS], idx[I_INPUT]
+    has_tire = idx[I_HAS_TIRE]
+    b = userdata[idx[I_BLOCK]:idx[I_BLOCK] + cb.BLOCK]
+    w = b[cb.B_W:]
     dt = c[C_DT]
     kt, ct, delta0 = c[C_KT], c[C_CT], c[C_DELTA0]
-    hydraulic = kind == HYDRAULIC
+    hydraulic = idx[I_HYDRAULIC] == 1
     p_vap = carr[0].p_vap
     nv = len(qvel)
     v0, z, vz0, vz1 = scratch[0, :nv], scratch[1], scratch[2], scratch[3]
     k = int(state[2])
     for n in range(n0, n1):
-        x = qpos[qs]
-        v = qvel[qs]
-        if not (c[C_LO] < x < c[C_HI]):
-            state[3] = x
-            return BOTTOMED, n
-        f_now, f_pred, dfdv, ok = damper_step(kind, carr, w, a, tv, tf, state[0], x, v, dt)
-        if not ok:
-            state[3] = x
-            return SOLVER, n
-        state[0] = x
-        # The damper force over the step: the mean of its value now and its
-        # value at the end of the step, implicit in the end-of-step velocity.
-        f0 = 0.5 * (f_now + f_pred)
-        ctrl[ad] = -(f0 - 0.5 * dfdv * v)
-        biasprm[ad, 2] = -0.5 * dfdv
         z_road, v_road = zr[n], vr[n]
         in_contact = False
         if has_tire:
             in_contact = kt * (z_road - qpos[qw] + delta0) + ct * (v_road - qvel[qw]) > 0.0
             if in_contact:
                 ctrl[ai] = kt * (z_road + delta0) + ct * v_road - c[C_TIRE_E] * qvel[qw]
-                biasprm[ai, 1] = -kt
-                biasprm[ai, 2] = -c[C_TIRE_I]
+                ctrl[idx[I_TIRE_K]] = -kt
+                ctrl[idx[I_TIRE_C]] = -c[C_TIRE_I]
             else:
-                ctrl[ai] = 0.0
-                biasprm[ai, 1] = 0.0
-                biasprm[ai, 2] = 0.0
+                ctrl[ai] = ctrl[idx[I_TIRE_K]] = ctrl[idx[I_TIRE_C]] = 0.0
         else:
             ctrl[ai] = c[C_KD] * z_road + c[C_CD] * v_road
         for i in range(nv):
@@ -190,15 +191,19 @@ def _loop(mp, dp, n0, n1, every, idx, c, qpos, qvel, qfrc, ctrl, biasprm, zr, vr
         if record:
             _matvec(heights, qpos, z)
         mj_step(mp, dp)
+        if b[cb.B_STATUS] != cb.LIVE:
+            state[2] = k
+            state[3] = b[cb.B_X]
+            return BOTTOMED if b[cb.B_STATUS] == cb.BOTTOMED else SOLVER, n
         # Diverging: non-finite, or speeds and excursions no vehicle reaches
         # (caught before MuJoCo's own bad-acceleration check resets the state).
         for j in range(nv):
             if not (abs(qvel[j]) < MAX_SPEED and abs(qpos[j]) < MAX_EXCURSION):
                 state[2] = k
-                state[3] = x
+                state[3] = b[cb.B_X]
                 return DIVERGED, n
-        v1 = qvel[qs]
-        f_applied = f0 + 0.5 * dfdv * (v1 - v)
+        x, v, v1 = b[cb.B_X], b[cb.B_V], qvel[qs]
+        f_applied = b[cb.B_F0] + 0.5 * b[cb.B_C] * (v1 - v)
         state[1] += f_applied * v1 * dt
         if record:
             # The state at t_n: the positions at the step's start; velocities
@@ -307,19 +312,42 @@ def simulate_many(scenarios, *, threads: int = 0) -> list[Record]:
         return list(pool.map(simulate, scenarios))
 
 
+def _columns(rows: np.ndarray) -> dict[str, np.ndarray]:
+    """The recorded rows as named columns (``cavitating`` boolean)."""
+    columns = {name: rows[:, i].copy() for i, name in enumerate(COLUMNS)}
+    columns['cavitating'] = columns['cavitating'] > 0.5
+    return columns
+
+
 def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float,
-             every: int = 1, *, progress: bool = False) -> Record:
-    """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step)."""
+             every: int = 1, *, progress: bool = False, on_chunk=None,
+             should_stop=None) -> Record:
+    """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step).
+
+    The loop runs in chunks of ``CHUNK_STEPS`` steps (tens of milliseconds).
+
+    Args:
+      on_chunk: if given, called after each chunk with that chunk's samples,
+        ``{column: 1-D array}`` for every column of ``COLUMNS``; the returned
+        ``Record``'s columns are then empty, and memory does not grow with
+        the duration.
+      should_stop: if given, called after each chunk while steps remain; if
+        it returns True the run stops, with ``failure`` ``Interrupted``.
+    """
     m, explicit = trapezoidal_model(vehicle.model)
+    plugin = DamperPlugin(m, {'damper': damper})
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
     p = vehicle.params
     loads = vehicle.loads
     n_steps = len(zr)
-    n_samples = (n_steps + every - 1) // every
-    rec = np.full((n_samples, len(COLUMNS)), np.nan)
-    idx = np.array([vehicle.q_wheel, vehicle.q_stroke, vehicle.act_damper, vehicle.act_input,
-                    vehicle.has_tire], dtype=np.int64)
+    chunk = CHUNK_STEPS
+    n_rows = (chunk + every - 1) // every + 1 if on_chunk else (n_steps + every - 1) // every
+    rec = np.full((n_rows, len(COLUMNS)), np.nan)
+    idx = np.zeros(8, dtype=np.int64)
+    idx[[I_QW, I_QS, I_INPUT, I_TIRE_K, I_TIRE_C, I_HAS_TIRE, I_BLOCK, I_HYDRAULIC]] = (
+        vehicle.q_wheel, vehicle.q_stroke, vehicle.act_input, vehicle.act_tire_k,
+        vehicle.act_tire_c, vehicle.has_tire, plugin.blocks['damper'], damper.hydraulic)
     c = np.zeros(13)
     c[C_KT], c[C_CT] = p.tire_k_N_per_m, p.tire_c_Ns_per_m
     c[C_KD], c[C_CD] = p.bush_k_N_per_m, p.bush_c_Ns_per_m
@@ -330,39 +358,40 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     c[C_LO], c[C_HI] = damper.travel
     c[C_DT] = dt
     c[C_TIRE_I], c[C_TIRE_E] = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)
-    w = damper.new_state()
     state = np.zeros(4)
-    kind, carr, a, tv, tf = damper.kernel
-    zr = np.ascontiguousarray(zr, dtype=float)
-    vr = np.ascontiguousarray(vr, dtype=float)
+    road = (np.ascontiguousarray(zr, dtype=float), np.ascontiguousarray(vr, dtype=float))
+    carr = damper.constants
+    mats = (vehicle.heights, explicit)
     scratch = np.zeros((4, max(m.nv, len(PARTS))))
-    args = (every, idx, c, d.qpos, d.qvel, d.qfrc_applied, d.ctrl, m.actuator_biasprm, zr, vr,
-            kind, carr, w, a, tv, tf, vehicle.heights, explicit, scratch, rec, state)
+
+    def io(data):
+        return data.qpos, data.qvel, data.qfrc_applied, data.ctrl, data.userdata
     # Compile (or load from the cache) outside the timed loop, on a scratch copy.
     d2 = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d2, 0)
-    _loop(m._address, d2._address, 0, 0, every, idx, c, d2.qpos, d2.qvel, d2.qfrc_applied,
-          d2.ctrl, m.actuator_biasprm.copy(), zr, vr, kind, carr, w.copy(), a, tv, tf,
-          vehicle.heights, explicit, scratch.copy(), rec[:0], state.copy())
-    chunk = max(1000, n_steps // 100)
+    _loop(m._address, d2._address, 0, 0, every, idx, c, io(d2), road, carr, mats,
+          scratch.copy(), rec[:0], state.copy())
     failure = None
     n = 0
-    wall0 = time.perf_counter()
-    with Progress(n_steps, 'simulating', enabled=progress) as bar:
+    with plugin.installed(), Progress(n_steps, 'simulating', enabled=progress) as bar:
+        wall0 = time.perf_counter()
         while n < n_steps:
-            status, n = _loop(m._address, d._address, n, min(n + chunk, n_steps), *args)
+            status, n = _loop(m._address, d._address, n, min(n + chunk, n_steps), every, idx, c,
+                              io(d), road, carr, mats, scratch, rec, state)
             if status == OK and d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
                 status = WARNED     # a backstop: reported at the end of the chunk
+            if on_chunk is not None:
+                on_chunk(_columns(rec[:int(state[2])]))
+                state[2] = 0
             if status != OK:
                 failure = SimulationError(n * dt, REASONS[status].format(
                     x=state[3], lo=c[C_LO], hi=c[C_HI]))
                 break
             bar.update(n)
-    wall = time.perf_counter() - wall0
-    k = int(state[2])
-    rec = rec[:k]
-    columns = {name: rec[:, i] for i, name in enumerate(COLUMNS)}
-    columns['cavitating'] = columns['cavitating'] > 0.5
+            if should_stop is not None and n < n_steps and should_stop():
+                failure = Interrupted(n * dt)
+                break
+        wall = time.perf_counter() - wall0
+    columns = _columns(rec[:int(state[2])])
     return Record(columns, dt, dt * every, n_steps if failure is None else n, wall, failure,
                   static={'tire_N': loads.tire_N, 'damper_N': damper.static_force(),
                           'spring_N': loads.spring_N, 'washers_N': loads.washers_N},

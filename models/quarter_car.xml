@@ -25,8 +25,9 @@
     damper         piston relative to tube: the damper stroke; the hydraulic
                    force acts on it through the actuator of the same name,
                    so its reaction reaches the body only through the washers.
-  The tire is the actuator `tire` on the wheel joint: a unilateral
-  spring-damper against the road, set every step by the simulation.
+  The tire is the actuators `tire`, `tire_stiffness` and `tire_damping` on
+  the wheel joint: a unilateral spring-damper against the road, set every
+  step by the simulation through their controls.
 
   Units SI (m, kg, s, N). z points up. Every joint coordinate is the
   displacement from the static equilibrium on a flat road, which is the pose
@@ -151,10 +152,18 @@
   </tendon>
 
   <actuator>
-    <!-- Force = ctrl + biasprm[1] * length + biasprm[2] * velocity, all set each
-         step: the damper's linearised force on its stroke, the tire's contact. -->
+    <!-- The damper: dssa_mujoco.DamperPlugin drives it (DamperPlugin.prepare adds
+         its companion actuator for the damper's implicit tangent). -->
     <general name="damper" class="quarter_car" tendon="damper"/>
-    <general name="tire" class="quarter_car" joint="wheel_z"/>
+    <!-- The tire against the road, set each step while in contact:
+         force = ctrl[tire] + ctrl[tire_stiffness] * wheel_z
+                 + ctrl[tire_damping] * wheel_z velocity
+         (the damping term is integrated implicitly). -->
+    <general name="tire" class="quarter_car" joint="wheel_z" biastype="none"/>
+    <general name="tire_stiffness" class="quarter_car" joint="wheel_z" biastype="none"
+             gaintype="affine" gainprm="0 1 0"/>
+    <general name="tire_damping" class="quarter_car" joint="wheel_z" biastype="none"
+             gaintype="affine" gainprm="0 0 1"/>
   </actuator>
 
   <sensor>

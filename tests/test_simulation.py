@@ -11,7 +11,7 @@ from dssa_mujoco.errors import InputError
 from dssa_mujoco.models import PARTS, build
 from dssa_mujoco.runner import write_run
 from dssa_mujoco.scenario import build as build_scenario, load_scenario
-from dssa_mujoco.simulation import simulate
+from dssa_mujoco.simulation import sample_every, simulate
 from dssa_mujoco.vehicle import VehicleParams
 
 
@@ -145,11 +145,13 @@ def test_same_seed_same_bytes(tmp_path):
 def _mujoco_linearisation(vehicle, c):
     m = vehicle.model
     d = mujoco.MjData(m)
-    m.actuator_biasprm[vehicle.act_damper, 2] = -c
+    # The damper's tangent and the tire's stiffness and damping travel in
+    # the controls of their affine-gain actuators, as in the simulation.
+    d.ctrl[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'damper:dssa_tangent')] = -c
     if vehicle.has_tire:
         p = vehicle.params
-        m.actuator_biasprm[vehicle.act_input, 1] = -p.tire_k_N_per_m
-        m.actuator_biasprm[vehicle.act_input, 2] = -p.tire_c_Ns_per_m
+        d.ctrl[vehicle.act_tire_k] = -p.tire_k_N_per_m
+        d.ctrl[vehicle.act_tire_c] = -p.tire_c_Ns_per_m
         d.ctrl[vehicle.act_input] = vehicle.loads.tire_N
     d.ctrl[vehicle.act_damper] = -vehicle.loads.washers_N + vehicle.params.piston_mass_kg * 9.81
     mujoco.mj_forward(m, d)
@@ -321,3 +323,35 @@ def test_csv_road_is_checked(tmp_path):
     with pytest.raises(InputError, match='road.x_column'):
         roads.profile(roads.load_road({'type': 'csv', 'path': str(nounit), 'x_column': 'x'},
                                       't'), duration_s=0.1, seed=0)
+
+
+def test_on_chunk_streams_every_sample_and_the_record_keeps_none():
+    from dssa_mujoco.simulation import CHUNK_STEPS, COLUMNS
+    scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=25.0'])
+    whole = simulate(scn)
+    chunks = []
+    streamed = simulate(scn, on_chunk=chunks.append)
+    n_steps = int(round(25.0 / scn.scenario.timestep_s))
+    assert len(chunks) == -(-n_steps // CHUNK_STEPS) >= 3
+    for name in COLUMNS:
+        assert len(streamed[name]) == 0
+        assert all(c[name].dtype == whole[name].dtype for c in chunks)
+        np.testing.assert_array_equal(np.concatenate([c[name] for c in chunks]), whole[name])
+    assert streamed.steps == whole.steps and streamed.complete
+    assert streamed.damper_energy_J == whole.damper_energy_J
+    assert streamed.static == whole.static
+
+
+def test_should_stop_interrupts_after_a_chunk():
+    from dssa_mujoco.errors import Interrupted
+    from dssa_mujoco.simulation import CHUNK_STEPS
+    scn, _ = load_scenario('iso8608_C_60kmh')
+    asked = []
+    rec = simulate(scn, should_stop=lambda: asked.append(1) or len(asked) == 2)
+    dt = scn.scenario.timestep_s
+    assert isinstance(rec.failure, Interrupted) and not rec.complete
+    assert rec.steps == 2 * CHUNK_STEPS
+    assert str(rec.failure) == f'interrupted at t = {2 * CHUNK_STEPS * dt:.3f} s'
+    every = sample_every(dt, scn.output.sample_hz)
+    assert len(rec['t_s']) == -(-2 * CHUNK_STEPS // every)
+    assert rec['t_s'][-1] < rec.failure.time_s
