@@ -59,14 +59,14 @@ def bare_linear_car(scn):
     damper = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, 'damper')
     m.tendon_damping[damper] = C_LINEAR
     p = scn.vehicle
-    m.actuator_biasprm[v.act_input, 1] = -p.tire_k_N_per_m
-    m.actuator_biasprm[v.act_input, 2] = -p.tire_c_Ns_per_m
     n = int(round(scn.scenario.duration_s / scn.scenario.timestep_s))
     t = np.arange(n) * scn.scenario.timestep_s
     zr, vr = scn.road_profile(n * scn.scenario.timestep_s).evaluate(t)
     ctrl = np.zeros((n, m.nu))
     ctrl[:, v.act_input] = p.tire_k_N_per_m * (zr + v.loads.tire_N / p.tire_k_N_per_m) \
         + p.tire_c_Ns_per_m * vr
+    ctrl[:, v.act_tire_k] = -p.tire_k_N_per_m
+    ctrl[:, v.act_tire_c] = -p.tire_c_Ns_per_m
     d = mujoco.MjData(m)
     state0 = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
