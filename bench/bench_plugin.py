@@ -4,12 +4,13 @@
 
 Prints medians and ratios (only ratios within one run mean anything):
 
-1. the quarter car with the DSSA on a ``DamperPlugin``, 60 s of the ISO
-   class C road at 60 km/h stepped by ``mujoco.rollout`` on one thread,
-   against the same car with a linear tendon damper and no callback (the
-   cheapest damper MuJoCo has): target at most 1.5x; and the project's own
-   recorded run (``simulation.simulate``, the plugin inside) against the
-   same floor, for reference;
+1. 60 s of the ISO class C road at 60 km/h against the quarter car with a
+   linear tendon damper and no callback (the cheapest damper MuJoCo has),
+   stepped by ``mujoco.rollout`` on one thread: the project's recorded run
+   (``simulation.simulate``, the DSSA on its plugin inside) and the car with
+   the DSSA on a ``DamperPlugin`` in ``mujoco.rollout``: target at most 1.5x
+   each; the linear damper on the plugin shows what the callback itself
+   costs;
 2. batched: ``mujoco.rollout`` of several variants on all cores with the
    plugin, in steps per second, against the bare car's batched rollout on
    the same threads: target at least 0.8 of its throughput;
@@ -20,6 +21,7 @@ Prints medians and ratios (only ratios within one run mean anything):
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import statistics
 import subprocess
@@ -108,50 +110,71 @@ def main(argv=None) -> int:
     threads = os.cpu_count() or 1
     results = []
     print(f'dssa_mujoco DamperPlugin speed, {threads} cores, MuJoCo {mujoco.__version__}, '
-          f'medians of {a.repeat}')
-
-    # 1. One run against the bare linear-damper car.
+          f'medians of {a.repeat} rounds (each round runs every variant once)')
     bare_m, bare_s0, bare_ctrl, _ = quarter_car(scn, C_LINEAR)
-    m, s0, ctrl, damper = quarter_car(scn, 0.0)
-    plugin = DamperPlugin(m, {'damper': damper})
-    datas_bare = [mujoco.MjData(bare_m) for _ in range(threads)]
-    datas = [mujoco.MjData(m) for _ in range(threads)]
-    steps = ctrl.shape[0]
-    with plugin.installed():
-        rollout.rollout(m, datas[0], s0, ctrl[None, :10])
-        rollout.rollout(bare_m, datas_bare[0], bare_s0, bare_ctrl[None, :10])
-        bare = median_time(lambda: rollout.rollout(bare_m, datas_bare[0], bare_s0,
-                                                   bare_ctrl[None]), a.repeat)
-        dssa = median_time(lambda: rollout.rollout(m, datas[0], s0, ctrl[None]), a.repeat)
-    simulate(scn)    # compile and warm caches
-    recorded = statistics.median(simulate(scn).wall_s for _ in range(a.repeat))
-    print(f'1. 60 s ISO C road at 60 km/h, {steps} steps: bare linear car {bare:.3f} s '
-          f'({1e6 * bare / steps:.2f} us/step), DSSA plugin car {dssa:.3f} s '
-          f'({1e6 * dssa / steps:.2f} us/step), recorded simulate() {recorded:.3f} s '
-          f'({1e6 * recorded / steps:.2f} us/step)')
-    results.append(report('DSSA plugin / bare linear-damper MuJoCo (mujoco.rollout)',
-                          f'{dssa / bare:.2f}x', '<= 1.5x', dssa / bare <= 1.5))
-    print(f'  {"recorded simulate() / bare (reference)":58s} {recorded / bare:>9.2f}x')
-
-    # 2. Batched rollout on all cores.
+    cars = {'bare': (bare_m, bare_s0, bare_ctrl, None)}
+    for mode in ('linear', 'dssa'):
+        m, s0, ctrl, damper = quarter_car(scn.with_damper_mode(mode), 0.0)
+        cars[mode] = (m, s0, ctrl, DamperPlugin(m, {'damper': damper}))
+    steps = bare_ctrl.shape[0]
     n = a.batch
-    states = np.repeat(s0[None], n, axis=0)
-    bare_states = np.repeat(bare_s0[None], n, axis=0)
-    # Variants: each starts with a different wheel velocity.
-    q = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, 'wheel_z')
-    col = 1 + m.nq + m.jnt_dofadr[q]
-    states[:, col] = bare_states[:, col] = np.linspace(-0.2, 0.2, n)
-    ctrls, bare_ctrls = np.repeat(ctrl[None], n, axis=0), np.repeat(bare_ctrl[None], n, axis=0)
-    with plugin.installed():
-        rollout.rollout(m, datas, states, ctrls[:, :10])
-        t_bare = median_time(lambda: rollout.rollout(bare_m, datas_bare, bare_states,
-                                                     bare_ctrls), max(1, a.repeat // 2))
-        t_dssa = median_time(lambda: rollout.rollout(m, datas, states, ctrls),
-                             max(1, a.repeat // 2))
-    print(f'2. {n} variants x 60 s on {threads} threads: bare {n * steps / t_bare / 1e3:.0f} k '
-          f'steps/s, DSSA plugin {n * steps / t_dssa / 1e3:.0f} k steps/s')
-    results.append(report('batched throughput, plugin / bare (mujoco.rollout)',
-                          f'{t_bare / t_dssa:.2f}', '>= 0.8', t_bare / t_dssa >= 0.8))
+    q = mujoco.mj_name2id(bare_m, mujoco.mjtObj.mjOBJ_JOINT, 'wheel_z')
+    col = 1 + bare_m.nq + bare_m.jnt_dofadr[q]
+
+    def batch(car):
+        """n variants, each starting with another wheel velocity."""
+        m, s0, ctrl, _ = car
+        states = np.repeat(s0[None], n, axis=0)
+        states[:, col] = np.linspace(-0.2, 0.2, n)
+        return m, [mujoco.MjData(m) for _ in range(threads)], states, \
+            np.repeat(ctrl[None], n, axis=0)
+
+    batches = {k: batch(car) for k, car in cars.items()}
+    one = {k: [] for k in cars}
+    many = {k: [] for k in cars}
+    recorded = []
+    scn_dssa = scn.with_damper_mode('dssa')
+    simulate(scn_dssa)     # compile and warm caches
+    plugins = [car[3] for car in cars.values() if car[3] is not None]
+    with contextlib.ExitStack() as stack:
+        for plugin in plugins:
+            stack.enter_context(plugin.installed())
+        for k, (m, s0, ctrl, _) in cars.items():     # warm up
+            rollout.rollout(m, mujoco.MjData(m), s0, ctrl[None, :10])
+        for _ in range(a.repeat):
+            for k, (m, s0, ctrl, _) in cars.items():
+                d = mujoco.MjData(m)
+                one[k].append(median_time(lambda: rollout.rollout(m, d, s0, ctrl[None]), 1))
+                bm, datas, states, ctrls = batches[k]
+                many[k].append(median_time(lambda: rollout.rollout(bm, datas, states, ctrls),
+                                           1))
+            recorded.append(simulate(scn_dssa).wall_s)
+    one = {k: statistics.median(v) for k, v in one.items()}
+    many = {k: statistics.median(v) for k, v in many.items()}
+    recorded = statistics.median(recorded)
+    us = {k: 1e6 * v / steps for k, v in one.items()}
+    print(f'1. 60 s ISO C road at 60 km/h, {steps} steps, mujoco.rollout on one thread: '
+          f'bare linear tendon damper {us["bare"]:.2f} us/step, linear damper on the plugin '
+          f'{us["linear"]:.2f}, DSSA on the plugin {us["dssa"]:.2f}; the recorded '
+          f'simulate() run with the DSSA (plugin inside) {1e6 * recorded / steps:.2f} us/step')
+    results.append(report('recorded DSSA run (simulate) / bare linear-damper MuJoCo',
+                          f'{recorded / one["bare"]:.2f}x', '<= 1.5x',
+                          recorded / one['bare'] <= 1.5))
+    results.append(report('DSSA plugin in mujoco.rollout / bare',
+                          f'{one["dssa"] / one["bare"]:.2f}x', '<= 1.5x',
+                          one['dssa'] / one['bare'] <= 1.5))
+    print(f'  {"linear damper on the plugin / bare (the callback itself)":58s} '
+          f'{one["linear"] / one["bare"]:>9.2f}x')
+    rate = {k: n * steps / v / 1e3 for k, v in many.items()}
+    print(f'2. {n} variants x 60 s, mujoco.rollout on {threads} threads: bare '
+          f'{rate["bare"]:.0f} k steps/s, linear damper on the plugin {rate["linear"]:.0f} k, '
+          f'DSSA on the plugin {rate["dssa"]:.0f} k')
+    results.append(report('batched throughput, DSSA plugin / bare',
+                          f'{rate["dssa"] / rate["bare"]:.2f}', '>= 0.8',
+                          rate['dssa'] / rate['bare'] >= 0.8))
+    print(f'  {"batched throughput, linear damper on the plugin / bare":58s} '
+          f'{rate["linear"] / rate["bare"]:>10.2f}')
+    dssa = one['dssa']
 
     # 3. The interpreted fallback, for reference.
     fallback = fallback_us_per_step(2000)
