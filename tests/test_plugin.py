@@ -207,13 +207,26 @@ def test_two_plugins_in_one_process_and_models_it_does_not_know():
     np.testing.assert_array_equal(alone2, both2)
 
 
+def native_callback():
+    """A native control callback that does nothing.  (Native: MuJoCo's Python
+    bindings cannot call a Python one from inside a model's compilation.)"""
+    import ctypes
+
+    from numba import cfunc, types
+
+    @cfunc(types.void(types.intp, types.intp))
+    def nothing(m, d):
+        pass
+    pointer = ctypes.cast(nothing.address,
+                          ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p))
+    pointer.keep = nothing
+    return pointer
+
+
 def test_installed_restores_the_previous_callback():
     m = compiled(sliders(['a']), ['a'])
     plugin = DamperPlugin(m, {'a': 'linear'})
-    calls = []
-
-    def mine(m, d):
-        calls.append(d.time)
+    mine = native_callback()
     mujoco.set_mjcb_control(mine)
     try:
         with plugin.installed():
@@ -263,3 +276,58 @@ def test_the_python_fallback_gives_the_same_results(tmp_path):
         subprocess.run([sys.executable, '-c', script, str(path)], env=env, check=True)
         out[jit] = np.load(path)
     np.testing.assert_allclose(out[''], out['1'], rtol=1e-12, atol=1e-12)
+
+
+def rms(x):
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+@pytest.mark.parametrize('mode', ['dssa', 'passive'])
+def test_the_quarter_car_through_the_plugin_agrees_with_an_independent_integration(mode):
+    """The project's quarter car (its damper on the plugin's callback inside
+    mj_step) against the same equations by solve_ivp (bench/reference_ode.py):
+    rms within 0.3 %, pointwise within 2 % rms of the signal (0.5 % for the
+    body's height); the first-order coupling this replaced was 6 % off."""
+    sys.path.insert(0, str(ROOT / 'bench'))
+    from reference_ode import solve
+
+    from dssa_mujoco.scenario import load_scenario
+    from dssa_mujoco.simulation import simulate
+    scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
+        'scenario.duration_s=1.5', f'damper.mode="{mode}"'])
+    rec = simulate(scn)
+    ref, _ = solve(scn, method='LSODA', rtol=1e-7, t_eval=rec['t_s'])
+    for col, pointwise in (('body_acc_mps2', 0.02), ('damper_force_N', 0.02),
+                           ('body_z_m', 0.005)):
+        a, b = rec[col], ref[col]
+        assert rms(a - a.mean()) == pytest.approx(rms(b - b.mean()), rel=0.003), col
+        assert rms(a - b) < pointwise * rms(b - b.mean()), col
+
+
+def test_a_run_leaves_the_callback_slot_as_it_found_it():
+    from dssa_mujoco.scenario import load_scenario
+    from dssa_mujoco.simulation import simulate
+    mine = native_callback()
+    mujoco.set_mjcb_control(mine)
+    try:
+        rec = simulate(load_scenario('bump_30kmh', overrides=['scenario.duration_s=0.5'])[0])
+        assert rec.complete and np.ptp(rec['damper_force_N']) > 100.0
+        assert mujoco.get_mjcb_control() is mine
+    finally:
+        mujoco.set_mjcb_control(None)
+
+
+def test_the_example_runs_headless(tmp_path):
+    sys.path.insert(0, str(ROOT / 'examples'))
+    import two_corner_dssa as ex
+    model, plugin = ex.load()
+    series = ex.headless(model, plugin, duration_s=1.5)
+    for name in ex.DAMPERS:
+        f = series[name]
+        assert np.isfinite(f).all() and np.abs(f).max() > 500.0
+        # Settled: the gas force alone, pushing the rod out.
+        static = plugin.dampers[name].static_force()
+        assert f[-1] == pytest.approx(static, rel=0.2)
+    assert not np.array_equal(series['damper_left'], series['damper_right'])
+    ex.plot(series, tmp_path / 'force.png')
+    assert (tmp_path / 'force.png').stat().st_size > 0
