@@ -2,8 +2,9 @@
 
 The MJCF files define the mechanism; ``build`` loads one with ``MjSpec``, sets
 masses, stiffnesses, damping and the static preloads from the parameters,
-prepares the actuator ``damper`` for the ``DamperPlugin`` and compiles it.  ``Vehicle`` then answers questions about the compiled model by
-name, so the simulation never indexes ``qpos`` by number.
+prepares the actuator ``damper`` for the ``DamperPlugin`` and compiles it.
+``Vehicle`` then answers questions about the compiled model by name, so the
+simulation never indexes ``qpos`` by number.
 """
 
 from __future__ import annotations

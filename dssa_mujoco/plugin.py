@@ -47,7 +47,8 @@ from .dampers import Damper, make_damper
 
 TANGENT_SUFFIX = ':dssa_tangent'    # the companion actuator of actuator NAME
 BLOCK_PREFIX = 'dssa_damper:'       # custom numeric: NAME's block offset in userdata
-INTEGRATORS = (int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST), int(mujoco.mjtIntegrator.mjINT_IMPLICIT))
+INTEGRATORS = (int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST),
+               int(mujoco.mjtIntegrator.mjINT_IMPLICIT))
 READ_KEYS = ('stroke_m', 'vel_mps', 'force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa',
              'cavitating')
 
@@ -96,10 +97,11 @@ def _velocity_row(m: mujoco.MjModel, act: int, name: str) -> np.ndarray:
             return row
         raise ValueError(f'actuator {name!r}: its tendon is spatial; a damper needs a scalar '
                          'length: a slide or hinge joint or a fixed tendon')
-    raise ValueError(f'actuator {name!r}: its transmission ({mujoco.mjtTrn(trn).name}'
-                     f'{", a " + mujoco.mjtJoint(m.jnt_type[target]).name + " joint" if trn == mujoco.mjtTrn.mjTRN_JOINT else ""}) '
-                     'is not a scalar length; a damper needs a slide or hinge joint or a '
-                     'fixed tendon')
+    what = mujoco.mjtTrn(trn).name
+    if trn == mujoco.mjtTrn.mjTRN_JOINT:
+        what += f', a {mujoco.mjtJoint(m.jnt_type[target]).name} joint'
+    raise ValueError(f'actuator {name!r}: its transmission ({what}) is not a scalar length; '
+                     'a damper needs a slide or hinge joint or a fixed tendon')
 
 
 class DamperPlugin:
@@ -151,9 +153,10 @@ class DamperPlugin:
         for i, name in enumerate(self.names):
             act = mujoco.mj_name2id(model, _ACT, name)
             if act < 0:
-                actuators = [mujoco.mj_id2name(model, _ACT, a) for a in range(model.nu)]
+                known = [mujoco.mj_id2name(model, _ACT, a) for a in range(model.nu)]
+                known = ', '.join(a for a in known if a and TANGENT_SUFFIX not in a)
                 raise ValueError(f'{name!r} is not an actuator of the model (its actuators: '
-                                 f'{", ".join(a for a in actuators if a and TANGENT_SUFFIX not in a) or "none"})')
+                                 f'{known or "none"})')
             self.rows[name] = _velocity_row(model, act, name)
             tangent = mujoco.mj_name2id(model, _ACT, name + TANGENT_SUFFIX)
             numeric = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, BLOCK_PREFIX + name)
