@@ -64,13 +64,16 @@ def _mechanics_xml() -> str:
     return spec.to_xml()
 
 
-def build(v: FullCarParams, damper_tension_N: dict, timestep_s: float) -> 'FullCar':
+def build(v: FullCarParams, damper_tension_N: dict, timestep_s: float, *,
+          plugin: bool = True) -> 'FullCar':
     """Compile the full car's mechanics in static equilibrium.
 
     Args:
       v: the full car's parameters.
       damper_tension_N: static rod force (the gas force) of each corner's damper.
       timestep_s: physics step.
+      plugin: prepare the damper actuators ``<c>_damper`` for ``DamperPlugin``
+        (``DamperPlugin.prepare``); False leaves them affine actuators.
     """
     spec = mujoco.MjSpec.from_string(_mechanics_xml())
     spec.option.timestep = timestep_s
@@ -106,6 +109,9 @@ def build(v: FullCarParams, damper_tension_N: dict, timestep_s: float) -> 'FullC
         t = spec.tendon(f'arb_{axle}')
         t.stiffness[0] = v.anti_roll_k_N_per_m(axle)
         t.springlength[:] = (0.0, 0.0)
+    if plugin:
+        from .plugin import DamperPlugin
+        DamperPlugin.prepare(spec, [f'{c}_damper' for c in CORNERS])
     model = spec.compile()
     return FullCar(model, v, loads, dict(damper_tension_N))
 
@@ -132,7 +138,9 @@ class FullCar:
         def act(name):
             return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
         self.act_damper = np.array([act(f'{c}_damper') for c in CORNERS], dtype=np.int64)
-        self.act_tire = np.array([act(f'{c}_tire') for c in CORNERS], dtype=np.int64)
+        # Per corner: the tire's force, stiffness and damping actuators.
+        self.act_tire = np.array([[act(f'{c}_tire{s}') for s in ('', '_stiffness', '_damping')]
+                                  for c in CORNERS], dtype=np.int64)
         v = self.params
         h = np.zeros((N_CORNER_ROWS + 2, m.nq))
         for i, c in enumerate(CORNERS):

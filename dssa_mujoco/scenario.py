@@ -22,8 +22,9 @@ from .resources import scenarios_dir
 from .roads import ROAD_TYPES, Profile, load_road, profile
 from .vehicle import VehicleParams
 
-KINDS = ('road', 'rig', 'dyno')
-MODEL_OF_KIND = {'road': 'quarter_car', 'rig': 'absorber_rig', 'dyno': 'damper_dyno'}
+KINDS = ('road', 'rig', 'dyno', 'full_car')
+MODEL_OF_KIND = {'road': 'quarter_car', 'rig': 'absorber_rig', 'dyno': 'damper_dyno',
+                 'full_car': 'full_car'}
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,8 @@ class Scenario:
     output: OutputParams
     dyno: DynoParams = field(default_factory=DynoParams)
     base_dir: Path | None = None   # for relative paths inside the file
+    # full car: {'front': DamperParams, 'rear': DamperParams} ([damper.front], [damper.rear])
+    axle_dampers: dict = field(default_factory=dict)
 
     @property
     def model_name(self) -> str:
@@ -76,6 +79,8 @@ class Scenario:
             t['road'] = P.to_table(self.road)
             t['vehicle'] = P.to_table(self.vehicle)
         t['damper'] = P.to_table(self.damper)
+        for axle, d in self.axle_dampers.items():
+            t['damper'][axle] = P.to_table(d)
         t['output'] = P.to_table(self.output)
         return t
 
@@ -89,7 +94,9 @@ class Scenario:
 
     def with_damper_mode(self, mode: str) -> 'Scenario':
         import dataclasses
-        return dataclasses.replace(self, damper=dataclasses.replace(self.damper, mode=mode))
+        return dataclasses.replace(self, damper=dataclasses.replace(self.damper, mode=mode),
+                                   axle_dampers={a: dataclasses.replace(d, mode=mode)
+                                                 for a, d in self.axle_dampers.items()})
 
 
 SECTIONS = ('scenario', 'road', 'vehicle', 'damper', 'output', 'dyno')
@@ -106,6 +113,17 @@ def build(table: dict, source: str, base_dir: Path | None = None,
     road = table.get('road', {})
     if not isinstance(road, dict):
         raise InputError(f'{source}: road must be a table')
+    if info.get('kind') == 'full_car':
+        from .full_car_params import FullCarParams, load_dampers
+        from .roads import TWO_TRACK_ROAD_TYPES
+        damper, axles = load_dampers(table.get('damper'), source)
+        return Scenario(
+            scenario=P.load(ScenarioInfo, info, where='scenario', source=source),
+            road=load_road(road, source, TWO_TRACK_ROAD_TYPES),
+            vehicle=P.load(FullCarParams, table.get('vehicle'), where='vehicle', source=source),
+            damper=damper, axle_dampers=axles,
+            output=P.load(OutputParams, table.get('output'), where='output', source=source),
+            base_dir=base_dir)
     return Scenario(
         scenario=P.load(ScenarioInfo, info, where='scenario', source=source),
         road=load_road(road, source),
@@ -187,7 +205,12 @@ def _check_override_key(table: dict, key: str, item: str) -> None:
                 + P.valid_keys(DamperParams, 'damper') + P.valid_keys(OutputParams, 'output')
                 + P.valid_keys(DynoParams, 'dyno'))
     road_type = table.get('road', {}).get('type', 'flat')
-    valid |= set(P.valid_keys(ROAD_TYPES.get(road_type, ROAD_TYPES['flat']), 'road'))
+    types = ROAD_TYPES
+    if table.get('scenario', {}).get('kind') == 'full_car':
+        from .full_car_params import valid_keys
+        from .roads import TWO_TRACK_ROAD_TYPES as types
+        valid = (valid - set(P.valid_keys(VehicleParams, 'vehicle'))) | set(valid_keys())
+    valid |= set(P.valid_keys(types.get(road_type, types['flat']), 'road'))
     if key not in valid:
         close = difflib.get_close_matches(key, sorted(valid), n=3, cutoff=0.6)
         hint = f' (closest: {", ".join(close)})' if close else ''

@@ -37,9 +37,10 @@
   minus the right suspension deflection (body above wheel), stiffness the
   bar's roll stiffness over the track squared.
   Actuators, per corner: <c>_damper on the stroke joint, the damper's force
-  (driven by the damper model: DamperPlugin, or the simulation); <c>_tire
-  on the tendon <c>_tire, a unilateral spring-damper against the road under
-  that wheel, set every step by the simulation.  The mocap bodies <c>_road
+  (DamperPlugin drives it); <c>_tire, <c>_tire_stiffness and
+  <c>_tire_damping on the tendon <c>_tire, a unilateral spring-damper
+  against the road under that wheel, set every step by the simulation
+  through their controls.  The mocap bodies <c>_road
   only draw the road under each wheel.
 
   Units SI (m, kg, s, N, rad).  Every joint coordinate is the displacement
@@ -388,16 +389,36 @@
   </tendon>
 
   <actuator>
-    <!-- Force = ctrl + biasprm[1] * length + biasprm[2] * velocity: the
-         damper's force on its stroke, the tire's contact with the road. -->
+    <!-- <c>_damper: dssa_mujoco.DamperPlugin drives it (DamperPlugin.prepare
+         adds its companion actuator for the damper's implicit tangent).
+         The tire against the road under that wheel, set each step while in
+         contact: force = ctrl[<c>_tire] + ctrl[<c>_tire_stiffness] * length
+         + ctrl[<c>_tire_damping] * velocity of the tendon <c>_tire (the
+         damping term is integrated implicitly). -->
     <general name="fl_damper" class="full_car" joint="fl_stroke"/>
-    <general name="fl_tire" class="full_car" tendon="fl_tire"/>
+    <general name="fl_tire" class="full_car" tendon="fl_tire" biastype="none"/>
+    <general name="fl_tire_stiffness" class="full_car" tendon="fl_tire" biastype="none"
+             gaintype="affine" gainprm="0 1 0"/>
+    <general name="fl_tire_damping" class="full_car" tendon="fl_tire" biastype="none"
+             gaintype="affine" gainprm="0 0 1"/>
     <general name="fr_damper" class="full_car" joint="fr_stroke"/>
-    <general name="fr_tire" class="full_car" tendon="fr_tire"/>
+    <general name="fr_tire" class="full_car" tendon="fr_tire" biastype="none"/>
+    <general name="fr_tire_stiffness" class="full_car" tendon="fr_tire" biastype="none"
+             gaintype="affine" gainprm="0 1 0"/>
+    <general name="fr_tire_damping" class="full_car" tendon="fr_tire" biastype="none"
+             gaintype="affine" gainprm="0 0 1"/>
     <general name="rl_damper" class="full_car" joint="rl_stroke"/>
-    <general name="rl_tire" class="full_car" tendon="rl_tire"/>
+    <general name="rl_tire" class="full_car" tendon="rl_tire" biastype="none"/>
+    <general name="rl_tire_stiffness" class="full_car" tendon="rl_tire" biastype="none"
+             gaintype="affine" gainprm="0 1 0"/>
+    <general name="rl_tire_damping" class="full_car" tendon="rl_tire" biastype="none"
+             gaintype="affine" gainprm="0 0 1"/>
     <general name="rr_damper" class="full_car" joint="rr_stroke"/>
-    <general name="rr_tire" class="full_car" tendon="rr_tire"/>
+    <general name="rr_tire" class="full_car" tendon="rr_tire" biastype="none"/>
+    <general name="rr_tire_stiffness" class="full_car" tendon="rr_tire" biastype="none"
+             gaintype="affine" gainprm="0 1 0"/>
+    <general name="rr_tire_damping" class="full_car" tendon="rr_tire" biastype="none"
+             gaintype="affine" gainprm="0 0 1"/>
   </actuator>
 
   <sensor>
