@@ -90,9 +90,9 @@ def cmd_run(args) -> int:
     from .scenario import load_scenario
     scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides,
                            damper_mode=args.damper)
-    if scn.scenario.kind not in ('road', 'rig'):
+    if scn.scenario.kind not in ('road', 'rig', 'full_car'):
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
-                         '`dssa run` runs road and rig scenarios')
+                         '`dssa run` runs road, rig and full_car scenarios')
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'{scn.scenario.name}_{scn.damper.mode}')
     video = args.video or scn.output.video
@@ -124,9 +124,9 @@ def cmd_compare(args) -> int:
     from .scenario import load_scenario
     modes = _modes(args.dampers, '--dampers')
     scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
-    if scn.scenario.kind not in ('road', 'rig'):
+    if scn.scenario.kind not in ('road', 'rig', 'full_car'):
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
-                         '`dssa compare` compares road and rig scenarios')
+                         '`dssa compare` compares road, rig and full_car scenarios')
     out = compare(scn, modes, out=args.out, force=args.force, quiet=args.quiet,
                   workers=args.workers)
     if args.video or scn.output.video:

@@ -105,6 +105,10 @@ def summary(metrics: dict, modes, road: str) -> str:
 
 def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=False) -> Path:
     """Run, tabulate, plot and report; returns the comparison folder."""
+    if scn.scenario.kind == 'full_car':
+        from . import full_car_run
+        return full_car_run.compare(scn, modes, out=out, force=force, quiet=quiet,
+                                    workers=workers, video=video)
     from . import report
     out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
     workers = workers or os.cpu_count() or 1

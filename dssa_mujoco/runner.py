@@ -29,6 +29,9 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True):
     The resolved scenario is written before the run starts; a run that stops
     early still writes what it recorded, with ``complete = false``.
     """
+    if scn.scenario.kind == 'full_car':
+        from .full_car_run import write_run as write_full_car
+        return write_full_car(scn, out, progress=progress, plots=plots)
     from .params import dumps_toml
     outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
