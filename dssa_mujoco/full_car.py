@@ -93,6 +93,7 @@ def _loop(mp, dp, n0, n1, every, idx, act_tire, blocks, kinds, carrs, k, qpos, q
     v0, z, vz0, vz1 = scratch[0, :nv], scratch[1, :nh], scratch[2, :nh], scratch[3, :nh]
     s = int(state[0])
     contact = np.zeros(4, dtype=np.bool_)
+    pitch = roll = 0.0
     for n in range(n0, n1):
         for i in range(4):
             w = heights[4 * i]
@@ -115,6 +116,7 @@ def _loop(mp, dp, n0, n1, every, idx, act_tire, blocks, kinds, carrs, k, qpos, q
         if record:
             for r in range(nh):
                 z[r] = _dot(heights[r], qpos)
+            pitch, roll = qpos[idx[I_PITCH]], qpos[idx[I_ROLL]]
         mj_step(mp, dp)
         for i in range(4):
             b = blocks[i]
@@ -141,8 +143,8 @@ def _loop(mp, dp, n0, n1, every, idx, act_tire, blocks, kinds, carrs, k, qpos, q
             row[1] = z[CG]
             row[2] = 0.5 * (vz0[CG] + vz1[CG])
             row[3] = (vz1[CG] - vz0[CG]) / dt
-            row[4] = qpos[idx[I_PITCH]]
-            row[5] = qpos[idx[I_ROLL]]
+            row[4] = pitch
+            row[5] = roll
             row[6] = 0.5 * (v0[idx[I_PITCH]] + qvel[idx[I_PITCH]])
             row[7] = 0.5 * (v0[idx[I_ROLL]] + qvel[idx[I_ROLL]])
             row[8] = z[DRIVER]
