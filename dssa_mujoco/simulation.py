@@ -42,7 +42,7 @@ import numpy as np
 
 from . import _callback as cb
 from . import hydraulics as hy
-from ._jit import jit
+from ._jit import ENABLED as JIT, jit
 from ._mjc import mj_step
 from .dampers import make_damper
 from .errors import Interrupted, SimulationError
@@ -129,7 +129,9 @@ MAX_EXCURSION = 10.0    # m from the static pose, likewise
 # Per-loop indices: joints' qpos addresses, actuators, has tire, the damper's
 # block in userdata, whether it is hydraulic.
 I_QW, I_QS, I_INPUT, I_TIRE_K, I_TIRE_C, I_HAS_TIRE, I_BLOCK, I_HYDRAULIC = range(8)
-CHUNK_STEPS = 10000     # steps between returns to Python (a few tens of ms)
+# Steps between returns to Python: tens of milliseconds compiled, and
+# interpreted (``DSSA_NO_JIT``) too.
+CHUNK_STEPS = 10000 if JIT else 100
 
 
 @jit
@@ -324,7 +326,8 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
              should_stop=None) -> Record:
     """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step).
 
-    The loop runs in chunks of ``CHUNK_STEPS`` steps (tens of milliseconds).
+    The loop runs in chunks of ``CHUNK_STEPS`` steps (tens of milliseconds of
+    wall time).
 
     Args:
       on_chunk: if given, called after each chunk with that chunk's samples,
