@@ -55,6 +55,10 @@ READ_KEYS = ('stroke_m', 'vel_mps', 'force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_P
 _ACT = mujoco.mjtObj.mjOBJ_ACTUATOR
 
 
+def m_is(value, enum) -> bool:
+    return int(value) == int(enum)
+
+
 def _damper(config, name: str) -> Damper:
     """A damper from a mode name, a ``[damper]`` table, a TOML file or a ``Damper``."""
     if isinstance(config, Damper):
@@ -160,7 +164,13 @@ class DamperPlugin:
             self.rows[name] = _velocity_row(model, act, name)
             tangent = mujoco.mj_name2id(model, _ACT, name + TANGENT_SUFFIX)
             numeric = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, BLOCK_PREFIX + name)
-            if tangent < 0 or numeric < 0:
+            plain = (tangent >= 0 and numeric >= 0
+                     and m_is(model.actuator_gaintype[act], mujoco.mjtGain.mjGAIN_FIXED)
+                     and model.actuator_gainprm[act, 0] == 1.0
+                     and m_is(model.actuator_biastype[act], mujoco.mjtBias.mjBIAS_NONE)
+                     and m_is(model.actuator_gaintype[tangent], mujoco.mjtGain.mjGAIN_AFFINE)
+                     and list(model.actuator_gainprm[tangent, :3]) == [0.0, 0.0, 1.0])
+            if not plain:
                 raise ValueError(f'actuator {name!r}: the model lacks what the damper needs '
                                  '(its tangent actuator and userdata block); call '
                                  'DamperPlugin.prepare(spec, names) before compiling')

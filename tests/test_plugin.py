@@ -223,6 +223,17 @@ def native_callback():
     return pointer
 
 
+def test_one_plugin_per_model_at_a_time():
+    m = compiled(sliders(['a']), ['a'])
+    first, second = DamperPlugin(m, {'a': 'linear'}), DamperPlugin(m, {'a': 'dssa'})
+    with first.installed():
+        with pytest.raises(ValueError, match='installed already'):
+            with second.installed():
+                pass
+    with second.installed():
+        pass
+
+
 def test_installed_restores_the_previous_callback():
     m = compiled(sliders(['a']), ['a'])
     plugin = DamperPlugin(m, {'a': 'linear'})
@@ -244,6 +255,10 @@ def test_errors_say_which_and_why():
         DamperPlugin(compiled(sliders(['a'], integrator='RK4'), ['a']), {'a': 'dssa'})
     with pytest.raises(ValueError, match=r"actuator 'a'.*call DamperPlugin.prepare"):
         DamperPlugin(mujoco.MjModel.from_xml_string(sliders(['a'])), {'a': 'dssa'})
+    edited = compiled(sliders(['a']), ['a'])
+    edited.actuator_biastype[0] = mujoco.mjtBias.mjBIAS_AFFINE    # changed after prepare
+    with pytest.raises(ValueError, match=r"actuator 'a'.*call DamperPlugin.prepare"):
+        DamperPlugin(edited, {'a': 'dssa'})
     ball = ('<body name="r"><joint name="ball" type="ball"/>'
             '<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>')
     spec = mujoco.MjSpec.from_string(sliders(['a'], extra=ball))
