@@ -1,0 +1,107 @@
+"""Speed of the full car against its baseline, measured in one process.
+
+    python bench/bench_full_car.py [--repeat 5] [--duration 20]
+
+The ISO 8608 class C road at 60 km/h (isotropic tracks) at the default step:
+
+1. the real-time factor of the full car with four DSSA dampers through
+   ``DamperPlugin`` (the simulation loop alone, as ``metrics.json``'s
+   ``wall_s``): target at least 40x;
+2. its ratio against the same car with linear joint dampers in bare MuJoCo
+   (``dof_damping`` on the four stroke joints, the tires as linear tendon
+   springs with the road force precomputed as controls, stepped by
+   ``mujoco.rollout`` in C): target at most 1.5x.  The same loop with
+   linear dampers through the plugin is printed too, to separate the loop's
+   cost from the DSSA's.
+
+Prints medians (these machines are noisy; only ratios within one run mean
+anything).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from dssa_mujoco import full_car
+from dssa_mujoco.full_car_model import build
+from dssa_mujoco.full_car_params import CORNERS
+from dssa_mujoco.scenario import load_scenario
+
+C_LINEAR = 1500.0
+
+
+def bare_linear_car(scn):
+    """(model, initial state, controls): linear joint dampers, linear tires
+    driven by the precomputed road force ``k_t z_r + c_t z_r'``."""
+    dt = scn.scenario.timestep_s
+    car = build(scn.vehicle, dict.fromkeys(CORNERS, 0.0), dt, plugin=False)
+    m = car.model
+    n = int(round(scn.scenario.duration_s / dt))
+    zr, vr = full_car.road_inputs(scn, n, dt)
+    ctrl = np.zeros((n, m.nu))
+    for i, c in enumerate(CORNERS):
+        p = scn.vehicle.corner(c)
+        t = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f'{c}_tire')
+        m.tendon_stiffness[t] = p.tire_k_N_per_m
+        m.tendon_damping[t] = p.tire_c_Ns_per_m
+        m.tendon_lengthspring[t] = (car.loads[c].tire_N / p.tire_k_N_per_m,) * 2
+        m.dof_damping[m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
+                                                      f'{c}_stroke')]] = C_LINEAR
+        ctrl[:, car.act_tire[i, 0]] = p.tire_k_N_per_m * zr[i] + p.tire_c_Ns_per_m * vr[i]
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    state0 = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    return m, state0, ctrl
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--repeat', type=int, default=5)
+    ap.add_argument('--duration', type=float, default=20.0)
+    a = ap.parse_args(argv)
+    over = [f'scenario.duration_s={a.duration}']
+    scn, _ = load_scenario('full_car_iso8608_C_60kmh', overrides=over)
+    lin, _ = load_scenario('full_car_iso8608_C_60kmh', damper_mode='linear', overrides=over)
+    full_car.simulate(scn)      # compile and warm the caches
+    dssa = statistics.median(full_car.simulate(scn).wall_s for _ in range(a.repeat))
+    linear = statistics.median(full_car.simulate(lin).wall_s for _ in range(a.repeat))
+    m, s0, ctrl = bare_linear_car(scn)
+    d = mujoco.MjData(m)
+    rollout.rollout(m, d, s0, ctrl[None, :10])
+    times = []
+    for _ in range(a.repeat):
+        t0 = time.perf_counter()
+        state, _ = rollout.rollout(m, d, s0, ctrl[None])
+        times.append(time.perf_counter() - t0)
+    floor = statistics.median(times)
+    assert np.all(np.isfinite(state))
+    steps = ctrl.shape[0]
+    print(f'full car, {a.duration:g} s of the ISO C road at 60 km/h, '
+          f'{1000 * scn.scenario.timestep_s:g} ms step, MuJoCo {mujoco.__version__}, '
+          f'medians of {a.repeat}')
+    print(f'  four DSSA through DamperPlugin  {dssa:.3f} s  ({1e6 * dssa / steps:.1f} us/step)')
+    print(f'  four linear through the plugin  {linear:.3f} s  ({1e6 * linear / steps:.1f} us/step)')
+    print(f'  bare MuJoCo, linear joint dampers (rollout)  {floor:.3f} s  '
+          f'({1e6 * floor / steps:.1f} us/step)')
+    rtf = a.duration / dssa
+    ok = []
+    for name, value, target, met in (
+            ('real-time factor, DSSA full car', f'{rtf:.0f}x', '>= 40x', rtf >= 40),
+            ('DSSA full car / bare linear MuJoCo', f'{dssa / floor:.2f}x', '<= 1.5x',
+             dssa / floor <= 1.5),
+            ('linear through the plugin / bare linear MuJoCo', f'{linear / floor:.2f}x', '-',
+             True)):
+        print(f'  {name:50s} {value:>8s}   target {target:8s} {"met" if met else "NOT MET"}')
+        ok.append(met)
+    return 0 if all(ok) else 1
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
