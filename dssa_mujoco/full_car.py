@@ -322,6 +322,7 @@ def run(car: FullCar, dampers: dict, zr: np.ndarray, vr: np.ndarray, dt: float,
                           'damper_N': dict(car.damper_N),
                           'spring_N': {c: car.loads[c].spring_N for c in CORNERS},
                           'washers_N': {c: car.loads[c].washers_N for c in CORNERS},
+                          'bush_N': {c: car.loads[c].bush_N for c in CORNERS},
                           'damper_energy_J': energy},
                   damper_energy_J=sum(energy.values()))
 

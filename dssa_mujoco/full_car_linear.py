@@ -94,11 +94,13 @@ ROLL_INPUT = (1.0, -1.0, 1.0, -1.0)     # left up while the right goes down
 
 
 def stepped_sine(car, dampers, f_hz, inputs, amplitude_m: float, dt: float, *,
-                 settle_cycles: int = 6, cycles: int = 4, min_settle_s: float = 2.0):
+                 settle_cycles: int = 6, cycles: int = 4, min_settle_s: float = 4.0,
+                 fade_s: float = 1.0):
     """Simulated complex amplitudes of (heave, pitch, roll) per unit input.
 
     Each frequency: the four wheels driven by ``amplitude_m inputs[i]
-    sin(2 pi f t)`` (faded in over the first cycle), the steady state fitted
+    sin(2 pi f t)`` (faded in over ``fade_s`` or a cycle, whichever is longer,
+    so as not to ring the body's modes), the steady state fitted
     over ``cycles`` whole cycles after ``settle_cycles`` (at least
     ``min_settle_s``) by least squares on sin and cos.
     """
@@ -107,12 +109,13 @@ def stepped_sine(car, dampers, f_hz, inputs, amplitude_m: float, dt: float, *,
     out = []
     for f in np.atleast_1d(f_hz):
         w = 2 * np.pi * f
-        settle = max(settle_cycles / f, min_settle_s)
+        t_fade = max(fade_s, 1.0 / f)
+        settle = max(settle_cycles / f, min_settle_s, t_fade + 2.0)
         n = int(round((settle + cycles / f) / dt))
         t = np.arange(n) * dt
-        ramp = np.clip(t * f, 0.0, 1.0)
+        ramp = np.clip(t / t_fade, 0.0, 1.0)
         fade = 0.5 * (1 - np.cos(np.pi * ramp))
-        dfade = np.where(ramp < 1.0, 0.5 * np.pi * f * np.sin(np.pi * ramp), 0.0)
+        dfade = np.where(ramp < 1.0, 0.5 * np.pi / t_fade * np.sin(np.pi * ramp), 0.0)
         z = amplitude_m * fade * np.sin(w * t)
         zd = amplitude_m * (fade * w * np.cos(w * t) + dfade * np.sin(w * t))
         rec = run(car, dampers, u * z, u * zd, dt)

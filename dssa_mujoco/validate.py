@@ -260,6 +260,9 @@ def check_road(scn, tol=0.2):
 
 
 def validate(scn) -> list[Check]:
+    if scn.scenario.kind == 'full_car':
+        from .full_car_validate import validate as validate_full_car
+        return validate_full_car(scn)
     checks = []
     if scn.scenario.kind in ('road', 'rig'):
         scn = dataclasses.replace(scn, output=dataclasses.replace(
