@@ -11,9 +11,10 @@ controls that carry the damper's force; for any other model it does nothing.
 Compiled (the default), the function is a numba ``cfunc`` handed to
 ``mujoco.set_mjcb_control`` as a ctypes function pointer, so MuJoCo calls it
 directly, without Python's lock, from any thread (``mujoco.rollout``).  It
-is built once per process around the registry's address (a few hundred
-milliseconds); the work it calls, ``serve``, is cached on disk.
-Interpreted (``DSSA_NO_JIT=1``) the same ``serve`` runs as a Python callable.
+finds the registry through an external symbol that this module binds to
+the registry's address at import, so the compiled function is cached on
+disk like the rest.  Interpreted (``DSSA_NO_JIT=1``) the same ``dispatch``
+runs as a Python callable.
 
 The callback reads ``mjData`` fields by their byte offsets in the C struct,
 found once per process by locating, in a probe ``mjData``, the values the
@@ -64,10 +65,28 @@ BLOCK = B_W + hy.WORKSPACE
 LIVE, BOTTOMED, SOLVER = 0, 1, 2
 
 
+# The registry lives as long as the process; compiled code finds it through
+# the symbol REGISTRY_SYMBOL, so the callback can be cached on disk.
+REGISTRY = np.zeros(REGISTRY_SIZE, dtype=np.int64)
+REGISTRY_SYMBOL = 'dssa_mujoco_control_registry'
+
 if ENABLED:
+    import llvmlite.binding
+    from llvmlite import ir
     from numba import carray, cfunc, types
     from numba.core import cgutils
     from numba.extending import intrinsic
+
+    llvmlite.binding.add_symbol(REGISTRY_SYMBOL, REGISTRY.ctypes.data)
+
+    @intrinsic
+    def _registry(typingctx):
+        """The registry's address (the external symbol ``REGISTRY_SYMBOL``)."""
+        def codegen(context, builder, signature, args):
+            gv = cgutils.add_global_variable(builder.module, ir.IntType(64), REGISTRY_SYMBOL)
+            gv.linkage = 'external'
+            return builder.ptrtoint(gv, ir.IntType(64))
+        return types.intp(), codegen
 
     @intrinsic
     def _pointer(typingctx, address):
@@ -173,6 +192,19 @@ def dispatch(reg_address, m, d):
             return
 
 
+if ENABLED:
+    @cfunc(types.void(types.intp, types.intp), nopython=True, cache=True)
+    def control(m, d):
+        """``mjcb_control``: MuJoCo calls it with the model's and data's addresses."""
+        dispatch(_registry(), m, d)
+
+    CALLBACK = ctypes.cast(control.address,
+                           ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p))
+else:
+    def CALLBACK(m, d):
+        dispatch(REGISTRY.ctypes.data, m._address, d._address)
+
+
 PROBE_XML = """
 <mujoco>
   <size nuserdata="3"/>
@@ -250,25 +282,12 @@ class Slot:
     """
 
     def __init__(self):
-        self.registry = np.zeros(REGISTRY_SIZE, dtype=np.int64)
+        self.registry = REGISTRY
         for k, offset in field_offsets().items():
             self.registry[k] = offset
         self.lock = threading.Lock()
         self.configs: dict[int, np.ndarray] = {}   # slot -> configuration kept alive
         self.previous = None
-        self.callback = None
-
-    def _make_callback(self):
-        address = int(self.registry.ctypes.data)
-        if not ENABLED:
-            return lambda m, d: dispatch(address, m._address, d._address)
-        registry = address   # a compile-time constant of the function below
-
-        @cfunc(types.void(types.intp, types.intp), nopython=True)
-        def control(m, d):
-            dispatch(registry, m, d)
-        return ctypes.cast(control.address, ctypes.CFUNCTYPE(None, ctypes.c_void_p,
-                                                             ctypes.c_void_p)), control
 
     def add(self, model_address: int, config: np.ndarray) -> int:
         with self.lock:
@@ -277,8 +296,6 @@ class Slot:
             free = next((s for s in range(MAX_PLUGINS) if s not in self.configs), None)
             if free is None:
                 raise RuntimeError(f'more than {MAX_PLUGINS} damper plugins installed at once')
-            if self.callback is None:
-                self.callback = self._make_callback()
             o = R_SLOTS + 3 * free
             self.configs[free] = config
             # The model address last: a callback never sees half a slot.
@@ -286,8 +303,7 @@ class Slot:
             self.registry[o] = model_address
             if len(self.configs) == 1:
                 self.previous = mujoco.get_mjcb_control()
-                pointer = self.callback[0] if ENABLED else self.callback
-                mujoco.set_mjcb_control(pointer)
+                mujoco.set_mjcb_control(CALLBACK)
             return free
 
     def remove(self, slot: int) -> None:

@@ -54,7 +54,7 @@
       <geom contype="0" conaffinity="0" group="2"/>
       <site group="4" size="0.012" rgba="1 0.6 0 1"/>
       <tendon width="0.004" rgba="0.9 0.9 0.2 1"/>
-      <general gaintype="fixed" gainprm="1" biastype="affine" biasprm="0 0 0"/>
+      <general gaintype="fixed" gainprm="1"/>
       <default class="spring_coil">
         <tendon width="0.03" rgba="0.85 0.75 0.15 0.45"/>
       </default>

@@ -66,7 +66,7 @@
       <geom contype="0" conaffinity="0" group="2"/>
       <site group="4" size="0.012" rgba="1 0.6 0 1"/>
       <tendon width="0.004" rgba="0.9 0.9 0.2 1"/>
-      <general gaintype="fixed" gainprm="1" biastype="affine" biasprm="0 0 0"/>
+      <general gaintype="fixed" gainprm="1"/>
       <default class="spring_coil">
         <tendon width="0.03" rgba="0.85 0.75 0.15 0.45"/>
       </default>
@@ -159,10 +159,10 @@
          force = ctrl[tire] + ctrl[tire_stiffness] * wheel_z
                  + ctrl[tire_damping] * wheel_z velocity
          (the damping term is integrated implicitly). -->
-    <general name="tire" class="quarter_car" joint="wheel_z" biastype="none"/>
-    <general name="tire_stiffness" class="quarter_car" joint="wheel_z" biastype="none"
+    <general name="tire" class="quarter_car" joint="wheel_z"/>
+    <general name="tire_stiffness" class="quarter_car" joint="wheel_z"
              gaintype="affine" gainprm="0 1 0"/>
-    <general name="tire_damping" class="quarter_car" joint="wheel_z" biastype="none"
+    <general name="tire_damping" class="quarter_car" joint="wheel_z"
              gaintype="affine" gainprm="0 0 1"/>
   </actuator>
 
