@@ -55,7 +55,7 @@ READ_KEYS = ('stroke_m', 'vel_mps', 'force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_P
 _ACT = mujoco.mjtObj.mjOBJ_ACTUATOR
 
 
-def m_is(value, enum) -> bool:
+def _is(value, enum) -> bool:
     return int(value) == int(enum)
 
 
@@ -165,10 +165,10 @@ class DamperPlugin:
             tangent = mujoco.mj_name2id(model, _ACT, name + TANGENT_SUFFIX)
             numeric = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, BLOCK_PREFIX + name)
             plain = (tangent >= 0 and numeric >= 0
-                     and m_is(model.actuator_gaintype[act], mujoco.mjtGain.mjGAIN_FIXED)
+                     and _is(model.actuator_gaintype[act], mujoco.mjtGain.mjGAIN_FIXED)
                      and model.actuator_gainprm[act, 0] == 1.0
-                     and m_is(model.actuator_biastype[act], mujoco.mjtBias.mjBIAS_NONE)
-                     and m_is(model.actuator_gaintype[tangent], mujoco.mjtGain.mjGAIN_AFFINE)
+                     and _is(model.actuator_biastype[act], mujoco.mjtBias.mjBIAS_NONE)
+                     and _is(model.actuator_gaintype[tangent], mujoco.mjtGain.mjGAIN_AFFINE)
                      and list(model.actuator_gainprm[tangent, :3]) == [0.0, 0.0, 1.0])
             if not plain:
                 raise ValueError(f'actuator {name!r}: the model lacks what the damper needs '
@@ -276,7 +276,8 @@ class DamperPlugin:
             v_end = float(self.rows[name] @ data.qvel)
             w = b[cb.B_W:]
             p_c, p_r, p_a = damper.pressures(w)
-            out[name] = {'stroke_m': float(b[cb.B_X]), 'vel_mps': 0.5 * (b[cb.B_V] + v_end),
+            out[name] = {'stroke_m': float(b[cb.B_X]),
+                         'vel_mps': float(0.5 * (b[cb.B_V] + v_end)),
                          'force_N': float(b[cb.B_F0] + 0.5 * b[cb.B_C] * (v_end - b[cb.B_V])),
                          'p_comp_Pa': p_c, 'p_reb_Pa': p_r, 'p_res_Pa': p_a,
                          'cavitating': damper.cavitating(w)}

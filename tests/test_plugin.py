@@ -104,6 +104,30 @@ def test_every_mode_on_its_own_actuator_dissipates_and_follows_its_curve(table_c
         assert out[n]['force_N'] == pytest.approx(f, rel=0.02, abs=1.0), n
 
 
+def test_a_toml_file_a_table_and_a_ride_keyframe(tmp_path):
+    """A TOML file's [damper] table gives what the same dict gives; strokes
+    are measured from the ride keyframe's pose."""
+    table = {'mode': 'linear', 'linear': {'c_rebound_Ns_per_m': 3000.0,
+                                          'c_compression_Ns_per_m': 1000.0}}
+    path = tmp_path / 'damper.toml'
+    path.write_text('[damper]\nmode = "linear"\n[damper.linear]\n'
+                    'c_rebound_Ns_per_m = 3000.0\nc_compression_Ns_per_m = 1000.0\n')
+    m = compiled(sliders(['a', 'b']), ['a', 'b'])
+    by_file, _ = run(m, DamperPlugin(m, {'a': str(path), 'b': table}), 100)
+    np.testing.assert_array_equal(by_file[:, 0], by_file[:, 1])
+    spec = mujoco.MjSpec.from_string(sliders(['a']))
+    spec.add_key(name='ride', qpos=[0.02])
+    DamperPlugin.prepare(spec, ['a'])
+    m = spec.compile()
+    plugin = DamperPlugin(m, {'a': 'dssa'}, ride_keyframe='ride')
+    d = mujoco.MjData(m)
+    d.qpos[:] = 0.05
+    _, d = run(m, plugin, 1, v0=0.0, data=d)
+    assert plugin.read(d)['a']['stroke_m'] == pytest.approx(0.03, abs=1e-12)
+    with pytest.raises(ValueError, match="ride_keyframe 'nope'"):
+        DamperPlugin(m, {'a': 'dssa'}, ride_keyframe='nope')
+
+
 def test_extra_forward_calls_change_nothing():
     m = compiled(sliders(['a', 'b']), ['a', 'b'])
     plugin = DamperPlugin(m, {'a': 'dssa', 'b': 'linear'})
