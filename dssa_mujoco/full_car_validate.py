@@ -163,9 +163,12 @@ def validate(scn) -> list[Check]:
     rec, conv = check_convergence(scn)
     checks = [conv]
     if rec.complete:
-        for corner in CORNERS:
-            c = check_conservation(*reversed(corner_view(rec, scn, corner)))
-            checks.append(dataclasses.replace(c, name=f'{corner} fluid conservation'))
+        per = {c: check_conservation(*reversed(corner_view(rec, scn, c))) for c in CORNERS}
+        worst = max(per.values(), key=lambda c: c.value / c.tolerance)
+        checks.append(dataclasses.replace(
+            worst, passed=all(c.passed for c in per.values()),
+            meaning=worst.meaning + ' (the worst of the four corners)',
+            details={c: {'value': k.value, **k.details} for c, k in per.items()}))
         checks.append(check_energy(scn, rec))
     checks.append(check_linear_limit(scn))
     checks += [check_bench(scn), check_weighting()]
