@@ -174,6 +174,9 @@ def run_variant(base: str, overrides: list[str]) -> dict:
     from .metrics import road_metrics
     from .simulation import simulate
     scn, _ = load_scenario(base, overrides=overrides)
+    if scn.scenario.kind == 'full_car':      # the worst corner's values (full_car_run)
+        from .full_car import simulate
+        from .full_car_run import metrics as road_metrics
     rec = simulate(scn)
     if not rec.complete:
         raise RuntimeError(rec.error)
