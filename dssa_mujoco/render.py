@@ -151,6 +151,14 @@ class Scene:
         return self.renderer.render()
 
 
+def _scene(run: Path, width: int, height: int) -> Scene:
+    from .scenario import read_toml
+    if read_toml(run / 'scenario.resolved.toml')['scenario']['kind'] == 'full_car':
+        from .full_car_render import FullCarScene
+        return FullCarScene(run, width, height)
+    return Scene(run, width, height)
+
+
 class Panel:
     """Text and a strip chart of body acceleration under a scene.
 
@@ -250,7 +258,7 @@ def _child(argv) -> int:
     scene_h = (height * 3 // 4) // 2 * 2 if not a.no_strip else (height - 60) // 2 * 2
     panel_h = height - scene_h
     try:
-        scenes = [Scene(r, panel_w, scene_h) for r in runs]
+        scenes = [_scene(r, panel_w, scene_h) for r in runs]
     except Exception as e:  # noqa: BLE001 - any failure to make a GL context
         print(f'note: no OpenGL context with MUJOCO_GL={os.environ.get("MUJOCO_GL")} '
               f'({type(e).__name__}: {e})', file=sys.stderr)

@@ -71,7 +71,7 @@
     <material name="rim" rgba="0.7 0.7 0.72 1"/>
     <material name="tube" rgba="0.15 0.35 0.75 1"/>
     <material name="chrome" rgba="0.85 0.85 0.88 1" reflectance="0.3"/>
-    <material name="paint" rgba="0.75 0.12 0.10 0.55"/>
+    <material name="paint" rgba="0.75 0.12 0.10 0.3"/>
     <material name="rubber_mount" rgba="0.2 0.2 0.2 1"/>
   </asset>
 
@@ -90,7 +90,7 @@
 
   <worldbody>
     <light name="sun" pos="0 -3 5" dir="0 0.5 -1" directional="true"/>
-    <camera name="three_quarter" pos="4.6 -4.2 2.3" xyaxes="0.67 0.74 0 -0.25 0.23 0.94"/>
+    <camera name="three_quarter" pos="3.9 -3.4 1.5" xyaxes="0.629 0.777 -0.000 -0.148 0.120 0.982"/>
     <camera name="side" pos="-0.3 -5.5 0.8" xyaxes="1 0 0 0 0.05 1"/>
     <geom name="ground" type="plane" size="12 4 0.1" pos="0 0 -0.002" material="asphalt"
           contype="0" conaffinity="0"/>
@@ -116,8 +116,8 @@
       <joint name="pitch" type="hinge" axis="0 1 0"/>
       <joint name="roll" type="hinge" axis="1 0 0"/>
       <inertial pos="0 0 0" mass="1400" diaginertia="500 2200 2400"/>
-      <geom name="body_floor" type="box" size="2.2 0.82 0.06" pos="-0.27 0 0.05" material="paint"/>
-      <geom name="body_cabin" type="box" size="1.2 0.72 0.28" pos="-0.45 0 0.39" material="paint"/>
+      <geom name="body_floor" type="box" size="2.2 0.82 0.04" pos="-0.27 0 0.2" material="paint"/>
+      <geom name="body_cabin" type="box" size="1.2 0.72 0.26" pos="-0.45 0 0.5" material="paint"/>
       <site name="body_imu" pos="0 0 0"/>
       <site name="driver_seat" pos="-0.25 0.37 0"/>
 
@@ -127,17 +127,17 @@
       <body name="fl_piston" pos="1.08 0.79 0">
         <joint name="fl_mount"/>
         <inertial pos="0 0 0" mass="1.0" diaginertia="1e-6 1e-6 1e-6"/>
-        <geom name="fl_rod" type="capsule" fromto="0 -0.12 0.05 0 -0.12 -0.12" size="0.01"
+        <geom name="fl_rod" type="capsule" fromto="0 -0.12 0.15 0 -0.12 -0.12" size="0.012"
               material="chrome"/>
-        <geom name="fl_top_mount" type="cylinder" size="0.05 0.02" pos="0 -0.12 0.07"
+        <geom name="fl_top_mount" type="cylinder" size="0.05 0.02" pos="0 -0.12 0.15"
               material="rubber_mount"/>
-        <site name="fl_spring_seat_upper" pos="0 -0.12 0.04"/>
+        <site name="fl_spring_seat_upper" pos="0 -0.12 0.13"/>
         <body name="fl_tube" pos="0 0 0">
           <joint name="fl_stroke"/>
           <inertial pos="0 0 0" mass="2.5" diaginertia="1e-6 1e-6 1e-6"/>
           <geom name="fl_tube" type="capsule" fromto="0 -0.12 -0.1 0 -0.12 -0.25" size="0.03"
                 material="tube"/>
-          <geom name="fl_orifice_zone" type="cylinder" size="0.032 0.007" pos="0 -0.12 -0.12"
+          <geom name="fl_orifice_zone" type="cylinder" size="0.038 0.025" pos="0 -0.12 -0.12"
                 rgba="0.2 0.8 0.3 1"/>
           <geom name="fl_spring_seat" type="cylinder" size="0.08 0.006" pos="0 -0.12 -0.15"
                 material="rim"/>
@@ -162,17 +162,17 @@
       <body name="fr_piston" pos="1.08 -0.79 0">
         <joint name="fr_mount"/>
         <inertial pos="0 0 0" mass="1.0" diaginertia="1e-6 1e-6 1e-6"/>
-        <geom name="fr_rod" type="capsule" fromto="0 0.12 0.05 0 0.12 -0.12" size="0.01"
+        <geom name="fr_rod" type="capsule" fromto="0 0.12 0.15 0 0.12 -0.12" size="0.012"
               material="chrome"/>
-        <geom name="fr_top_mount" type="cylinder" size="0.05 0.02" pos="0 0.12 0.07"
+        <geom name="fr_top_mount" type="cylinder" size="0.05 0.02" pos="0 0.12 0.15"
               material="rubber_mount"/>
-        <site name="fr_spring_seat_upper" pos="0 0.12 0.04"/>
+        <site name="fr_spring_seat_upper" pos="0 0.12 0.13"/>
         <body name="fr_tube" pos="0 0 0">
           <joint name="fr_stroke"/>
           <inertial pos="0 0 0" mass="2.5" diaginertia="1e-6 1e-6 1e-6"/>
           <geom name="fr_tube" type="capsule" fromto="0 0.12 -0.1 0 0.12 -0.25" size="0.03"
                 material="tube"/>
-          <geom name="fr_orifice_zone" type="cylinder" size="0.032 0.007" pos="0 0.12 -0.12"
+          <geom name="fr_orifice_zone" type="cylinder" size="0.038 0.025" pos="0 0.12 -0.12"
                 rgba="0.2 0.8 0.3 1"/>
           <geom name="fr_spring_seat" type="cylinder" size="0.08 0.006" pos="0 0.12 -0.15"
                 material="rim"/>
@@ -197,17 +197,17 @@
       <body name="rl_piston" pos="-1.62 0.78 0">
         <joint name="rl_mount"/>
         <inertial pos="0 0 0" mass="1.0" diaginertia="1e-6 1e-6 1e-6"/>
-        <geom name="rl_rod" type="capsule" fromto="0 -0.12 0.05 0 -0.12 -0.12" size="0.01"
+        <geom name="rl_rod" type="capsule" fromto="0 -0.12 0.15 0 -0.12 -0.12" size="0.012"
               material="chrome"/>
-        <geom name="rl_top_mount" type="cylinder" size="0.05 0.02" pos="0 -0.12 0.07"
+        <geom name="rl_top_mount" type="cylinder" size="0.05 0.02" pos="0 -0.12 0.15"
               material="rubber_mount"/>
-        <site name="rl_spring_seat_upper" pos="0 -0.12 0.04"/>
+        <site name="rl_spring_seat_upper" pos="0 -0.12 0.13"/>
         <body name="rl_tube" pos="0 0 0">
           <joint name="rl_stroke"/>
           <inertial pos="0 0 0" mass="2.5" diaginertia="1e-6 1e-6 1e-6"/>
           <geom name="rl_tube" type="capsule" fromto="0 -0.12 -0.1 0 -0.12 -0.25" size="0.03"
                 material="tube"/>
-          <geom name="rl_orifice_zone" type="cylinder" size="0.032 0.007" pos="0 -0.12 -0.12"
+          <geom name="rl_orifice_zone" type="cylinder" size="0.038 0.025" pos="0 -0.12 -0.12"
                 rgba="0.2 0.8 0.3 1"/>
           <geom name="rl_spring_seat" type="cylinder" size="0.08 0.006" pos="0 -0.12 -0.15"
                 material="rim"/>
@@ -232,17 +232,17 @@
       <body name="rr_piston" pos="-1.62 -0.78 0">
         <joint name="rr_mount"/>
         <inertial pos="0 0 0" mass="1.0" diaginertia="1e-6 1e-6 1e-6"/>
-        <geom name="rr_rod" type="capsule" fromto="0 0.12 0.05 0 0.12 -0.12" size="0.01"
+        <geom name="rr_rod" type="capsule" fromto="0 0.12 0.15 0 0.12 -0.12" size="0.012"
               material="chrome"/>
-        <geom name="rr_top_mount" type="cylinder" size="0.05 0.02" pos="0 0.12 0.07"
+        <geom name="rr_top_mount" type="cylinder" size="0.05 0.02" pos="0 0.12 0.15"
               material="rubber_mount"/>
-        <site name="rr_spring_seat_upper" pos="0 0.12 0.04"/>
+        <site name="rr_spring_seat_upper" pos="0 0.12 0.13"/>
         <body name="rr_tube" pos="0 0 0">
           <joint name="rr_stroke"/>
           <inertial pos="0 0 0" mass="2.5" diaginertia="1e-6 1e-6 1e-6"/>
           <geom name="rr_tube" type="capsule" fromto="0 0.12 -0.1 0 0.12 -0.25" size="0.03"
                 material="tube"/>
-          <geom name="rr_orifice_zone" type="cylinder" size="0.032 0.007" pos="0 0.12 -0.12"
+          <geom name="rr_orifice_zone" type="cylinder" size="0.038 0.025" pos="0 0.12 -0.12"
                 rgba="0.2 0.8 0.3 1"/>
           <geom name="rr_spring_seat" type="cylinder" size="0.08 0.006" pos="0 0.12 -0.15"
                 material="rim"/>

@@ -299,3 +299,49 @@ def test_a_bottomed_damper_stops_the_run_with_the_corner_and_time():
     assert 'fl damper' in rec.error and 'bottomed' in rec.error
     assert 0.09 < rec.failure.time_s < 0.3
     assert len(rec.columns['t_s']) > 50
+
+
+@pytest.fixture(scope='module')
+def compared(tmp_path_factory):
+    from dssa_mujoco.cli import main
+    out = tmp_path_factory.mktemp('full_car') / 'cmp'
+    assert main(['compare', 'full_car_left_bump_40kmh', '--dampers', 'passive,dssa', '--out',
+                 str(out), '--quiet', '--set', 'scenario.duration_s=1.2']) == 0
+    return out
+
+
+def test_compare_writes_the_full_car_report(compared):
+    import csv
+    import json
+    html = (compared / 'report.html').read_text()
+    for words in ('roll, rms', 'pitch, rms', "driver&#x27;s seat", 'fl dynamic tire load',
+                  'rr damper stroke, max', 'data:image/png;base64'):
+        assert words in html
+    rows = list(csv.DictReader(open(compared / 'comparison.csv')))
+    assert [r['damper_mode'] for r in rows] == ['passive', 'dssa']
+    m = json.loads((compared / 'dssa' / 'metrics.json').read_text())
+    for key in ('vehicle_mass_kg', 'body_pitch_rms_rad', 'body_roll_rms_rad',
+                'driver_acc_wk_rms_mps2', 'fl_tire_force_dyn_rms_N', 'rr_damper_stroke_max_m',
+                'complete', 'realtime_factor'):
+        assert m[key] is not None, key
+    header = (compared / 'dssa' / 'timeseries.csv').read_text().split('\n', 1)[0].split(',')
+    assert header == list(full_car.COLUMNS)
+    for c in CORNERS:
+        assert f'{c}_p_comp_Pa' in header and f'{c}_tire_force_N' in header
+
+
+def test_render_a_full_car_run(compared):
+    from dssa_mujoco.render import NoBackend, render_dir
+    try:
+        path = render_dir(compared / 'dssa', quiet=True, fps=10, size='320x240', start=0.2,
+                          end=1.0)
+    except NoBackend as e:
+        pytest.skip(f'no OpenGL backend on this machine: {e}')
+    import imageio_ffmpeg
+    gen = imageio_ffmpeg.read_frames(str(path))
+    meta = next(gen)
+    w, h = meta['size']
+    frames = np.stack([np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in gen])
+    assert frames.shape == (8, 240, 320, 3)
+    assert frames.std() > 20
+    assert np.abs(frames[-1].astype(int) - frames[0].astype(int)).mean() > 0.2
