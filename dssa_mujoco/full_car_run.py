@@ -109,13 +109,18 @@ def output_columns(rec, scn) -> dict:
     return cols
 
 
-def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True):
-    """Simulate a full car and write its folder (as ``runner.write_run``)."""
+def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True,
+              should_stop=None):
+    """Simulate a full car and write its folder (as ``runner.write_run``).
+
+    ``should_stop`` as in ``full_car.simulate``: a stopped run still writes
+    what it recorded, with ``complete = false``.
+    """
     from .params import dumps_toml
     from .runner import resolved_table
     outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
-    rec = simulate(scn, progress=progress)
+    rec = simulate(scn, progress=progress, should_stop=should_stop)
     outputs.write_csv(out / 'timeseries.csv', output_columns(rec, scn), COLUMNS)
     m = metrics(rec, scn) if len(rec['t_s']) > 1 else {'complete': False, 'error': rec.error}
     outputs.write_json(out / 'metrics.json', m)
@@ -176,6 +181,35 @@ def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=No
     return _save(fig, path)
 
 
+def psds(runs: dict, path: Path, title: str) -> Path:
+    """PSDs of the heave acceleration, the seat's (with its Wk-weighted one),
+    pitch and roll."""
+    from . import spectra
+    from .plots import _plt, _save, color
+    plt = _plt()
+    keys = (('body_acc_mps2', 'heave acceleration ((m/s²)²/Hz)'),
+            ('driver_acc_mps2', "driver's seat acceleration ((m/s²)²/Hz)"),
+            ('body_pitch_rad', 'pitch (rad²/Hz)'), ('body_roll_rad', 'roll (rad²/Hz)'))
+    fig, ax = plt.subplots(1, 4, figsize=(15, 3.6), layout='constrained')
+    for i, (label, r) in enumerate(runs.items()):
+        fs = 1.0 / (r['t_s'][1] - r['t_s'][0])
+        for a, (key, name) in zip(ax, keys):
+            f, p, _ = spectra.psd(r[key], fs)
+            shown = (f > 0) & (f <= 60)
+            a.loglog(f[shown], p[shown], color=color(label, i), lw=1.0, label=label)
+            a.set_title(name)
+        f, p, _ = spectra.psd(iso2631.weight(r['driver_acc_mps2'], fs), fs)
+        shown = (f > 0) & (f <= 60)
+        ax[1].loglog(f[shown], p[shown], color=color(label, i), lw=0.8, ls=':',
+                     label=f'{label}, Wk weighted')
+    for a in ax:
+        a.set_xlim(0.3, 50)
+        a.set_xlabel('frequency (Hz)')
+        a.legend()
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
 TABLE = (
     ('body_acc_wk_rms_mps2', 'weighted heave acceleration at the centre of mass (Wk), rms',
      'm/s²', 1, True),
@@ -193,7 +227,7 @@ TABLE = (
     for c in CORNERS) + tuple(
     (f'{c}_time_soft_s', f'{c} time in the soft zone', 's', 1, None) for c in CORNERS) + (
     ('damper_energy_J', 'energy dissipated by the four dampers', 'J', 1, None),)
-PLOT_COLUMNS = ('t_s', 'body_z_m', 'driver_acc_mps2', 'body_pitch_rad', 'body_roll_rad') + tuple(
+PLOT_COLUMNS = ('t_s', 'body_z_m', 'body_acc_mps2', 'driver_acc_mps2', 'body_pitch_rad', 'body_roll_rad') + tuple(
     f'{c}_{k}' for c in CORNERS for k in ('damper_stroke_m', 'tire_force_N'))
 
 
@@ -238,6 +272,9 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
     images = {'the car: heave, pitch, roll, seat, strokes and tire loads': time_histories(
         cols, out / 'plots' / 'full_car.png', scn.scenario.name,
         scn.damper.hydraulic.orifice if 'dssa' in modes else None, window_s=window)}
+    if duration >= 4.0 and scn.road.type != 'flat':
+        images['power spectral densities: heave, seat, pitch, roll'] = psds(
+            cols, out / 'plots' / 'psd.png', scn.scenario.name)
     text = summary(metrics_, modes, road_description(scn)).replace(
         'weighted body acceleration', "weighted acceleration at the centre of mass")
     report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics_, summary=text,
