@@ -14,8 +14,8 @@ The ISO 8608 class C road at 60 km/h (isotropic tracks) at the default step:
    linear dampers through the plugin is printed too, to separate the loop's
    cost from the DSSA's.
 
-Prints medians (these machines are noisy; only ratios within one run mean
-anything).
+Prints medians over rounds, each round timing the three back to back (these
+machines are noisy; only ratios within one run mean anything).
 """
 
 from __future__ import annotations
@@ -70,18 +70,22 @@ def main(argv=None) -> int:
     scn, _ = load_scenario('full_car_iso8608_C_60kmh', overrides=over)
     lin, _ = load_scenario('full_car_iso8608_C_60kmh', damper_mode='linear', overrides=over)
     full_car.simulate(scn)      # compile and warm the caches
-    dssa = statistics.median(full_car.simulate(scn).wall_s for _ in range(a.repeat))
-    linear = statistics.median(full_car.simulate(lin).wall_s for _ in range(a.repeat))
     m, s0, ctrl = bare_linear_car(scn)
     d = mujoco.MjData(m)
     rollout.rollout(m, d, s0, ctrl[None, :10])
-    times = []
-    for _ in range(a.repeat):
+
+    def bare():
         t0 = time.perf_counter()
         state, _ = rollout.rollout(m, d, s0, ctrl[None])
-        times.append(time.perf_counter() - t0)
-    floor = statistics.median(times)
-    assert np.all(np.isfinite(state))
+        assert np.all(np.isfinite(state))
+        return time.perf_counter() - t0
+    # Each round times all three back to back, so that the ratios compare
+    # runs under the same load of this shared machine; medians over rounds.
+    rounds = [(full_car.simulate(scn).wall_s, full_car.simulate(lin).wall_s, bare())
+              for _ in range(a.repeat)]
+    dssa, linear, floor = (statistics.median(r[i] for r in rounds) for i in range(3))
+    ratio = statistics.median(r[0] / r[2] for r in rounds)
+    ratio_lin = statistics.median(r[1] / r[2] for r in rounds)
     steps = ctrl.shape[0]
     print(f'full car, {a.duration:g} s of the ISO C road at 60 km/h, '
           f'{1000 * scn.scenario.timestep_s:g} ms step, MuJoCo {mujoco.__version__}, '
@@ -94,9 +98,8 @@ def main(argv=None) -> int:
     ok = []
     for name, value, target, met in (
             ('real-time factor, DSSA full car', f'{rtf:.0f}x', '>= 40x', rtf >= 40),
-            ('DSSA full car / bare linear MuJoCo', f'{dssa / floor:.2f}x', '<= 1.5x',
-             dssa / floor <= 1.5),
-            ('linear through the plugin / bare linear MuJoCo', f'{linear / floor:.2f}x', '-',
+            ('DSSA full car / bare linear MuJoCo', f'{ratio:.2f}x', '<= 1.5x', ratio <= 1.5),
+            ('linear through the plugin / bare linear MuJoCo', f'{ratio_lin:.2f}x', '-',
              True)):
         print(f'  {name:50s} {value:>8s}   target {target:8s} {"met" if met else "NOT MET"}')
         ok.append(met)
