@@ -9,8 +9,8 @@ from dssa_mujoco import full_car, roads
 from dssa_mujoco.damper_params import DamperParams, LinearParams
 from dssa_mujoco.dampers import make_damper
 from dssa_mujoco.errors import InputError
-from dssa_mujoco.full_car_linear import (HEAVE_INPUT, PITCH_INPUT, Q, matrices, response,
-                                         stepped_sine)
+from dssa_mujoco.full_car_linear import (HEAVE_INPUT, PITCH_INPUT, Q, ROLL_INPUT, matrices,
+                                         response, stepped_sine)
 from dssa_mujoco.full_car_model import build
 from dssa_mujoco.full_car_params import CORNERS, FullCarParams
 from dssa_mujoco.scenario import build as build_scenario
@@ -115,11 +115,13 @@ def test_the_simulated_rear_road_is_the_front_one_delayed():
 
 
 @pytest.mark.parametrize('inputs, column, dof', [(HEAVE_INPUT, 0, 'heave'),
-                                                 (PITCH_INPUT, 1, 'pitch')])
+                                                 (PITCH_INPUT, 1, 'pitch'),
+                                                 (ROLL_INPUT, 2, 'roll')])
 def test_stepped_sines_match_exact_linear_theory(inputs, column, dof):
-    """Linear dampers on all four corners: heave and pitch responses to
-    in-phase and front/rear antiphase road sines against the exact
-    frequency response of the same M, C, K, within 1 %."""
+    """Linear dampers on all four corners: heave, pitch and roll responses
+    to in-phase, front/rear and left/right antiphase road sines against the
+    exact frequency response of the same M, C, K (anti-roll bars included),
+    within 1 %."""
     v = FullCarParams()
     c = 1500.0
     damper = make_damper(DamperParams(mode='linear', linear=LinearParams(c, c, 0.0)))
