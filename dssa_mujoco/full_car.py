@@ -192,7 +192,11 @@ def corner_dampers(scn) -> dict:
 
 
 def road_inputs(scn, n_steps: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """(heights, rates) under each wheel at every step, shape (4, n_steps)."""
+    """(heights, rates) under each wheel at every step, shape (4, n_steps).
+
+    The tracks are the mean of the front and rear track apart (the wheels of
+    both axles run on the same two lines of the road).
+    """
     from .roads import track_profiles
     v = scn.vehicle
     profiles = track_profiles(
@@ -207,10 +211,12 @@ def road_inputs(scn, n_steps: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def road_description(scn) -> str:
+    """The road in words, e.g. for a report's summary."""
     from .roads import track_profiles
     v = scn.vehicle
     p = track_profiles(scn.road, wheelbase_m=v.wheelbase_m, track_m=v.track_front_m,
-                       duration_s=1.0 / max(scn.road.speed_mps, 1.0) + 1.0, seed=0)['fl']
+                       duration_s=scn.scenario.duration_s, seed=scn.scenario.seed,
+                       base_dir=scn.base_dir)['fl']
     side = getattr(scn.road, 'side', 'both')
     return p.description + ('' if side == 'both' else f', {side} side only')
 

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .full_car_params import AXLE_OF, CORNERS, FullCarParams
+from .full_car_params import CORNERS, FullCarParams
 from .models import _set_tendon, load_spec, strip_to_mechanics
-from .vehicle import StaticLoads, static_loads
+from .vehicle import static_loads
 
 BODY_DOFS = ('heave', 'pitch', 'roll')
 CORNER_JOINTS = ('mount', 'stroke', 'bush')
@@ -80,6 +80,7 @@ def build(v: FullCarParams, damper_tension_N: dict, timestep_s: float, *,
     g = -spec.option.gravity[2]
     body = spec.body('body')
     body.mass = v.body_mass_kg
+    # Yaw is no degree of freedom; Ixx + Iyy satisfies the triangle inequality.
     body.inertia = (v.body_roll_inertia_kg_m2, v.body_pitch_inertia_kg_m2,
                     v.body_roll_inertia_kg_m2 + v.body_pitch_inertia_kg_m2)
     loads = {}
@@ -122,7 +123,7 @@ class FullCar:
 
     model: mujoco.MjModel
     params: FullCarParams
-    loads: dict          # corner -> StaticLoads
+    loads: dict          # corner -> vehicle.StaticLoads
     damper_N: dict       # corner -> static damper force, N
 
     def __post_init__(self):
@@ -150,11 +151,5 @@ class FullCar:
             1.0, -v.driver_x_m, v.driver_y_m)
         self.heights = h
 
-    def tire_static_N(self, corner: str) -> float:
-        return self.loads[corner].tire_N
 
-    def axle(self, corner: str) -> str:
-        return AXLE_OF[corner]
-
-
-__all__ = ['build', 'FullCar', 'StaticLoads', 'BODY_DOFS', 'CORNER_JOINTS', 'CORNER_PARTS']
+__all__ = ['build', 'FullCar', 'corner_heights', 'BODY_DOFS', 'CORNER_JOINTS', 'CORNER_PARTS']

@@ -20,7 +20,7 @@ from . import params as P
 from .damper_params import DamperParams
 from .errors import InputError
 from .params import non_negative, positive
-from .vehicle import GRAVITY_MPS2, VehicleParams
+from .vehicle import VehicleParams
 
 CORNERS = ('fl', 'fr', 'rl', 'rr')
 AXLE_OF = {'fl': 'front', 'fr': 'front', 'rl': 'rear', 'rr': 'rear'}
@@ -147,4 +147,4 @@ def valid_keys() -> list[str]:
 
 
 __all__ = ['CORNERS', 'AXLE_OF', 'SIDE_OF', 'CornerParams', 'FullCarParams', 'load_dampers',
-           'valid_keys', 'GRAVITY_MPS2']
+           'valid_keys']

@@ -1,7 +1,5 @@
 """The full car: static equilibrium, flat road, two-track roads, linear theory, signs."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
