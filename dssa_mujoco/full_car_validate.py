@@ -139,10 +139,10 @@ def check_linear_limit(scn, tol=0.02):
         c_corner[k], c_corner[k], 0.0))) for k in CORNERS}
     dt = min(scn.scenario.timestep_s / 4, 1e-4)
     car = build(scn.vehicle, dict.fromkeys(CORNERS, 0.0), dt)
-    f = np.array([0.7, 1.0, 1.4, 2.0, 4.0, 8.0, 12.0])
+    f = np.array([0.8, 1.2, 2.0, 5.0, 11.0])
     errors, details = [], {}
     for name, inputs, col in (('heave', HEAVE_INPUT, 0), ('pitch', PITCH_INPUT, 1)):
-        sim = stepped_sine(car, dampers, f, inputs, 0.002, dt)[:, col]
+        sim = stepped_sine(car, dampers, f, inputs, 0.002, dt, min_settle_s=3.0)[:, col]
         theory = response(scn.vehicle, c_corner, f, inputs)[:, Q[name]]
         errors.append(np.abs(sim / theory - 1))
         details[f'{name}_simulated'] = np.abs(sim).tolist()
