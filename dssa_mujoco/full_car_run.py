@@ -277,8 +277,13 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
             cols, out / 'plots' / 'psd.png', scn.scenario.name)
     text = summary(metrics_, modes, road_description(scn)).replace(
         'weighted body acceleration', "weighted acceleration at the centre of mass")
+    # The quarter car's claims (its deflection spectra) are not judged here;
+    # a report.write that still takes them as ``psd_ratios`` gets none.
+    import inspect
+    extra = {'psd_ratios': {}} if 'psd_ratios' in inspect.signature(report.write).parameters \
+        else {}
     report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics_, summary=text,
-                 images=images, table=TABLE, psd_ratios={})
+                 images=images, table=TABLE, **extra)
     if not quiet:
         print(text, flush=True)
     return out
