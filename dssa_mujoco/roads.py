@@ -377,12 +377,10 @@ def _iso8608_track(road: Iso8608Road, x: np.ndarray, z: np.ndarray, length: floa
     return z_of_x
 
 
-def _along_distance(road, *, duration_s: float, seed: int, base_dir: Path | None,
-                    source: str):
-    """(z_of_x, description) of a road given along the distance, None otherwise.
-
-    ``z_of_x(s)`` is (height, slope) at distances s (m) from the start.
-    """
+def _road_function(road, *, duration_s: float, seed: int, base_dir: Path | None, source: str):
+    """A road given along the distance: (z_of_x, description), ``z_of_x(s)``
+    being (height, slope) at distances s (m) from the start; a road given in
+    time (sine, chirp, a timed CSV): its ``Profile``."""
     v = road.speed_mps
     if isinstance(road, Iso8608Road):
         length = _iso8608_length(road, duration_s, source)
@@ -409,25 +407,6 @@ def _along_distance(road, *, duration_s: float, seed: int, base_dir: Path | None
             w, dw = _cosine_ramp(s - road.start_m, road.ramp_m)
             return road.height_m * w, road.height_m * dw
         return z_of_x, f'{road.height_m * 1000:.0f} mm step at {v * 3.6:.0f} km/h'
-    if isinstance(road, CsvRoad) and not road.t_column:
-        from scipy.interpolate import PchipInterpolator
-        path, a, zz = _read_csv_profile(road, base_dir, source)
-        span = a[-1] - a[0]
-        if v * duration_s > span + 1e-9:
-            raise InputError(f'{path}: the profile covers {span:g} m, the run needs '
-                             f'{v * duration_s:g} m')
-        p = PchipInterpolator(a - a[0], zz - zz[0])
-
-        def z_of_x(s):
-            inside = (s >= 0) & (s <= span)       # level beyond the ends
-            c = np.clip(s, 0.0, span)
-            return p(c), np.where(inside, p(c, 1), 0.0)
-        return z_of_x, f'measured profile {path.name} at {v * 3.6:.0f} km/h'
-    return None
-
-
-def _in_time(road, *, duration_s: float, base_dir: Path | None, source: str) -> Profile:
-    """The profile of a road given in time (sine, chirp, a timed CSV)."""
     if isinstance(road, SineRoad):
         w = 2 * np.pi * road.frequency_hz
 
@@ -457,11 +436,20 @@ def _in_time(road, *, duration_s: float, base_dir: Path | None, source: str) -> 
         from scipy.interpolate import PchipInterpolator
         path, a, zz = _read_csv_profile(road, base_dir, source)
         span = a[-1] - a[0]
-        if duration_s > span + 1e-9:
-            raise InputError(f'{path}: the profile covers {span:g} s, the run needs '
-                             f'{duration_s:g} s')
+        needed = duration_s if road.t_column else v * duration_s
+        if needed > span + 1e-9:
+            unit = 's' if road.t_column else 'm'
+            raise InputError(f'{path}: the profile covers {span:g} {unit}, the run needs '
+                             f'{needed:g} {unit}')
         p = PchipInterpolator(a - a[0], zz - zz[0])
-        return Profile(lambda t: (p(t), p(t, 1)), f'measured profile {path.name}')
+        if road.t_column:
+            return Profile(lambda t: (p(t), p(t, 1)), f'measured profile {path.name}')
+
+        def z_of_x(s):
+            inside = (s >= 0) & (s <= span)       # level beyond the ends
+            c = np.clip(s, 0.0, span)
+            return p(c), np.where(inside, p(c, 1), 0.0)
+        return z_of_x, f'measured profile {path.name} at {v * 3.6:.0f} km/h'
     raise TypeError(f'unknown road {road!r}')
 
 
@@ -477,12 +465,12 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
     """
     if isinstance(road, FlatRoad):
         return FLAT
-    spatial = _along_distance(road, duration_s=duration_s, seed=seed, base_dir=base_dir,
-                              source=source)
-    if spatial is not None:
-        z_of_x, words = spatial
-        return _spatial(z_of_x, road.speed_mps, words, contact_length_m)
-    return _in_time(road, duration_s=duration_s, base_dir=base_dir, source=source)
+    road_fn = _road_function(road, duration_s=duration_s, seed=seed, base_dir=base_dir,
+                             source=source)
+    if isinstance(road_fn, Profile):
+        return road_fn
+    z_of_x, words = road_fn
+    return _spatial(z_of_x, road.speed_mps, words, contact_length_m)
 
 
 # -- Two tracks: the full car -------------------------------------------------
@@ -584,9 +572,8 @@ def track_profiles(road, *, wheelbase_m: float, track_m: float, duration_s: floa
         tracks = {}
         for side in ('left', 'right'):
             one = _track_roads(road, side)
-            tracks[side] = FLAT if isinstance(one, FlatRoad) else (_along_distance(
+            tracks[side] = FLAT if isinstance(one, FlatRoad) else _road_function(
                 one, duration_s=duration_s, seed=seed, base_dir=base_dir, source=source)
-                or _in_time(one, duration_s=duration_s, base_dir=base_dir, source=source))
     out = {}
     for wheel, (axle, side) in WHEELS.items():
         lag = 0.0 if axle == 'front' else wheelbase_m
