@@ -105,6 +105,9 @@ SECTIONS = ('scenario', 'road', 'vehicle', 'damper', 'output', 'dyno')
 def build(table: dict, source: str, base_dir: Path | None = None,
           default_name: str = 'scenario') -> Scenario:
     """Validate a complete scenario table."""
+    if isinstance(table.get('scenario'), dict) and table['scenario'].get('kind') == 'full_car':
+        from .full_car_params import build_scenario
+        return build_scenario(table, source, base_dir, default_name)
     for key in table:
         if key not in SECTIONS:
             raise P.unknown_key_error(key, SECTIONS, '', source)
@@ -113,17 +116,6 @@ def build(table: dict, source: str, base_dir: Path | None = None,
     road = table.get('road', {})
     if not isinstance(road, dict):
         raise InputError(f'{source}: road must be a table')
-    if info.get('kind') == 'full_car':
-        from .full_car_params import FullCarParams, load_dampers
-        from .roads import TWO_TRACK_ROAD_TYPES
-        damper, axles = load_dampers(table.get('damper'), source)
-        return Scenario(
-            scenario=P.load(ScenarioInfo, info, where='scenario', source=source),
-            road=load_road(road, source, TWO_TRACK_ROAD_TYPES),
-            vehicle=P.load(FullCarParams, table.get('vehicle'), where='vehicle', source=source),
-            damper=damper, axle_dampers=axles,
-            output=P.load(OutputParams, table.get('output'), where='output', source=source),
-            base_dir=base_dir)
     return Scenario(
         scenario=P.load(ScenarioInfo, info, where='scenario', source=source),
         road=load_road(road, source),
