@@ -8,8 +8,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import outputs, plots as P
+from . import claims as C, outputs, plots as P, plots_compare as PC, spectra, tradeoff as T
+from .tradeoff import BLEND_FRACTIONS
 from .transmissibility import from_record
+
+# The four damping modes of the seed's Fig. 10(b); passive and dssa lead.
+DEFAULT_MODES = ('passive', 'soft', 'hard', 'dssa')
+# Longest scenario (s) whose fixed-damper blends are run for the trade-off.
+MAX_BLEND_S = 120.0
 
 # Metrics of the comparison table: (key, label, unit, scale, better when lower)
 TABLE = (
@@ -29,8 +35,6 @@ TABLE = (
     ('sprung_resonance_hz', 'sprung-mass resonance', 'Hz', 1, None),
     ('unsprung_resonance_hz', 'unsprung-mass resonance', 'Hz', 1, None),
 )
-SPRUNG_BAND_HZ = (0.8, 1.8)
-UNSPRUNG_BAND_HZ = (8.0, 15.0)
 PLOT_COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'susp_defl_m',
                 'damper_stroke_m', 'damper_vel_mps', 'damper_force_N', 'tire_force_N',
                 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa')
@@ -62,11 +66,6 @@ def run_modes(scn, modes, out: Path, *, workers: int, done=lambda mode, metrics:
             results[futures[f]] = f.result()
             done(futures[f], results[futures[f]][0])
     return {m: results[m] for m in modes}
-
-
-def band_ratio(f, p_mode, p_base, band) -> float:
-    b = (f >= band[0]) & (f <= band[1])
-    return float(np.sum(p_mode[b]) / np.sum(p_base[b]))
 
 
 def change(new, base) -> float | None:
@@ -103,9 +102,18 @@ def summary(metrics: dict, modes, road: str) -> str:
     return f'On {road}, {name} {" and ".join(parts)}{tail} than the {base} damper.'
 
 
-def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=False) -> Path:
-    """Run, tabulate, plot and report; returns the comparison folder."""
+def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, workers=0,
+            video=False, blends=BLEND_FRACTIONS) -> Path:
+    """Run, tabulate, plot and report; returns the comparison folder.
+
+    With passive, soft, hard and dssa among ``modes`` it also judges the
+    seed's claims (``claims.csv``); with soft, hard and dssa it places the DSSA
+    against the line of fixed dampers between soft and hard, running the
+    ``blends`` (orifice area fractions, ``tradeoff.blend``) when the scenario
+    is at most ``MAX_BLEND_S`` long (``blends=()`` draws the straight segment).
+    """
     from . import report
+    modes = list(modes)
     out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
     workers = workers or os.cpu_count() or 1
     if not quiet:
@@ -130,22 +138,51 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
     plots_dir = out / 'plots'
     title = scn.scenario.name
     t = cols[modes[0]]['t_s']
-    duration = len(t) * (t[1] - t[0])
-    window = (duration / 2 - 2.5, duration / 2 + 2.5) if duration > 12 else None
+    fs = 1.0 / (t[1] - t[0])
+    duration = len(t) / fs
+    moving = bool(np.std(cols[modes[0]]['road_m']) > 0)
+    complete = all(metrics[m].get('complete', True) for m in modes)
+
+    judged = bands = f = psd = setting = None
+    if moving and complete and all(m in modes for m in C.MODES):
+        bands = C.resonance_bands(metrics['passive'], scn.vehicle)
+        f, psd, setting = _deflection_psds(cols, modes, fs)
+        judged = C.judge(f, psd, {m: metrics[m]['body_acc_wk_rms_mps2'] for m in modes}, bands)
+        outputs.write_text(out / 'claims.csv', C.csv_text(judged))
+
+    trade = None
+    if complete and T.analyse(metrics) is not None:
+        run = blends and scn.scenario.duration_s <= MAX_BLEND_S
+        if run and not quiet:
+            print(f'  fixed dampers between soft and hard: orifice at '
+                  f'{", ".join(f"{100 * s:.0f}" for s in blends)} % of its area', flush=True)
+        trade = T.analyse(metrics, T.run_blends(scn, blends, threads=workers) if run else {})
+        outputs.write_text(out / 'tradeoff.csv', T.csv_text(trade))
+
+    orifice = scn.damper.hydraulic.orifice
     images = {'time histories': P.time_histories(
         cols, plots_dir / 'time_histories.png', title,
-        scn.damper.hydraulic.orifice if 'dssa' in modes else None, window_s=window)}
-    psd_ratios = {}
+        orifice if 'dssa' in modes else None, window_s=_window(duration))}
+    if judged is not None:
+        images['suspension deflection, four damping modes'] = PC.deflection_psds(
+            f, psd, bands, plots_dir / 'deflection_psd.png',
+            f'{title}: suspension deflection (cf. the seed\'s Fig. 10(b))', setting)
+    if trade is not None:
+        images['comfort against road holding'] = PC.tradeoff(
+            trade, plots_dir / 'tradeoff.png', f'{title}: comfort against road holding')
+    if 'dssa' in modes and 'passive' in modes:
+        images['displacement sensitivity'] = PC.force_stroke_at_velocity(
+            {m: cols[m] for m in ('passive', 'dssa')}, orifice,
+            plots_dir / 'force_stroke_at_velocity.png',
+            f'{title}: damper force against stroke at a fixed stroke velocity')
     broadband = scn.road.type in ('iso8608', 'chirp', 'csv')
-    if duration >= 4.0 and np.std(cols[modes[0]]['road_m']) > 0:
+    if duration >= 4.0 and moving:
         images['power spectral densities'] = P.psds(cols, plots_dir / 'psd.png', title)
     if duration >= 8.0 and broadband:
-        fs = 1.0 / (t[1] - t[0])
         curves = {m: from_record(cols[m], fs, scn.vehicle.body_mass_kg,
                                  statics[m].get('tire_N', 0.0)) for m in modes}
         images['transmissibility'] = P.transmissibility(
             curves, plots_dir / 'transmissibility.png', f'{title} (H1 estimates)')
-        psd_ratios = _psd_ratios(cols, modes, fs)
     images['damper force during the run'] = P.force_velocity(
         cols, plots_dir / 'force_velocity.png', title)
     fractions = {}
@@ -157,25 +194,28 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
         fractions, plots_dir / 'zones.png', f'{title}: where the piston was')
     text = summary(metrics, modes, _road_words(scn))
     report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics, summary=text,
-                 images=images, table=TABLE, psd_ratios=psd_ratios)
+                 images=images, table=TABLE, claims=judged, bands=bands, tradeoff=trade)
     if not quiet:
         print(text, flush=True)
+        if judged is not None:
+            for c in judged:
+                print(f'  {c.claim}: {c.verdict} ({c.value_text})', flush=True)
+        if trade is not None:
+            print(f'  {trade.sentence()}', flush=True)
     return out
 
 
-def _psd_ratios(cols, modes, fs) -> dict:
-    """Suspension-deflection PSD of each mode over the first, in two bands."""
-    from . import spectra
-    base = 'passive' if 'passive' in modes else modes[0]
-    f, pb, _ = spectra.psd(cols[base]['susp_defl_m'], fs)
-    out = {}
+def _window(duration: float):
+    """The 5 s shown in the time histories of a long run (None: all of it)."""
+    return (duration / 2 - 2.5, duration / 2 + 2.5) if duration > 12 else None
+
+
+def _deflection_psds(cols, modes, fs):
+    """(f, {mode: suspension-deflection PSD}, Welch settings)."""
+    psd = {}
     for m in modes:
-        if m == base:
-            continue
-        _, pm, _ = spectra.psd(cols[m]['susp_defl_m'], fs)
-        out[m] = {'base': base, 'sprung': band_ratio(f, pm, pb, SPRUNG_BAND_HZ),
-                  'unsprung': band_ratio(f, pm, pb, UNSPRUNG_BAND_HZ)}
-    return out
+        f, psd[m], setting = spectra.psd(cols[m]['susp_defl_m'], fs)
+    return f, psd, setting
 
 
 def _road_words(scn) -> str:

@@ -63,50 +63,154 @@ def _table(modes, metrics, table) -> str:
     return f'<table><tr><th>metric</th>{head}</tr>{"".join(rows)}</table>'
 
 
-def _claims(psd_ratios, metrics, modes) -> str:
-    """The seed's claims, checked on this run."""
-    if 'dssa' not in psd_ratios:
+# The seed's words for each claim, and what is measured.
+CLAIM_TEXT = {
+    'sprung_similar_to_passive': (
+        'Around the sprung-mass resonance the DSSA behaves like the passive damper',
+        'DSSA closer (in log ratio of suspension-deflection PSD band sums) to passive than '
+        'to soft'),
+    'unsprung_soft': (
+        'Around the unsprung-mass resonance the DSSA shows soft damping characteristics',
+        'DSSA closer (in log ratio of suspension-deflection PSD band sums) to soft than to '
+        'hard'),
+    'comfort_improves': (
+        'The DSSA improves ride comfort',
+        'Wk-weighted body acceleration rms of the DSSA below passive'),
+}
+SOURCE = {'measured': 'measured on the passive run',
+          'linear model': 'the linear quarter car\'s natural frequency'}
+
+
+def passive_text(damper) -> str:
+    """Which damper the passive mode is, in words."""
+    from . import damper_params
+    describe = getattr(damper_params, 'describe_passive', None)
+    if describe is not None:
+        return describe(damper)
+    return ('the DSSA\'s own damper with the orifice closed (the seed\'s definition, '
+            'identical to hard)')
+
+
+def _claim_numbers(c) -> str:
+    from .claims import log_distances
+    if c.claim == 'comfort_improves':
+        n = c.numbers
+        return (f'DSSA {n["dssa_wk_rms_mps2"]:.4f} m/s², passive '
+                f'{n["passive_wk_rms_mps2"]:.4f} m/s² ({100 * (n["dssa/passive"] - 1):+.1f} %)')
+    rel = ', '.join(f'{k.split("/")[0]} {v:.2f}' for k, v in c.numbers.items())
+    near, far = {'sprung_similar_to_passive': ('passive', 'soft'),
+                 'unsprung_soft': ('soft', 'hard')}[c.claim]
+    d_near, d_far = log_distances(c)
+    return (f'band sum over passive: {rel}; DSSA {d_near:.3f} from {near}, {d_far:.3f} '
+            f'from {far} (|ln ratio|)')
+
+
+def _claims(claims, bands, image) -> str:
+    """The seed's claims, judged on this run."""
+    if claims is None:
+        return ('<h2>The seed paper\'s claims</h2><p class="note">Judged only when passive, '
+                'soft, hard and dssa are all compared (the default) on a road that moves.</p>')
+    rows = []
+    for c in claims:
+        said, measured = CLAIM_TEXT[c.claim]
+        band = f'{c.band_text} Hz' if c.band_hz else '–'
+        cls = 'better' if c.reproduced else 'worse'
+        rows.append(f'<tr><td>{html.escape(said)}<br><small>{html.escape(measured)}'
+                    f'</small></td><td>{band}</td><td>{html.escape(_claim_numbers(c))}</td>'
+                    f'<td class="{cls}">{c.verdict}</td></tr>')
+    yes = [CLAIM_TEXT[c.claim][0].lower() for c in claims if c.reproduced]
+    no = [CLAIM_TEXT[c.claim][0].lower() for c in claims if not c.reproduced]
+    plain = ' '.join(p for p in (
+        f'Reproduced: {"; ".join(yes)}.' if yes else 'None of the claims is reproduced.',
+        f'Not reproduced: {"; ".join(no)}.' if no else 'Every claim is reproduced.'))
+    where = '; '.join(f'{n}-mass resonance {SOURCE[bands[n + "_source"]]}'
+                      for n in ('sprung', 'unsprung'))
+    return f"""<h2>The seed paper's claims on this road</h2>
+<p class="summary">{html.escape(plain)}</p>
+<table class="claims"><tr><th>claim (seed) and what is measured</th><th>band</th>
+<th>numbers</th><th>verdict</th></tr>{''.join(rows)}</table>
+<p class="note">Each band spans one octave centred on the resonance ({html.escape(where)}).
+The verdicts are computed from this run, with these parameters, not taken from the paper;
+the same numbers are in <code>claims.csv</code>.</p>
+{_img(image) if image else ''}"""
+
+
+def _tradeoff(tr, image) -> str:
+    """Comfort against road holding: where the DSSA lies against fixed dampers."""
+    if tr is None:
         return ''
-    r = psd_ratios['dssa']
-    base = r['base']
-    wk = metrics['dssa']['body_acc_wk_rms_mps2'] / metrics[base]['body_acc_wk_rms_mps2']
+    from .tradeoff import blend_label
+    ref = tr.points[tr.reference]
+    rows = []
+    fraction = {'hard': '0', 'soft': '1'}
+    entries = [(m, fraction.get(m, '–'), *p) for m, p in tr.points.items()]
+    entries += [(blend_label(s), f'{s:g}', x, y) for s, x, y in tr.line[1:-1]]
+    for label, s, x, y in entries:
+        rows.append(f'<tr><td>{html.escape(label)}</td><td>{s}</td><td>{x:.1f} '
+                    f'<small>({100 * (x / ref[0] - 1):+.2f}%)</small></td><td>{y:.4f} '
+                    f'<small>({100 * (y / ref[1] - 1):+.2f}%)</small></td></tr>')
+    return f"""<h2>Comfort against road holding</h2>
+<p class="summary">{html.escape(tr.sentence())}</p>
+{_img(image) if image else ''}
+<table><tr><th>damper</th><th>orifice open (fraction of its area)</th>
+<th>dynamic tire load, rms (N)</th><th>Wk body acceleration, rms (m/s²)</th></tr>
+{''.join(rows)}</table>
+<p class="note">A fixed damper is the same twin-tube damper with its bypass orifice held
+open at a fraction of its area, whatever the stroke: 0 is hard, 1 is soft. Percentages
+against {html.escape(tr.reference)}; distances to the line are measured with both axes in
+% of {html.escape(tr.reference)}'s values. The numbers are in <code>tradeoff.csv</code>.</p>"""
 
-    def verdict(ok):
-        return '<b>reproduced</b>' if ok else '<b>not reproduced</b>'
-    items = [
-        (f'"Similar to the passive damper around the sprung-mass resonance": suspension '
-         f'deflection PSD 0.8-1.8 Hz is {r["sprung"]:.2f} x {base}', abs(r['sprung'] - 1) <= 0.25),
-        (f'"Soft around the unsprung-mass resonance": suspension deflection PSD 8-15 Hz is '
-         f'{r["unsprung"]:.2f} x {base} (the seed shows it lower)', r['unsprung'] < 1),
-        (f'"Ride comfort improves": weighted body acceleration is {wk:.3f} x {base}', wk < 1),
-    ]
-    lis = ''.join(f'<li>{html.escape(t)}: {verdict(ok)}</li>' for t, ok in items)
-    return (f'<h2>The seed paper\'s claims on this road</h2><ul>{lis}</ul>'
-            '<p class="note">Within 25 % counts as similar. The verdicts are computed from '
-            'this run, not taken from the paper: a claim that this model, with these '
-            'parameters, does not reproduce is marked so.</p>')
+
+def _sensitivity(image, orifice) -> str:
+    if image is None:
+        return ''
+    z1, z2 = 1000 * orifice.soft_half_length_m, 1000 * orifice.taper_length_m
+    return f"""<h2>Displacement sensitivity on the road</h2>
+<p>Damper force against stroke for the samples of the run whose stroke velocity lies in a
+narrow band, in rebound and in compression. At a fixed velocity the passive damper's force
+does not depend on where the piston is; the DSSA's bypass orifice is open within
+±{z1:g} mm of {1000 * orifice.center_m:g} mm (soft zone), closes over the next {z2:g} mm
+(transient zone) and is shut beyond (hard zone), where the two dampers coincide.</p>
+{_img(image)}"""
 
 
-def write(path: Path, *, scn, modes, metrics, summary, images, table, psd_ratios) -> Path:
+def write(path: Path, *, scn, modes, metrics, summary, images, table, claims=None, bands=None,
+          tradeoff=None) -> Path:
+    """The report.  ``images`` maps a title to a PNG; the claims, trade-off and
+    displacement-sensitivity figures (titles in ``compare``) go with their
+    sections, the rest follow."""
     v = versions()
+    images = dict(images)
+    lead = {k: images.pop(k, None) for k in (
+        'suspension deflection, four damping modes', 'comfort against road holding',
+        'displacement sensitivity')}
     figs = ''.join(f'<h2>{html.escape(name.capitalize())}</h2>{_img(p)}'
                    for name, p in images.items())
+    shown = ([m for m in ('passive', 'dssa') if m in modes]
+             + [m for m in modes if m not in ('passive', 'dssa')])
+    base = 'passive' if 'passive' in modes else modes[0]
     resolved = dumps_toml(scn.to_table())
     incomplete = [m for m in modes if not metrics[m].get('complete', True)]
     warn = (f'<p class="summary" style="border-color:#b42318">Incomplete runs: '
             f'{", ".join(incomplete)}</p>' if incomplete else '')
+    passive = (f'<p class="note">The passive damper is {html.escape(passive_text(scn.damper))}.'
+               '</p>' if 'passive' in modes else '')
+    heading = html.escape(' vs '.join(shown))
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
-<title>{html.escape(scn.scenario.name)}: {html.escape(' vs '.join(modes))}</title>
+<title>{html.escape(scn.scenario.name)}: {heading}</title>
 <style>{CSS}</style></head><body>
-<h1>{html.escape(scn.scenario.name)}: {html.escape(' vs '.join(modes))}</h1>
+<h1>{html.escape(scn.scenario.name)}: {heading}</h1>
 <p class="note">{html.escape(scn.scenario.description)} — {metrics[modes[0]]['sim_duration_s']:.0f} s
 simulated at a {1000 * scn.scenario.timestep_s:g} ms step, seed {scn.scenario.seed}.</p>
-<p class="summary">{html.escape(summary)}</p>{warn}
-<h2>Results</h2>{_table(modes, metrics, table)}
-<p class="note">Percentages against the {'passive' if 'passive' in modes else modes[0]} damper;
+<p class="summary">{html.escape(summary)}</p>{warn}{passive}
+<h2>Results</h2>{_table(shown, metrics, table)}
+<p class="note">Percentages against the {html.escape(base)} damper;
 green is better, red worse. Dynamic tire load is the rms about the static load.</p>
-{_claims(psd_ratios, metrics, modes)}
+{_claims(claims, bands, lead['suspension deflection, four damping modes'])
+ if 'passive' in modes and 'dssa' in modes else ''}
+{_tradeoff(tradeoff, lead['comfort against road holding'])}
+{_sensitivity(lead['displacement sensitivity'], scn.damper.hydraulic.orifice)}
 {figs}
 <h2>Scenario</h2><pre>{html.escape(resolved)}</pre>
 <p class="note">dssa_mujoco {v['package']}, MuJoCo {v['mujoco']}, NumPy {v['numpy']},
