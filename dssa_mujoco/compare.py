@@ -115,6 +115,8 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
     from . import report
     modes = list(modes)
     out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
+    for stale in ('claims.csv', 'tradeoff.csv'):   # written below only when they apply
+        (out / stale).unlink(missing_ok=True)
     workers = workers or os.cpu_count() or 1
     if not quiet:
         print(f'running {", ".join(modes)} on {scn.scenario.name} '

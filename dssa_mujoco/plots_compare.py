@@ -44,7 +44,7 @@ def deflection_psds(f: np.ndarray, psd: dict, bands: dict, path: Path, title: st
     ax[0].set_ylim(top * 1e-6, top)
     ax[0].legend(loc='upper right')
     if setting is not None:
-        title += (f'   (Welch, {setting.window}, {setting.resolution_hz:.3g} Hz resolution, '
+        title += (f'\n(Welch, {setting.window}, {setting.resolution_hz:.3g} Hz resolution, '
                   f'{setting.segments} segments)')
     fig.suptitle(title)
     return _save(fig, path)
@@ -118,11 +118,12 @@ def force_stroke_at_velocity(runs: dict, orifice, path: Path, title: str,
                     mids.append(0.5 * (edges[j - 1] + edges[j]) if 0 < j < len(edges) else np.nan)
                     med.append(np.median(F[sel][in_bin]))
             a.plot(mids, med, '-', color=col, lw=1.6,
-                   label=f'{mode} (median, {sel.sum()} samples)')
+                   label=f'{mode} (samples, and their median over 2 mm bins)')
         a.set_xlim(c0 - reach, c0 + reach)
         a.set_title(f'{name}: stroke velocity {lo:+.2f} to {hi:+.2f} m/s')
         a.set_xlabel('stroke (mm), + extension')
         a.set_ylabel('damper force (N), + tension')
-        a.legend(loc='best', fontsize=7)
+    handles, labels = ax[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc='outside lower center', ncol=5)
     fig.suptitle(title)
     return _save(fig, path)

@@ -77,7 +77,8 @@ CLAIM_TEXT = {
         'The DSSA improves ride comfort',
         'Wk-weighted body acceleration rms of the DSSA below passive'),
 }
-SOURCE = {'measured': 'measured on the passive run',
+SOURCE = {'measured': 'measured on the passive run (peaks of the road-to-body and '
+                      'road-to-wheel response)',
           'linear model': 'the linear quarter car\'s natural frequency'}
 
 
@@ -118,13 +119,18 @@ def _claims(claims, bands, image) -> str:
         rows.append(f'<tr><td>{html.escape(said)}<br><small>{html.escape(measured)}'
                     f'</small></td><td>{band}</td><td>{html.escape(_claim_numbers(c))}</td>'
                     f'<td class="{cls}">{c.verdict}</td></tr>')
-    yes = [CLAIM_TEXT[c.claim][0].lower() for c in claims if c.reproduced]
-    no = [CLAIM_TEXT[c.claim][0].lower() for c in claims if not c.reproduced]
+    def said(c):
+        text = CLAIM_TEXT[c.claim][0]
+        return text[0].lower() + text[1:]
+    yes = [said(c) for c in claims if c.reproduced]
+    no = [said(c) for c in claims if not c.reproduced]
     plain = ' '.join(p for p in (
         f'Reproduced: {"; ".join(yes)}.' if yes else 'None of the claims is reproduced.',
         f'Not reproduced: {"; ".join(no)}.' if no else 'Every claim is reproduced.'))
-    where = '; '.join(f'{n}-mass resonance {SOURCE[bands[n + "_source"]]}'
-                      for n in ('sprung', 'unsprung'))
+    sources = {bands['sprung_source'], bands['unsprung_source']}
+    where = (f'both resonances {SOURCE[sources.pop()]}' if len(sources) == 1 else
+             '; '.join(f'{n}-mass resonance {SOURCE[bands[n + "_source"]]}'
+                       for n in ('sprung', 'unsprung')))
     return f"""<h2>The seed paper's claims on this road</h2>
 <p class="summary">{html.escape(plain)}</p>
 <table class="claims"><tr><th>claim (seed) and what is measured</th><th>band</th>
@@ -170,7 +176,10 @@ def _sensitivity(image, orifice) -> str:
 narrow band, in rebound and in compression. At a fixed velocity the passive damper's force
 does not depend on where the piston is; the DSSA's bypass orifice is open within
 ±{z1:g} mm of {1000 * orifice.center_m:g} mm (soft zone), closes over the next {z2:g} mm
-(transient zone) and is shut beyond (hard zone), where the two dampers coincide.</p>
+(transient zone) and is shut beyond (hard zone), where the two dampers coincide. The
+orifice bypasses the piston valve; in compression most of the force comes from the body
+valve, which the rod's displaced oil passes either way, so the DSSA's soft zone shows
+mainly in rebound.</p>
 {_img(image)}"""
 
 
