@@ -101,8 +101,9 @@ def judge(f: np.ndarray, deflection_psd: dict, wk_rms: dict, bands: dict) -> lis
     if missing:
         raise ValueError(f'the claims need the modes {MODES}; missing {missing}')
     claims = []
-    for name, band, near, far in (('sprung_similar_to_passive', bands['sprung'], 'passive', 'soft'),
-                                  ('unsprung_soft', bands['unsprung'], 'soft', 'hard')):
+    for name, band, near, far in (
+            ('sprung_similar_to_passive', bands['sprung'], 'passive', 'soft'),
+            ('unsprung_soft', bands['unsprung'], 'soft', 'hard')):
         s = {m: band_sum(f, deflection_psd[m], band) for m in MODES}
         rel = {f'{m}/passive': s[m] / s['passive'] for m in ('soft', 'hard', 'dssa')}
         d_near = abs(math.log(s['dssa'] / s[near]))

@@ -24,8 +24,10 @@ def deflection_psds(f: np.ndarray, psd: dict, bands: dict, path: Path, title: st
     shown = (f >= 0.3) & (f <= 40)
     base = 'passive' if 'passive' in psd else next(iter(psd))
     for i, (mode, p) in enumerate(psd.items()):
+        same = mode != base and np.array_equal(p, psd[base])
         kw = dict(color=color(mode, i), lw=1.3 if mode in ('dssa', 'passive') else 1.0,
-                  ls='--' if mode == 'hard' else '-', label=mode)
+                  ls='--' if same else '-',
+                  label=f'{mode} (identical to {base})' if same else mode)
         ax[0].loglog(f[shown], p[shown], **kw)
         if mode != base:
             ax[1].semilogx(f[shown], p[shown] / psd[base][shown], **kw)
@@ -33,7 +35,8 @@ def deflection_psds(f: np.ndarray, psd: dict, bands: dict, path: Path, title: st
     for k, (name, band) in enumerate((n, bands[n]) for n in names if n in bands):
         for a in ax:
             a.axvspan(*band, color=('#e8eef8', '#fbeccb')[k], zorder=0)
-        ax[0].text(np.sqrt(band[0] * band[1]), 0.02, f'{names[name]}\n{band[0]:.2f}-{band[1]:.2f} Hz',
+        ax[0].text(np.sqrt(band[0] * band[1]), 0.02,
+                   f'{names[name]}\n{band[0]:.2f}-{band[1]:.2f} Hz',
                    transform=ax[0].get_xaxis_transform(), ha='center', va='bottom', fontsize=8)
     ax[1].axhline(1.0, color='0.5', lw=0.7)
     ax[0].set_ylabel('suspension deflection PSD (m²/Hz)')
