@@ -146,7 +146,9 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
     complete = all(metrics[m].get('complete', True) for m in modes)
 
     judged = bands = f = psd = setting = None
-    if moving and complete and all(m in modes for m in C.MODES):
+    # The claims are about a vehicle's sprung and unsprung masses: road runs only.
+    if (scn.scenario.kind == 'road' and moving and complete
+            and all(m in modes for m in C.MODES)):
         bands = C.resonance_bands(metrics['passive'], scn.vehicle)
         f, psd, setting = _deflection_psds(cols, modes, fs)
         judged = C.judge(f, psd, {m: metrics[m]['body_acc_wk_rms_mps2'] for m in modes}, bands)
@@ -196,7 +198,8 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
         fractions, plots_dir / 'zones.png', f'{title}: where the piston was')
     text = summary(metrics, modes, _road_words(scn))
     report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics, summary=text,
-                 images=images, table=TABLE, claims=judged, bands=bands, tradeoff=trade)
+                 images=images, table=TABLE, claims=judged, bands=bands, tradeoff=trade,
+                 random_road=scn.road.type in ('iso8608', 'csv'))
     if not quiet:
         print(text, flush=True)
         if judged is not None:

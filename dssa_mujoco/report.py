@@ -106,11 +106,12 @@ def _claim_numbers(c) -> str:
             f'from {far} (|ln ratio|)')
 
 
-def _claims(claims, bands, image) -> str:
+def _claims(claims, bands, image, random_road) -> str:
     """The seed's claims, judged on this run."""
     if claims is None:
         return ('<h2>The seed paper\'s claims</h2><p class="note">Judged only when passive, '
-                'soft, hard and dssa are all compared (the default) on a road that moves.</p>')
+                'soft, hard and dssa are all compared (the default) on a road that moves, '
+                'with the quarter car (a rig has no unsprung mass).</p>')
     rows = []
     for c in claims:
         said, measured = CLAIM_TEXT[c.claim]
@@ -131,13 +132,15 @@ def _claims(claims, bands, image) -> str:
     where = (f'both resonances {SOURCE[sources.pop()]}' if len(sources) == 1 else
              '; '.join(f'{n}-mass resonance {SOURCE[bands[n + "_source"]]}'
                        for n in ('sprung', 'unsprung')))
+    caveat = ('' if random_road else ' The seed makes these claims for a random road; on this '
+              'road the band sums are those of a deterministic input and say less.')
     return f"""<h2>The seed paper's claims on this road</h2>
 <p class="summary">{html.escape(plain)}</p>
 <table class="claims"><tr><th>claim (seed) and what is measured</th><th>band</th>
 <th>numbers</th><th>verdict</th></tr>{''.join(rows)}</table>
 <p class="note">Each band spans one octave centred on the resonance ({html.escape(where)}).
 The verdicts are computed from this run, with these parameters, not taken from the paper;
-the same numbers are in <code>claims.csv</code>.</p>
+the same numbers are in <code>claims.csv</code>.{caveat}</p>
 {_img(image) if image else ''}"""
 
 
@@ -184,7 +187,7 @@ mainly in rebound.</p>
 
 
 def write(path: Path, *, scn, modes, metrics, summary, images, table, claims=None, bands=None,
-          tradeoff=None) -> Path:
+          tradeoff=None, random_road=True) -> Path:
     """The report.  ``images`` maps a title to a PNG; the claims, trade-off and
     displacement-sensitivity figures (titles in ``compare``) go with their
     sections, the rest follow."""
@@ -216,7 +219,7 @@ simulated at a {1000 * scn.scenario.timestep_s:g} ms step, seed {scn.scenario.se
 <h2>Results</h2>{_table(shown, metrics, table)}
 <p class="note">Percentages against the {html.escape(base)} damper;
 green is better, red worse. Dynamic tire load is the rms about the static load.</p>
-{_claims(claims, bands, lead['suspension deflection, four damping modes'])
+{_claims(claims, bands, lead['suspension deflection, four damping modes'], random_road)
  if 'passive' in modes and 'dssa' in modes else ''}
 {_tradeoff(tradeoff, lead['comfort against road holding'])}
 {_sensitivity(lead['displacement sensitivity'], scn.damper.hydraulic.orifice)}

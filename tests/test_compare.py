@@ -244,3 +244,20 @@ def test_two_modes_write_no_claims_and_clear_stale_ones(tmp_path):
     html = (out / 'report.html').read_text()
     assert 'Judged only when passive, soft, hard and dssa are all compared' in html
     assert 'Comfort against road holding' not in html
+
+
+def test_a_rig_has_no_unsprung_mass_to_judge_claims_on(tmp_path):
+    scn, _ = load_scenario('rig_sine')
+    out = compare(scn, out=tmp_path / 'c', quiet=True, workers=1)
+    assert not (out / 'claims.csv').exists()
+    assert 'a rig has no unsprung mass' in (out / 'report.html').read_text()
+
+
+def test_the_report_names_the_passive_damper(monkeypatch):
+    from dssa_mujoco import damper_params, report
+    scn, _ = load_scenario('iso8608_C_60kmh')
+    monkeypatch.delattr(damper_params, 'describe_passive', raising=False)
+    assert 'orifice closed' in report.passive_text(scn.damper)
+    monkeypatch.setattr(damper_params, 'describe_passive', lambda d: f'a {d.mode} damper',
+                        raising=False)
+    assert report.passive_text(scn.damper) == 'a dssa damper'
