@@ -168,14 +168,14 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
         cols, plots_dir / 'time_histories.png', title,
         orifice if 'dssa' in modes else None, window_s=_window(duration))}
     if judged is not None:
-        images['suspension deflection, four damping modes'] = PC.deflection_psds(
+        images[report.CLAIMS_FIGURE] = PC.deflection_psds(
             f, psd, bands, plots_dir / 'deflection_psd.png',
             f'{title}: suspension deflection (cf. the seed\'s Fig. 10(b))', setting)
     if trade is not None:
-        images['comfort against road holding'] = PC.tradeoff(
+        images[report.TRADEOFF_FIGURE] = PC.tradeoff(
             trade, plots_dir / 'tradeoff.png', f'{title}: comfort against road holding')
     if 'dssa' in modes and 'passive' in modes:
-        images['displacement sensitivity'] = PC.force_stroke_at_velocity(
+        images[report.SENSITIVITY_FIGURE] = PC.force_stroke_at_velocity(
             {m: cols[m] for m in ('passive', 'dssa')}, orifice,
             plots_dir / 'force_stroke_at_velocity.png',
             f'{title}: damper force against stroke at a fixed stroke velocity')

@@ -63,6 +63,11 @@ def _table(modes, metrics, table) -> str:
     return f'<table><tr><th>metric</th>{head}</tr>{"".join(rows)}</table>'
 
 
+# Titles of the figures that go with their own sections (the rest follow them).
+CLAIMS_FIGURE = 'suspension deflection, four damping modes'
+TRADEOFF_FIGURE = 'comfort against road holding'
+SENSITIVITY_FIGURE = 'displacement sensitivity'
+
 # The seed's words for each claim, and what is measured.
 CLAIM_TEXT = {
     'sprung_similar_to_passive': (
@@ -79,7 +84,8 @@ CLAIM_TEXT = {
 }
 SOURCE = {'measured': 'measured on the passive run (peaks of the road-to-body and '
                       'road-to-wheel response)',
-          'linear model': 'the linear quarter car\'s natural frequency'}
+          'linear model': 'taken from the linear quarter car\'s natural frequencies (the run '
+                          'does not show them)'}
 
 
 def passive_text(damper) -> str:
@@ -132,7 +138,10 @@ def _claims(claims, bands, image, random_road) -> str:
     where = (f'both resonances {SOURCE[sources.pop()]}' if len(sources) == 1 else
              '; '.join(f'{n}-mass resonance {SOURCE[bands[n + "_source"]]}'
                        for n in ('sprung', 'unsprung')))
-    caveat = ('' if random_road else ' The seed makes these claims for a random road; on this '
+    same = claims[0].numbers.get('hard/passive') == 1.0
+    caveat = (' Here passive and hard are the same damper, so the first claim asks whether '
+              'the DSSA is nearer hard than soft around the body resonance.' if same else '')
+    caveat += ('' if random_road else ' The seed makes these claims for a random road; on this '
               'road the band sums are those of a deterministic input and say less.')
     return f"""<h2>The seed paper's claims on this road</h2>
 <p class="summary">{html.escape(plain)}</p>
@@ -188,14 +197,12 @@ mainly in rebound.</p>
 
 def write(path: Path, *, scn, modes, metrics, summary, images, table, claims=None, bands=None,
           tradeoff=None, random_road=True) -> Path:
-    """The report.  ``images`` maps a title to a PNG; the claims, trade-off and
-    displacement-sensitivity figures (titles in ``compare``) go with their
-    sections, the rest follow."""
+    """The report.  ``images`` maps a title to a PNG; the ``*_FIGURE`` ones go
+    with their sections, the rest follow."""
     v = versions()
     images = dict(images)
-    lead = {k: images.pop(k, None) for k in (
-        'suspension deflection, four damping modes', 'comfort against road holding',
-        'displacement sensitivity')}
+    lead = {k: images.pop(k, None) for k in (CLAIMS_FIGURE, TRADEOFF_FIGURE,
+                                             SENSITIVITY_FIGURE)}
     figs = ''.join(f'<h2>{html.escape(name.capitalize())}</h2>{_img(p)}'
                    for name, p in images.items())
     shown = ([m for m in ('passive', 'dssa') if m in modes]
@@ -219,10 +226,10 @@ simulated at a {1000 * scn.scenario.timestep_s:g} ms step, seed {scn.scenario.se
 <h2>Results</h2>{_table(shown, metrics, table)}
 <p class="note">Percentages against the {html.escape(base)} damper;
 green is better, red worse. Dynamic tire load is the rms about the static load.</p>
-{_claims(claims, bands, lead['suspension deflection, four damping modes'], random_road)
+{_claims(claims, bands, lead[CLAIMS_FIGURE], random_road)
  if 'passive' in modes and 'dssa' in modes else ''}
-{_tradeoff(tradeoff, lead['comfort against road holding'])}
-{_sensitivity(lead['displacement sensitivity'], scn.damper.hydraulic.orifice)}
+{_tradeoff(tradeoff, lead[TRADEOFF_FIGURE])}
+{_sensitivity(lead[SENSITIVITY_FIGURE], scn.damper.hydraulic.orifice)}
 {figs}
 <h2>Scenario</h2><pre>{html.escape(resolved)}</pre>
 <p class="note">dssa_mujoco {v['package']}, MuJoCo {v['mujoco']}, NumPy {v['numpy']},
