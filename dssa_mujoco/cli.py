@@ -16,67 +16,119 @@ class _Parser(argparse.ArgumentParser):
 def _common(p: argparse.ArgumentParser, *, out: bool = True, scenario: bool = True) -> None:
     if scenario:
         p.add_argument('--params', action='append', default=[], metavar='FILE',
-                       help='TOML fragment merged over the scenario (repeatable)')
+                       help='TOML fragment merged over the scenario, before any --set '
+                            '(repeatable; e.g. the fitted.toml of `dssa fit`)')
         p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
-                       dest='overrides', help='override one dotted key (repeatable)')
+                       dest='overrides',
+                       help='override one dotted key, value as TOML, e.g. '
+                            'road.speed_mps=15 (repeatable; all are applied, then checked)')
     if out:
-        p.add_argument('--out', metavar='DIR', help='output folder (default: under runs/)')
-        p.add_argument('--force', action='store_true', help='overwrite a non-empty --out')
-    p.add_argument('--quiet', action='store_true', help='no progress bars or chatter')
+        p.add_argument('--out', metavar='DIR', help='output folder (default: a new one '
+                                                    'under runs/)')
+        p.add_argument('--force', action='store_true',
+                       help='write into a non-empty --out folder')
+    p.add_argument('--quiet', action='store_true',
+                   help='no progress bars or chatter (errors and notes still go to stderr)')
 
 
 def parser() -> argparse.ArgumentParser:
+    from .damper_params import MODES
+    modes = ', '.join(MODES)
     top = _Parser(prog='dssa', description='Displacement-sensitive shock absorber in a '
-                                          'MuJoCo quarter car.')
-    sub = top.add_subparsers(dest='command', required=True, parser_class=_Parser)
+                                          'MuJoCo quarter car.',
+                  epilog=f'Damper modes: {modes}. `dssa COMMAND --help` for the options of '
+                         'a command.')
+    sub = top.add_subparsers(dest='command', required=True, parser_class=_Parser,
+                             metavar='COMMAND')
 
-    p = sub.add_parser('run', help='run one scenario with one damper')
+    p = sub.add_parser('run', help='run one scenario with one damper',
+                       description='Run one road or rig scenario with one damper.')
     p.add_argument('scenario', help='bundled scenario name or TOML file')
-    p.add_argument('--damper', metavar='MODE', help='damper mode (overrides damper.mode)')
+    p.add_argument('--damper', metavar='MODE',
+                   help=f'damper mode, overrides damper.mode ({modes})')
     p.add_argument('--video', action='store_true', help='render video.mp4 after the run')
     _common(p)
 
-    p = sub.add_parser('compare', help='run a scenario with several dampers and report')
-    p.add_argument('scenario')
-    p.add_argument('--dampers', default='passive,dssa', metavar='MODE,MODE,...')
+    p = sub.add_parser('compare', help='run a scenario with several dampers and report',
+                       description='Run a scenario once per damper mode and write '
+                                   'comparison.csv and report.html.')
+    p.add_argument('scenario', help='bundled scenario name or TOML file')
+    p.add_argument('--dampers', default='passive,soft,hard,dssa', metavar='MODE,MODE,...',
+                   help=f'damper modes to compare, comma-separated (default: '
+                        f'passive,soft,hard,dssa; modes: {modes})')
     p.add_argument('--video', action='store_true', help='render a side-by-side video')
-    p.add_argument('--workers', type=int, default=0, help='parallel runs (default: cores)')
+    p.add_argument('--workers', type=int, default=0,
+                   help='parallel runs (default: one per core)')
     _common(p)
 
-    p = sub.add_parser('render', help='render video.mp4 of a run or comparison folder')
-    p.add_argument('run_dir')
-    p.add_argument('--fps', type=int)
-    p.add_argument('--size', metavar='WxH')
-    p.add_argument('--start', type=float, metavar='S', help='first second to show')
-    p.add_argument('--end', type=float, metavar='S', help='last second to show')
-    p.add_argument('--no-strip', action='store_true', help='no strip chart under the scene')
+    p = sub.add_parser('render', help='render video.mp4 of a run or comparison folder',
+                       description='Render video.mp4 of a run folder or, side by side, of '
+                                   'a comparison folder.')
+    p.add_argument('run_dir', help='a run or comparison folder')
+    p.add_argument('--fps', type=int, metavar='N',
+                   help='frames per second of the video (default: output.fps of the run)')
+    p.add_argument('--size', metavar='WxH',
+                   help='frame size in pixels, e.g. 1280x720 (default: output.size)')
+    p.add_argument('--start', type=float, metavar='S',
+                   help='first second of the run to show (default: 0)')
+    p.add_argument('--end', type=float, metavar='S',
+                   help='last second of the run to show (default: the end)')
+    p.add_argument('--no-strip', action='store_true',
+                   help='no strip chart of the time histories under the scene')
     p.add_argument('--force', action='store_true', help='overwrite an existing video.mp4')
-    p.add_argument('--quiet', action='store_true')
+    p.add_argument('--quiet', action='store_true', help='no progress bar or chatter')
 
-    p = sub.add_parser('dyno', help='run the damper test bench')
-    p.add_argument('scenario', nargs='?', default='dyno_sine_series')
+    p = sub.add_parser('dyno', help='run the damper test bench',
+                       description='Run a dyno scenario on the damper test bench.')
+    p.add_argument('scenario', nargs='?', default='dyno_sine_series',
+                   help='bundled dyno scenario or TOML file (default: dyno_sine_series)')
     p.add_argument('--damper', metavar='MODE[,MODE...]',
-                   help='damper mode; several (comma-separated) overlay their results')
+                   help=f'damper mode; several (comma-separated) overlay their results '
+                        f'({modes})')
     _common(p)
 
-    p = sub.add_parser('sweep', help='run a parameter sweep on all cores or a Dask cluster')
-    p.add_argument('sweep', metavar='SWEEP.toml')
-    p.add_argument('--workers', type=int, default=0, help='local processes (default: cores)')
-    p.add_argument('--scheduler', metavar='ADDRESS', help='Dask scheduler, e.g. tcp://host:8786')
+    p = sub.add_parser('sweep', help='run a parameter sweep on all cores or a Dask cluster',
+                       description='Run a sweep file: a base scenario and a grid, list or '
+                                   'Latin hypercube of overrides (see the README).')
+    p.add_argument('sweep', metavar='SWEEP.toml', help='the sweep file')
+    p.add_argument('--workers', type=int, default=0,
+                   help='local processes (default: one per core)')
+    p.add_argument('--scheduler', metavar='ADDRESS',
+                   help='Dask scheduler to run on instead, e.g. tcp://host:8786')
     _common(p, scenario=False)
 
-    p = sub.add_parser('fit', help='fit a damper model to measured dyno data')
-    p.add_argument('data', metavar='DATA.csv')
-    p.add_argument('--model', default='piecewise', help='linear, piecewise or hydraulic')
+    p = sub.add_parser('fit', help='fit a damper model to measured dyno data',
+                       description='Fit a damper model to a measured time series or '
+                                   'characteristic; writes fitted.toml for --params.')
+    p.add_argument('data', metavar='DATA.csv',
+                   help='columns t_s, stroke_m, force_N or vel_mps, force_N')
+    p.add_argument('--model', default='piecewise',
+                   help='linear, piecewise or hydraulic (default: piecewise)')
     _common(p, scenario=False)
 
-    p = sub.add_parser('validate', help='verification checks on your own parameters')
-    p.add_argument('scenario', nargs='?', default='iso8608_C_60kmh')
+    p = sub.add_parser('validate', help='verification checks on your own parameters',
+                       description='Verification checks of the model on a scenario and '
+                                   'parameters; exit 1 if one fails.')
+    p.add_argument('scenario', nargs='?', default='iso8608_C_60kmh',
+                   help='bundled scenario name or TOML file (default: iso8608_C_60kmh)')
     _common(p)
 
-    p = sub.add_parser('scenarios', help='list the bundled scenarios')
-    p.add_argument('--quiet', action='store_true')
+    p = sub.add_parser('scenarios', help='list the bundled scenarios',
+                       description='List the bundled scenarios: name, kind, description.')
+    p.add_argument('--quiet', action='store_true', help='no chatter (the list is the output)')
     return top
+
+
+def _load(args, **kw):
+    """``load_scenario`` with the command's --params and --set; its notes go
+    to stderr, one line each."""
+    from .scenario import load_scenario
+    notes: list[str] = []
+    scn, table = load_scenario(args.scenario, params_files=args.params,
+                               overrides=args.overrides, notes=notes, **kw)
+    for note in notes:
+        print(f'note: {note}', file=sys.stderr)
+    return scn, table
 
 
 def _say(args, text: str) -> None:
@@ -87,9 +139,7 @@ def _say(args, text: str) -> None:
 def cmd_run(args) -> int:
     from . import outputs
     from .runner import write_run
-    from .scenario import load_scenario
-    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides,
-                           damper_mode=args.damper)
+    scn, _ = _load(args, damper_mode=args.damper)
     if scn.scenario.kind not in ('road', 'rig'):
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
                          '`dssa run` runs road and rig scenarios')
@@ -121,9 +171,8 @@ def _video(out, quiet, **kw) -> None:
 
 def cmd_compare(args) -> int:
     from .compare import compare
-    from .scenario import load_scenario
     modes = _modes(args.dampers, '--dampers')
-    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
+    scn, _ = _load(args)
     if scn.scenario.kind not in ('road', 'rig'):
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
                          '`dssa compare` compares road and rig scenarios')
@@ -173,8 +222,7 @@ def _modes(text: str, option: str) -> list[str]:
 def cmd_dyno(args) -> int:
     from . import outputs
     from .dyno_run import dyno
-    from .scenario import load_scenario
-    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
+    scn, _ = _load(args)
     if scn.scenario.kind != 'dyno':
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
                          '`dssa dyno` runs dyno scenarios (e.g. dyno_sine_series)')
@@ -226,8 +274,7 @@ def cmd_fit(args) -> int:
 
 def cmd_validate(args) -> int:
     from . import outputs, validate as V
-    from .scenario import load_scenario
-    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
+    scn, _ = _load(args)
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'validate_{scn.scenario.name}')
     checks = V.validate(scn)
@@ -260,10 +307,16 @@ COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno'
             'scenarios': cmd_scenarios}
 
 
-def main(argv=None) -> int:
+def execute(command, args) -> int:
+    """Run one command; map its failures to exit statuses and one stderr line.
+
+    2: bad input; 1: a run that could not go on; 130: interrupted; 141: the
+    reader of our output went away (``dssa scenarios | head``), quietly.
+    """
     try:
-        args = parser().parse_args(argv)
-        return COMMANDS[args.command](args)
+        status = command(args)
+        sys.stdout.flush()      # a closed pipe shows here, not at exit
+        return status
     except InputError as e:
         print(f'error: {e}', file=sys.stderr)
         return 2
@@ -273,6 +326,32 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print('error: interrupted', file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        _silence_stdout()
+        return 141
+
+
+def _silence_stdout() -> None:
+    """Point stdout at the null device so that the interpreter's final flush
+    of what is still buffered does not fail again."""
+    import os
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):   # no file descriptor (stdout replaced)
+        pass
+
+
+def main(argv=None) -> int:
+    try:
+        args = parser().parse_args(argv)
+    except InputError as e:
+        print(f'error: {e}', file=sys.stderr)
+        return 2
+    except BrokenPipeError:     # `dssa --help | head`
+        _silence_stdout()
+        return 141
+    return execute(COMMANDS[args.command], args)
 
 
 if __name__ == '__main__':

@@ -33,15 +33,17 @@ from .models import load_spec
 class DynoParams:
     test: str = field(default='sine', metadata={'choices': ('sine', 'triangle', 'random')})
     amplitudes_m: tuple[float, ...] = field(default=(0.005, 0.012, 0.025, 0.05),
-                                            metadata=P.positive)
-    frequencies_hz: tuple[float, ...] = field(default=(), metadata=P.positive)
+                                            metadata=P.bounds(gt=0.0, le=1.0,
+                                                              plausible=(0.0, 0.15)))
+    frequencies_hz: tuple[float, ...] = field(default=(), metadata=P.bounds(gt=0.0, le=1e3))
     peak_velocities_mps: tuple[float, ...] = field(default=(0.05, 0.13, 0.26, 0.52, 1.04),
-                                                   metadata=P.positive)
-    cycles: int = field(default=2, metadata={'ge': 1})
-    settle_cycles: int = field(default=1, metadata={'ge': 0})
+                                                   metadata=P.bounds(gt=0.0, le=100.0,
+                                                                     plausible=(0.0, 10.0)))
+    cycles: int = field(default=2, metadata={'ge': 1, 'le': 1000})
+    settle_cycles: int = field(default=1, metadata={'ge': 0, 'le': 100})
     random_band_hz: tuple[float, ...] = field(default=(2.0, 30.0), metadata=P.positive)
     random_rms_m: float = field(default=0.004, metadata=P.positive)
-    random_duration_s: float = field(default=20.0, metadata=P.positive)
+    random_duration_s: float = field(default=20.0, metadata=P.bounds(gt=0.0, le=1e5))
 
     def problems(self):
         if self.test in ('sine', 'triangle') and not (self.frequencies_hz

@@ -9,6 +9,19 @@ name and their admissible range in ``field(metadata=...)``::
 every key and value; ``to_table(obj)`` gives the dict back with every default
 filled in, and ``dumps_toml`` writes it.  Errors are ``InputError`` with one
 line that names the file, the dotted key and the value.
+
+The metadata of a numeric field holds two ranges:
+
+* the valid range (``gt``, ``ge``, ``lt``, ``le``): outside it the value is an
+  input error.  No float may exceed ``MAGNITUDE_MAX`` in size whatever its
+  range says: nothing in a vehicle or a damper reaches 1e12 in SI units.
+* the plausible range (``plausible = (low, high)``): what vehicles and
+  dampers have.  Outside it the value is accepted with a note
+  (``plausibility_notes``) that suggests the unit it was probably given in
+  (``UNIT_SLIPS``, by the unit suffix of the key).
+
+``bounds(...)`` builds such a dict.  A ``source`` may be a string or a
+callable ``source(dotted_key) -> str`` naming where each key came from.
 """
 
 from __future__ import annotations
@@ -24,6 +37,40 @@ from .errors import InputError
 
 positive = {'gt': 0.0}
 non_negative = {'ge': 0.0}
+
+MAGNITUDE_MAX = 1e12
+
+# Unit suffix of a key -> (the unit, the units a person may have typed the
+# value in instead with the factor that converts them to the key's unit).
+UNIT_SLIPS = {
+    '_mps': ('m/s', (('km/h', 1 / 3.6),)),
+    '_m': ('m', (('mm', 1e-3), ('cm', 1e-2))),
+    '_kg': ('kg', (('g', 1e-3), ('t', 1e3))),
+    '_N_per_m': ('N/m', (('N/mm', 1e3),)),
+    '_Ns_per_m': ('N s/m', (('N s/mm', 1e3),)),
+    '_Pa': ('Pa', (('bar', 1e5), ('MPa', 1e6), ('kPa', 1e3))),
+    '_s': ('s', (('ms', 1e-3),)),
+    '_m2': ('m^2', (('mm^2', 1e-6), ('cm^2', 1e-4))),
+    '_m3': ('m^3', (('cm^3', 1e-6), ('l', 1e-3))),
+    '_m3ps': ('m^3/s', (('l/s', 1e-3), ('l/min', 1e-3 / 60))),
+}
+
+
+def bounds(*, plausible: tuple[float, float] | None = None, **limits) -> dict:
+    """Field metadata: the valid range (``gt``, ``ge``, ``lt``, ``le``) and the
+    plausible one, e.g. ``bounds(gt=0.0, le=1e5, plausible=(30.0, 5000.0))``."""
+    unknown = set(limits) - {'gt', 'ge', 'lt', 'le'}
+    if unknown:
+        raise TypeError(f'unknown bounds {sorted(unknown)}')
+    meta = dict(limits)
+    if plausible is not None:
+        meta['plausible'] = (float(plausible[0]), float(plausible[1]))
+    return meta
+
+
+def source_for(source, key: str) -> str:
+    """The name of where ``key`` came from (``source`` a string or a callable)."""
+    return source(key) if callable(source) else source
 
 
 @functools.cache
@@ -44,23 +91,31 @@ def _where(where: str, key: str) -> str:
     return f'{where}.{key}' if where else key
 
 
-def _check_range(value, meta: dict, key: str, source: str) -> None:
-    checks = (('gt', lambda v, b: v > b, '> {}'), ('ge', lambda v, b: v >= b, '>= {}'),
-              ('lt', lambda v, b: v < b, '< {}'), ('le', lambda v, b: v <= b, '<= {}'))
+def _check_range(value, meta: dict, key: str, source) -> None:
+    checks = (('gt', lambda v, b: v > b, '> {:g}'), ('ge', lambda v, b: v >= b, '>= {:g}'),
+              ('lt', lambda v, b: v < b, '< {:g}'), ('le', lambda v, b: v <= b, '<= {:g}'))
     for name, ok, text in checks:
         if name in meta and not ok(value, meta[name]):
-            raise InputError(f'{source}: {key} = {value!r} must be {text.format(meta[name])}')
+            raise InputError(f'{source_for(source, key)}: {key} = {value!r} must be '
+                             f'{text.format(meta[name])}{_slip_hint(key, value, meta, "")}')
+    if isinstance(value, float) and abs(value) > MAGNITUDE_MAX:
+        raise InputError(f'{source_for(source, key)}: {key} = {value!r} is beyond any '
+                         f'vehicle (|value| <= {MAGNITUDE_MAX:g} in SI units)')
     if 'choices' in meta and value not in meta['choices']:
-        raise InputError(f'{source}: {key} = {value!r} must be one of '
+        raise InputError(f'{source_for(source, key)}: {key} = {value!r} must be one of '
                          f'{", ".join(map(repr, meta["choices"]))}')
 
 
-def _coerce(value, tp, key: str, source: str):
+def _coerce(value, tp, key: str, source):
     origin = typing.get_origin(tp)
+    source = source_for(source, key)
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(f'{source}: {key} = {value!r} must be a number')
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            raise InputError(f'{source}: {key} = {value!r} is too large') from None
         if not math.isfinite(value):
             raise InputError(f'{source}: {key} = {value!r} must be finite')
         return value
@@ -84,23 +139,27 @@ def _coerce(value, tp, key: str, source: str):
     raise TypeError(f'unsupported parameter type {tp!r} for {key}')
 
 
-def unknown_key_error(key: str, valid, where: str, source: str) -> InputError:
+def unknown_key_error(key: str, valid, where: str, source) -> InputError:
     close = difflib.get_close_matches(key, list(valid), n=3, cutoff=0.5)
     hint = f' (closest: {", ".join(_where(where, c) for c in close)})' if close else (
         f' (valid keys: {", ".join(_where(where, v) for v in valid)})')
-    return InputError(f'{source}: unknown key {_where(where, key)!r}{hint}')
+    full = _where(where, key)
+    return InputError(f'{source_for(source, full)}: unknown key {full!r}{hint}')
 
 
-def load(cls, table: dict | None, *, where: str = '', source: str = 'input'):
+def load(cls, table: dict | None, *, where: str = '', source='input'):
     """Build the dataclass ``cls`` from a nested dict, validating everything.
 
     Missing keys take the field default; a field without default is required.
     After construction, ``obj.problems()`` (if defined) may return
     ``(key, message)`` pairs for checks that involve several fields.
     """
-    table = dict(table or {})
+    if table is None:
+        table = {}
     if not isinstance(table, dict):
-        raise InputError(f'{source}: {where or "top level"} must be a table')
+        raise InputError(f'{source_for(source, where)}: {where or "top level"} = {table!r} '
+                         'must be a table')
+    table = dict(table)
     kwargs = {}
     fields = {key_of(f): f for f in dataclasses.fields(cls) if f.init}
     for key in table:
@@ -112,7 +171,7 @@ def load(cls, table: dict | None, *, where: str = '', source: str = 'input'):
         if dataclasses.is_dataclass(tp):
             sub = table.get(name, {})
             if not isinstance(sub, dict):
-                raise InputError(f'{source}: {key} must be a table, got {sub!r}')
+                raise InputError(f'{source_for(source, key)}: {key} = {sub!r} must be a table')
             # The field's own default (e.g. a suction valve's values) is the
             # base that the table's keys override, not the class defaults.
             if f.default_factory is not dataclasses.MISSING:
@@ -121,7 +180,7 @@ def load(cls, table: dict | None, *, where: str = '', source: str = 'input'):
             continue
         if name not in table:
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-                raise InputError(f'{source}: missing key {key!r}')
+                raise InputError(f'{source_for(source, key)}: missing key {key!r}')
             continue
         value = _coerce(table[name], tp, key, source)
         if isinstance(value, tuple):
@@ -134,8 +193,52 @@ def load(cls, table: dict | None, *, where: str = '', source: str = 'input'):
     problems = getattr(obj, 'problems', None)
     if problems is not None:
         for name, message in problems():
-            raise InputError(f'{source}: {_where(where, name)}: {message}')
+            key = _where(where, name)
+            raise InputError(f'{source_for(source, key)}: {key}: {message}')
     return obj
+
+
+def _unit(key: str) -> tuple[str, tuple[tuple[str, float], ...]]:
+    """The unit of a key from its suffix, and the likely slips of it."""
+    suffixes = [s for s in UNIT_SLIPS if key.endswith(s)]
+    return UNIT_SLIPS[max(suffixes, key=len)] if suffixes else ('', ())
+
+
+def plausibility_notes(obj, where: str = '') -> list[str]:
+    """One line per value of ``obj`` (a parameter dataclass, walked into its
+    sub-tables) outside its field's plausible range, with the unit the value
+    was probably given in when converting from that unit lands in the range."""
+    notes = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        key = _where(where, key_of(f))
+        if dataclasses.is_dataclass(value):
+            notes.extend(plausibility_notes(value, key))
+            continue
+        if 'plausible' not in f.metadata or isinstance(value, (bool, str)):
+            continue
+        lo, hi = f.metadata['plausible']
+        for i, v in enumerate(value if isinstance(value, tuple) else (value,)):
+            if lo <= v <= hi:
+                continue
+            name = f'{key}[{i}]' if isinstance(value, tuple) else key
+            notes.append(f'{name} = {v:g} is {"above" if v > hi else "below"} the usual '
+                         f'{lo:g} to {hi:g} {_unit(key)[0]}'
+                         f'{_slip_hint(key, v, f.metadata, "; check its unit")}')
+    return notes
+
+
+def _slip_hint(key: str, value, meta: dict, otherwise: str) -> str:
+    """'; if it was given in mm, that is 0.08 m' when converting ``value``
+    from a likely wrong unit lands in the field's plausible range."""
+    if 'plausible' not in meta or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return otherwise
+    lo, hi = meta['plausible']
+    unit, slips = _unit(key)
+    for name, factor in slips:
+        if lo <= value * factor <= hi:
+            return f'; if it was given in {name}, that is {value * factor:.4g} {unit}'
+    return otherwise
 
 
 def to_table(obj) -> dict:

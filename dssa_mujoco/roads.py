@@ -18,18 +18,23 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .params import load, non_negative, positive
+from .params import bounds, load, non_negative, positive
 
 # ISO 8608:2016 Table 1 (waviness w = 2): geometric mean of the class band of
 # the displacement PSD Gd(n0) at n0 = 0.1 cycles/m, m^3.
 ISO8608_GD_N0 = {c: 16e-6 * 4 ** i for i, c in enumerate('ABCDEFGH')}
 ISO8608_N0 = 0.1
 
+# Road speed: notes above 70 m/s (250 km/h; a value in km/h most likely).
+SPEED = bounds(ge=0.0, le=1000.0, plausible=(0.0, 70.0))
+# Heights of bumps, steps, potholes and shakers: notes beyond a wheel radius.
+HEIGHT = bounds(ge=-10.0, le=10.0, plausible=(-0.35, 0.35))
+
 
 @dataclass(frozen=True)
 class FlatRoad:
     type: str = 'flat'
-    speed_mps: float = field(default=16.667, metadata=non_negative)
+    speed_mps: float = field(default=16.667, metadata=SPEED)
 
 
 @dataclass(frozen=True)
@@ -43,11 +48,11 @@ class Iso8608Road:
     """
 
     type: str = 'iso8608'
-    speed_mps: float = field(default=16.667, metadata=non_negative)
+    speed_mps: float = field(default=16.667, metadata=SPEED)
     road_class: str = field(default='C', metadata={'key': 'class', 'choices': tuple('ABCDEFGH')})
-    length_m: float = field(default=0.0, metadata=non_negative)
+    length_m: float = field(default=0.0, metadata=bounds(ge=0.0, le=1e6))
     n_min_per_m: float = field(default=0.011, metadata=positive)
-    n_max_per_m: float = field(default=2.83, metadata=positive)
+    n_max_per_m: float = field(default=2.83, metadata=bounds(gt=0.0, le=100.0))
     fade_in_m: float = field(default=5.0, metadata=non_negative)
 
     def problems(self):
@@ -60,8 +65,8 @@ class BumpRoad:
     """Half-cosine bump of ``height_m`` and ``length_m`` starting at ``start_m``."""
 
     type: str = 'bump'
-    speed_mps: float = field(default=8.333, metadata=non_negative)
-    height_m: float = 0.05
+    speed_mps: float = field(default=8.333, metadata=SPEED)
+    height_m: float = field(default=0.05, metadata=HEIGHT)
     length_m: float = field(default=0.5, metadata=positive)
     start_m: float = field(default=5.0, metadata=non_negative)
 
@@ -71,8 +76,8 @@ class PotholeRoad:
     """Pothole of ``depth_m`` over ``length_m`` with cosine edges of ``edge_m``."""
 
     type: str = 'pothole'
-    speed_mps: float = field(default=11.111, metadata=non_negative)
-    depth_m: float = field(default=0.04, metadata=positive)
+    speed_mps: float = field(default=11.111, metadata=SPEED)
+    depth_m: float = field(default=0.04, metadata=HEIGHT | positive)
     length_m: float = field(default=0.6, metadata=positive)
     edge_m: float = field(default=0.05, metadata=positive)
     start_m: float = field(default=5.0, metadata=non_negative)
@@ -87,8 +92,8 @@ class StepRoad:
     """Step of ``height_m`` (negative: down) smoothed over ``ramp_m``."""
 
     type: str = 'step'
-    speed_mps: float = field(default=8.333, metadata=non_negative)
-    height_m: float = 0.03
+    speed_mps: float = field(default=8.333, metadata=SPEED)
+    height_m: float = field(default=0.03, metadata=HEIGHT)
     ramp_m: float = field(default=0.05, metadata=positive)
     start_m: float = field(default=5.0, metadata=non_negative)
 
@@ -98,8 +103,8 @@ class SineRoad:
     """z = A sin(2 pi f t), faded in over ``fade_in_s``."""
 
     type: str = 'sine'
-    speed_mps: float = field(default=0.0, metadata=non_negative)
-    amplitude_m: float = field(default=0.01, metadata=non_negative)
+    speed_mps: float = field(default=0.0, metadata=SPEED)
+    amplitude_m: float = field(default=0.01, metadata=HEIGHT | non_negative)
     frequency_hz: float = field(default=1.5, metadata=positive)
     fade_in_s: float = field(default=1.0, metadata=non_negative)
 
@@ -109,8 +114,8 @@ class ChirpRoad:
     """Sweep from ``f0_hz`` to ``f1_hz`` over the run (``log`` or ``linear``)."""
 
     type: str = 'chirp'
-    speed_mps: float = field(default=0.0, metadata=non_negative)
-    amplitude_m: float = field(default=0.005, metadata=non_negative)
+    speed_mps: float = field(default=0.0, metadata=SPEED)
+    amplitude_m: float = field(default=0.005, metadata=HEIGHT | non_negative)
     f0_hz: float = field(default=0.5, metadata=positive)
     f1_hz: float = field(default=25.0, metadata=positive)
     sweep: str = field(default='log', metadata={'choices': ('log', 'linear')})
@@ -121,14 +126,16 @@ class ChirpRoad:
 class CsvRoad:
     """Measured profile: a distance (``x_column``) or time (``t_column``)
     column and a height column, units in the column names (``_m``, ``_mm``,
-    ``_s``).  A relative path is taken from the scenario file's folder."""
+    ``_s``).  Columns not given are found in the file: ``x_m``, ``x_mm`` or
+    ``t_s`` (in that order), and ``z_m`` or ``z_mm``.  A relative path is
+    taken from the scenario file's folder."""
 
     type: str = 'csv'
-    speed_mps: float = field(default=16.667, metadata=non_negative)
+    speed_mps: float = field(default=16.667, metadata=SPEED)
     path: str = ''
-    x_column: str = 'x_m'
+    x_column: str = ''
     t_column: str = ''
-    z_column: str = 'z_m'
+    z_column: str = ''
 
     def problems(self):
         if not self.path:
@@ -258,26 +265,43 @@ def _read_csv_profile(road: CsvRoad, base_dir: Path | None, source: str):
             rows = list(csv.DictReader(f))
     except OSError as e:
         raise InputError(f'{source}: road.path = {road.path!r}: {e.strerror}') from None
-    axis = road.t_column or road.x_column
-    key = 'road.t_column' if road.t_column else 'road.x_column'
-    for col, k in ((axis, key), (road.z_column, 'road.z_column')):
-        if not rows or col not in rows[0]:
-            have = ', '.join(rows[0]) if rows else 'no rows'
-            raise InputError(f'{path}: {k} = {col!r} is not a column ({have})')
+    header = list(rows[0]) if rows else []
+    have = ', '.join(header) if rows else 'no rows'
+
+    def column(given: str, key: str, found: tuple[str, ...]) -> str:
+        if given:
+            if given not in header:
+                raise InputError(f'{path}: {key} = {given!r} is not a column ({have})')
+            return given
+        col = next((c for c in found if c in header), None)
+        if col is None:
+            raise InputError(f'{path}: no {" or ".join(found)} column ({have}); name the '
+                             f'column with {key}')
+        return col
+    if road.t_column:
+        axis = column(road.t_column, 'road.t_column', ())
+    else:
+        axis = column(road.x_column, 'road.x_column', ('x_m', 'x_mm', 't_s'))
+    timed = bool(road.t_column) or (not road.x_column and axis == 't_s')
+    key = 'road.t_column' if timed else 'road.x_column'
+    z_col = column(road.z_column, 'road.z_column', ('z_m', 'z_mm'))
+    if not road.z_column and {'z_m', 'z_mm'} <= set(header):
+        raise InputError(f'{path}: both z_m and z_mm are columns; choose one with '
+                         'road.z_column')
     scales = {'_m': 1.0, '_mm': 1e-3, '_s': 1.0}
     units = {}
-    for col, k in ((axis, key), (road.z_column, 'road.z_column')):
+    for col, k in ((axis, key), (z_col, 'road.z_column')):
         suffix = next((s for s in ('_mm', '_m', '_s') if col.endswith(s)), None)
-        if suffix is None or (col == axis and (suffix == '_s') != bool(road.t_column)) or (
-                col == road.z_column and suffix == '_s'):
+        if suffix is None or (col == axis and (suffix == '_s') != timed) or (
+                col == z_col and suffix == '_s'):
             raise InputError(f'{path}: {k} = {col!r} must state its unit '
-                             f'({"_s" if col == axis and road.t_column else "_m or _mm"})')
+                             f'({"_s" if col == axis and timed else "_m or _mm"})')
         units[col] = scales[suffix]
     try:
         a = np.array([float(r[axis]) for r in rows]) * units[axis]
-        z = np.array([float(r[road.z_column]) for r in rows]) * units[road.z_column]
+        z = np.array([float(r[z_col]) for r in rows]) * units[z_col]
     except (TypeError, ValueError):
-        raise InputError(f'{path}: a value in {axis!r} or {road.z_column!r} '
+        raise InputError(f'{path}: a value in {axis!r} or {z_col!r} '
                          'is not a number') from None
     bad = np.flatnonzero(~(np.isfinite(a) & np.isfinite(z)))
     if bad.size:
@@ -288,7 +312,7 @@ def _read_csv_profile(road: CsvRoad, base_dir: Path | None, source: str):
     if dec.size:
         raise InputError(f'{path}: column {axis!r} must increase strictly '
                          f'(row {dec[0] + 3} does not)')
-    return path, a, z
+    return path, a, z, timed
 
 
 def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
@@ -370,15 +394,15 @@ def profile(road, *, duration_s: float, seed: int, base_dir: Path | None = None,
                               f'{f0:g}-{f1:g} Hz')
     if isinstance(road, CsvRoad):
         from scipy.interpolate import PchipInterpolator
-        path, a, zz = _read_csv_profile(road, base_dir, source)
+        path, a, zz, timed = _read_csv_profile(road, base_dir, source)
         span = a[-1] - a[0]
-        needed = duration_s if road.t_column else travel
+        needed = duration_s if timed else travel
         if needed > span + 1e-9:
-            unit = 's' if road.t_column else 'm'
+            unit = 's' if timed else 'm'
             raise InputError(f'{path}: the profile covers {span:g} {unit}, the run needs '
                              f'{needed:g} {unit}')
         p = PchipInterpolator(a - a[0], zz - zz[0])
-        if road.t_column:
+        if timed:
             return Profile(lambda t: (p(t), p(t, 1)), f'measured profile {path.name}')
         def z_of_x(s):
             inside = (s >= 0) & (s <= span)       # level beyond the ends

@@ -2,9 +2,13 @@
 
 A scenario is the bundled name or path of a TOML file with the tables of the
 interface document (``[scenario]``, ``[road]``, ``[vehicle]``, ``[damper]``,
-``[output]``).  ``load_scenario`` merges ``--params`` files and ``--set``
-overrides over it, in that order, and validates after each layer so that an
-error names the layer it came from.
+``[output]``).  ``load_scenario`` merges ``--params`` files over it, in
+order, then every ``--set`` override, and validates the result once: the
+order of the overrides does not matter, and an error names the layer that set
+the offending key (``Origins``).  A layer that changes ``road.type`` drops the
+keys only the old road type had (a note says which); the new type's other
+keys take their defaults.  A valid scenario with values far outside what
+vehicles have loads with a note per value (``params.plausibility_notes``).
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from .roads import ROAD_TYPES, Profile, load_road, profile
 from .vehicle import VehicleParams
 
 KINDS = ('road', 'rig', 'dyno')
+SEED_MAX = 2 ** 63 - 1
 MODEL_OF_KIND = {'road': 'quarter_car', 'rig': 'absorber_rig', 'dyno': 'damper_dyno'}
 
 
@@ -31,27 +36,35 @@ class ScenarioInfo:
     name: str = 'scenario'
     description: str = ''
     kind: str = field(default='road', metadata={'choices': KINDS})
-    duration_s: float = field(default=10.0, metadata=P.positive)
+    # Up to a year of simulated time; what fits on disk is the outputs' concern.
+    duration_s: float = field(default=10.0, metadata=P.bounds(gt=0.0, le=3.2e7))
     # 1 ms: every metric of every bundled scenario within 1 % of a 10x finer
     # step (`dssa validate`, docs/quarter_car.md).
-    timestep_s: float = field(default=0.001, metadata={'gt': 0.0, 'le': 0.005})
-    seed: int = 1
+    timestep_s: float = field(default=0.001, metadata=P.bounds(ge=1e-6, le=0.005))
+    # NumPy's generators take seeds >= 0.
+    seed: int = field(default=1, metadata=P.bounds(ge=0, le=SEED_MAX))
+
+    def problems(self):
+        if self.duration_s < 2 * self.timestep_s:
+            yield 'duration_s', (f'{self.duration_s!r} must be at least two steps '
+                                 f'(timestep_s = {self.timestep_s!r})')
 
 
 @dataclass(frozen=True)
 class OutputParams:
     # Samples per second in timeseries.csv: every physics step up to this rate.
-    sample_hz: float = field(default=2000.0, metadata=P.positive)
+    sample_hz: float = field(default=2000.0, metadata=P.bounds(ge=1.0, le=1e6))
     video: bool = False
-    fps: int = field(default=30, metadata={'gt': 0, 'le': 240})
+    fps: int = field(default=30, metadata=P.bounds(gt=0, le=240))
     size: str = '960x540'
 
     def problems(self):
         try:
             w, h = (int(v) for v in self.size.lower().split('x'))
-            assert w > 0 and h > 0
+            assert 16 <= w <= 7680 and 16 <= h <= 4320
         except (ValueError, AssertionError):
-            yield 'size', f'{self.size!r} must be WIDTHxHEIGHT, e.g. "960x540"'
+            yield 'size', (f'{self.size!r} must be WIDTHxHEIGHT, from 16x16 to 7680x4320, '
+                           'e.g. "960x540"')
 
 
 @dataclass(frozen=True)
@@ -95,25 +108,127 @@ class Scenario:
 SECTIONS = ('scenario', 'road', 'vehicle', 'damper', 'output', 'dyno')
 
 
-def build(table: dict, source: str, base_dir: Path | None = None,
+def _section(table: dict, name: str, source) -> dict:
+    value = table.get(name, {})
+    if not isinstance(value, dict):
+        raise InputError(f'{P.source_for(source, name)}: {name} = {value!r} must be a table')
+    return value
+
+
+def build(table: dict, source, base_dir: Path | None = None,
           default_name: str = 'scenario') -> Scenario:
-    """Validate a complete scenario table."""
+    """Validate a complete scenario table.
+
+    ``source`` names where the values came from: a string, or a callable
+    giving it per dotted key (``Origins``).
+    """
     for key in table:
         if key not in SECTIONS:
             raise P.unknown_key_error(key, SECTIONS, '', source)
-    info = dict(table.get('scenario', {}))
+    info = dict(_section(table, 'scenario', source))
     info.setdefault('name', default_name)
-    road = table.get('road', {})
-    if not isinstance(road, dict):
-        raise InputError(f'{source}: road must be a table')
+    road = _section(table, 'road', source)
+    kind = road.get('type', 'flat')
+    if kind not in ROAD_TYPES:
+        raise InputError(f'{P.source_for(source, "road.type")}: road.type = {kind!r} must be '
+                         f'one of {", ".join(map(repr, ROAD_TYPES))}')
     return Scenario(
         scenario=P.load(ScenarioInfo, info, where='scenario', source=source),
         road=load_road(road, source),
-        vehicle=P.load(VehicleParams, table.get('vehicle'), where='vehicle', source=source),
-        damper=P.load(DamperParams, table.get('damper'), where='damper', source=source),
-        output=P.load(OutputParams, table.get('output'), where='output', source=source),
-        dyno=P.load(DynoParams, table.get('dyno'), where='dyno', source=source),
+        vehicle=P.load(VehicleParams, _section(table, 'vehicle', source), where='vehicle',
+                       source=source),
+        damper=P.load(DamperParams, _section(table, 'damper', source), where='damper',
+                      source=source),
+        output=P.load(OutputParams, _section(table, 'output', source), where='output',
+                      source=source),
+        dyno=P.load(DynoParams, _section(table, 'dyno', source), where='dyno', source=source),
         base_dir=base_dir)
+
+
+def plausibility_notes(s: Scenario) -> list[str]:
+    """Values of the sections a run of this kind uses that are far outside
+    what vehicles have, one line each, naming the key and the likely unit."""
+    sections = (('scenario', s.scenario), ('damper', s.damper), ('output', s.output))
+    sections += ((('dyno', s.dyno),) if s.scenario.kind == 'dyno' else
+                 (('road', s.road), ('vehicle', s.vehicle)))
+    return [note for where, obj in sections for note in P.plausibility_notes(obj, where)]
+
+
+class Origins:
+    """Where each dotted key of a merged scenario came from.
+
+    Called with a key, gives the layer that set it last; for a key no layer
+    set (a check across several keys, a default), the last layer that set a
+    key sharing the longest dotted prefix with it.  ``str()`` is the
+    scenario file.
+    """
+
+    def __init__(self, default: str):
+        self.default = default
+        self._set: dict[str, tuple[int, str]] = {}
+
+    def record(self, table: dict, source: str, prefix: str = '') -> None:
+        for k, v in table.items():
+            key = f'{prefix}.{k}' if prefix else k
+            if isinstance(v, dict) and v:
+                self.record(v, source, key)
+            else:
+                self._set[key] = (len(self._set), source)
+
+    def __call__(self, key: str) -> str:
+        key = key.split('[', 1)[0]
+        if key in self._set:
+            return self._set[key][1]
+        parts = key.split('.')
+
+        def shared(k):
+            n = 0
+            for a, b in zip(parts, k.split('.')):
+                if a != b:
+                    break
+                n += 1
+            return n
+        best = max(self._set.items(), key=lambda kv: (shared(kv[0]), kv[1][0]), default=None)
+        return best[1][1] if best is not None and shared(best[0]) else self.default
+
+    def __str__(self) -> str:
+        return self.default
+
+
+def merge_layer(table: dict, layer: dict, source: str, notes: list[str] | None = None) -> dict:
+    """``layer`` merged over ``table``; a new ``road.type`` drops the keys only
+    the old type had (with a note)."""
+    road, new_road = table.get('road'), layer.get('road')
+    if isinstance(road, dict) and isinstance(new_road, dict) and 'type' in new_road:
+        old_type, new_type = road.get('type', 'flat'), new_road['type']
+        if new_type != old_type and new_type in ROAD_TYPES:
+            keep = set(P.valid_keys(ROAD_TYPES[new_type]))
+            dropped = [k for k in road if k not in keep]
+            if dropped:
+                table = dict(table, road={k: v for k, v in road.items() if k in keep})
+                if notes is not None:
+                    notes.append(f'{source}: road.type {old_type!r} -> {new_type!r} drops '
+                                 + ', '.join(f'road.{k}' for k in dropped)
+                                 + f' (keys a {new_type} road does not have)')
+    return P.merge(table, layer)
+
+
+def _overrides_layer(overrides, damper_mode: str | None) -> tuple[dict, list[tuple[str, str]]]:
+    """The ``--set`` overrides (and ``--damper``) as one table, and their
+    (key, source) pairs."""
+    layer, keys = {}, []
+    for item in overrides:
+        if '=' not in item:
+            raise InputError(f'--set {item!r}: expected KEY=VALUE')
+        key, value = item.split('=', 1)
+        key = key.strip()
+        source = f'--set {item}'
+        P.set_dotted(layer, key, P.parse_value(value.strip()), source)
+        keys.append((key, source))
+    if damper_mode is not None:
+        P.set_dotted(layer, 'damper.mode', damper_mode, '--damper')
+        keys.append(('damper.mode', f'--damper {damper_mode}'))
+    return layer, keys
 
 
 def bundled() -> dict[str, Path]:
@@ -147,51 +262,64 @@ def read_toml(path: Path) -> dict:
         raise InputError(f'{path}: {e.strerror}') from None
 
 
-def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str | None = None
-                  ) -> tuple[Scenario, dict]:
+def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str | None = None,
+                  notes: list[str] | None = None) -> tuple[Scenario, dict]:
     """Load, merge and validate a scenario.
 
     Args:
       ref: bundled name or TOML path.
       params_files: TOML fragments merged over the scenario, in order.
-      overrides: ``KEY=VALUE`` strings (values parsed as TOML), applied last.
-      damper_mode: shorthand for ``damper.mode=...``.
+      overrides: ``KEY=VALUE`` strings (values parsed as TOML), applied
+        together after the fragments; a later one for the same key wins.
+      damper_mode: shorthand for ``damper.mode=...``, applied with them.
+      notes: if given, receives one line per note: dropped road keys and
+        implausible values (``plausibility_notes``).
 
     Returns:
       (the scenario, the merged raw table).
     """
     path = resolve_path(ref)
     base = path.resolve().parent
-    table = read_toml(path)
-    build(table, str(path), base, path.stem)
-    for pf in params_files:
-        table = P.merge(table, read_toml(Path(pf)))
-        build(table, str(pf), base, path.stem)
-    for item in overrides:
-        if '=' not in item:
-            raise InputError(f'--set {item!r}: expected KEY=VALUE')
-        key, value = item.split('=', 1)
-        key = key.strip()
-        P.set_dotted(table, key, P.parse_value(value.strip()), f'--set {item}')
-        _check_override_key(table, key, item)
-        build(table, f'--set {item}', base, path.stem)
-    if damper_mode is not None:
-        P.set_dotted(table, 'damper.mode', damper_mode, '--damper')
-        build(table, f'--damper {damper_mode}', base, path.stem)
-    return build(table, str(path), base, path.stem), table
+    origins = Origins(str(path))
+    layers = [(str(path), read_toml(path))]
+    layers += [(str(pf), read_toml(Path(pf))) for pf in params_files]
+    over, set_keys = _overrides_layer(overrides, damper_mode)
+    pending: list[str] = []
+    table: dict = {}
+    for source, layer in layers:
+        table = merge_layer(table, layer, source, pending)
+        origins.record(layer, source)
+    if over:
+        type_source = next((src for k, src in set_keys if k == 'road.type'), '--set')
+        table = merge_layer(table, over, type_source, pending)
+        for key, source in set_keys:
+            origins.record(_leaf(key), source)
+        for key, source in set_keys:
+            _check_override_key(table, key, source)
+    scn = build(table, origins, base, path.stem)
+    if notes is not None:
+        notes.extend(pending + plausibility_notes(scn))
+    return scn, table
 
 
-def _check_override_key(table: dict, key: str, item: str) -> None:
+def _leaf(key: str) -> dict:
+    out: dict = {}
+    P.set_dotted(out, key, None, key)
+    return out
+
+
+def _check_override_key(table: dict, key: str, source: str) -> None:
     """An override must name a leaf key; suggest the closest valid ones."""
     valid = set(P.valid_keys(ScenarioInfo, 'scenario') + P.valid_keys(VehicleParams, 'vehicle')
                 + P.valid_keys(DamperParams, 'damper') + P.valid_keys(OutputParams, 'output')
                 + P.valid_keys(DynoParams, 'dyno'))
-    road_type = table.get('road', {}).get('type', 'flat')
+    road = table.get('road', {})
+    road_type = road.get('type', 'flat') if isinstance(road, dict) else 'flat'
     valid |= set(P.valid_keys(ROAD_TYPES.get(road_type, ROAD_TYPES['flat']), 'road'))
     if key not in valid:
         close = difflib.get_close_matches(key, sorted(valid), n=3, cutoff=0.6)
         hint = f' (closest: {", ".join(close)})' if close else ''
-        raise InputError(f'--set {item}: unknown key {key!r}{hint}')
+        raise InputError(f'{source}: unknown key {key!r}{hint}')
 
 
 def dumps(s: Scenario) -> str:
