@@ -17,7 +17,7 @@ import numpy as np
 
 from . import hydraulics as hy
 from ._jit import ENABLED as jit_enabled
-from .params import non_negative, positive
+from .params import bounds, non_negative, positive
 from .valves import series_area
 
 MODES = ('dssa', 'passive', 'soft', 'hard', 'linear', 'piecewise', 'table')
@@ -92,7 +92,7 @@ class OrificeParams:
     height_m: float = field(default=1.0e-3, metadata=positive)
     soft_half_length_m: float = field(default=8e-3, metadata=non_negative)
     taper_length_m: float = field(default=6e-3, metadata=positive)
-    center_m: float = 0.0
+    center_m: float = field(default=0.0, metadata=bounds(ge=-1.0, le=1.0))
 
 
 @dataclass(frozen=True)
@@ -189,7 +189,7 @@ class LinearParams:
     c_rebound_Ns_per_m: float = field(default=1700.0, metadata=non_negative)
     c_compression_Ns_per_m: float = field(default=800.0, metadata=non_negative)
     # Static rod force (a gas force is negative: it pushes the rod out).
-    static_force_N: float = 0.0
+    static_force_N: float = field(default=0.0, metadata=bounds(ge=-1e5, le=1e5))
 
 
 @dataclass(frozen=True)
@@ -205,7 +205,7 @@ class PiecewiseParams:
     compression_knees_mps: tuple[float, ...] = field(default=(0.05, 0.3), metadata=positive)
     compression_slopes_Ns_per_m: tuple[float, ...] = field(default=(2000.0, 700.0, 450.0),
                                                            metadata=non_negative)
-    static_force_N: float = 0.0
+    static_force_N: float = field(default=0.0, metadata=bounds(ge=-1e5, le=1e5))
 
     def problems(self):
         for side in ('rebound', 'compression'):

@@ -1,0 +1,240 @@
+"""Scenario input: layers, overrides, ranges, plausibility notes, CSV road columns."""
+
+import dataclasses
+import typing
+
+import numpy as np
+import pytest
+
+from dssa_mujoco import params as P
+from dssa_mujoco import roads
+from dssa_mujoco.cli import main
+from dssa_mujoco.damper_params import DamperParams
+from dssa_mujoco.dyno import DynoParams
+from dssa_mujoco.errors import InputError
+from dssa_mujoco.roads import ROAD_TYPES
+from dssa_mujoco.scenario import OutputParams, ScenarioInfo, bundled, load_scenario
+from dssa_mujoco.vehicle import VehicleParams
+
+SECTIONS = [(ScenarioInfo, 'scenario'), (OutputParams, 'output'), (VehicleParams, 'vehicle'),
+            (DamperParams, 'damper'), (DynoParams, 'dyno')] + [
+    (cls, 'road') for cls in ROAD_TYPES.values()]
+
+
+def numeric_fields(cls, prefix, obj=None):
+    """(dotted key, scalar type, metadata, default values) of every number of a
+    parameter class, walking into its sub-tables."""
+    obj = cls() if obj is None else obj
+    for f in dataclasses.fields(cls):
+        tp = P._type_of(cls, f.name)
+        key = f'{prefix}.{P.key_of(f)}'
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(tp):
+            yield from numeric_fields(tp, key, value)
+            continue
+        scalar = typing.get_args(tp)[0] if typing.get_origin(tp) is tuple else tp
+        if scalar in (int, float):
+            yield key, scalar, f.metadata, value if isinstance(value, tuple) else (value,)
+
+
+def one_error_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith('error: ') and 'Traceback' not in err[0]
+    return err[0]
+
+
+# --- every number has a valid range ---------------------------------------------
+
+def test_every_number_has_a_lower_and_upper_bound():
+    count = 0
+    for cls, prefix in SECTIONS:
+        for key, scalar, meta, defaults in numeric_fields(cls, prefix):
+            count += 1
+            assert {'gt', 'ge'} & set(meta), f'{key}: no lower bound'
+            if scalar is int:      # floats have MAGNITUDE_MAX at least
+                assert {'lt', 'le'} & set(meta), f'{key}: no upper bound'
+            lo, hi = meta.get('plausible', (-np.inf, np.inf))
+            for v in defaults:     # the defaults are valid and plausible
+                P._check_range(v, meta, key, 'default')
+                assert lo <= v <= hi, key
+    assert count > 80
+
+
+@pytest.mark.parametrize('override, expect', [
+    ('scenario.seed=-5', 'scenario.seed = -5 must be >= 0'),
+    ('scenario.seed=1.5', 'must be an integer'),
+    ('scenario.duration_s=0', 'scenario.duration_s = 0.0 must be > 0'),
+    ('scenario.duration_s=1e300', 'scenario.duration_s'),
+    ('scenario.duration_s=nan', 'must be finite'),
+    ('scenario.timestep_s=1e-300', 'scenario.timestep_s'),
+    ('vehicle.body_mass_kg=inf', 'must be finite'),
+    ('vehicle.body_mass_kg="heavy"', 'must be a number'),
+    ('vehicle.body_mass_kg=true', 'must be a number'),
+    ('vehicle.body_mass_kg=1' + '0' * 400, 'too large'),
+    ('damper.hydraulic.bulk_modulus_Pa=1e13', 'beyond any vehicle'),
+    ('vehicle.wheel_mass_kg=1e-9', 'vehicle.wheel_mass_kg'),
+    ('output.sample_hz=1e-300', 'output.sample_hz'),
+    ('output.size="0x0"', 'output.size'),
+    ('damper.hydraulic.orifice.center_m=5', 'center_m'),
+    ('dyno.cycles=1000000000', 'dyno.cycles'),
+    ('damper.hydraulic={a = 1}', "unknown key 'damper.hydraulic'"),
+    ('vehicle=3', "'vehicle'"),
+])
+def test_out_of_range_values_are_one_line_input_errors(override, expect, capsys, tmp_path):
+    assert main(['run', 'bump_30kmh', '--quiet', '--out', str(tmp_path / 'x'),
+                 '--set', override]) == 2
+    line = one_error_line(capsys)
+    assert line.startswith(f'error: --set {override}: ') and expect in line
+    assert not (tmp_path / 'x').exists()
+
+
+def test_a_unit_slip_beyond_the_valid_range_says_which_unit(capsys, tmp_path):
+    assert main(['run', 'bump_30kmh', '--quiet', '--set', 'road.height_m=80']) == 2
+    assert 'if it was given in mm, that is 0.08 m' in one_error_line(capsys)
+
+
+# --- overrides: applied together, checked once -------------------------------------
+
+def test_switching_road_type_drops_the_old_keys_with_a_note():
+    notes = []
+    scn, _ = load_scenario('iso8608_C_60kmh', overrides=['road.type="sine"'], notes=notes)
+    assert isinstance(scn.road, roads.SineRoad)
+    assert scn.road.amplitude_m == roads.SineRoad().amplitude_m      # defaults of the new type
+    assert scn.road.speed_mps == 16.667                               # shared key kept
+    assert len(notes) == 1 and 'road.class' in notes[0] and 'road.type="sine"' in notes[0]
+
+
+def test_switching_road_type_on_the_command_line(capsys, tmp_path):
+    assert main(['run', 'iso8608_C_60kmh', '--quiet', '--out', str(tmp_path / 'r'),
+                 '--set', 'road.type="sine"', '--set', 'road.frequency_hz=3',
+                 '--set', 'scenario.duration_s=0.3']) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('note: ') and 'road.class' in err[0]
+    assert 'frequency_hz = 3.0' in (tmp_path / 'r' / 'scenario.resolved.toml').read_text()
+
+
+def test_keys_of_the_new_road_type_may_come_before_the_switch():
+    a, _ = load_scenario('bump_30kmh', overrides=['road.class="D"', 'road.type="iso8608"'])
+    b, _ = load_scenario('bump_30kmh', overrides=['road.type="iso8608"', 'road.class="D"'])
+    assert a == b and a.road.road_class == 'D'
+
+
+@pytest.mark.parametrize('order', [1, -1])
+def test_override_order_does_not_matter(order, tmp_path):
+    table = tmp_path / 'curve.csv'
+    table.write_text('vel_mps,force_N\n-1,-800\n1,1500\n')
+    sets = ['damper.mode="table"', f'damper.table.path="{table}"']
+    scn, _ = load_scenario('bump_30kmh', overrides=sets[::order])
+    assert scn.damper.mode == 'table' and scn.damper.table.path == str(table)
+
+
+def test_a_check_across_keys_names_the_override_that_broke_it():
+    with pytest.raises(InputError, match=r'^--set damper.mode="table": damper.table.path'):
+        load_scenario('bump_30kmh', overrides=['damper.mode="table"'])
+
+
+def test_params_merge_before_every_set_with_the_same_checks(tmp_path):
+    car = tmp_path / 'car.toml'
+    car.write_text('[vehicle]\nbody_mass_kg = 450.0\nwheel_mass_kg = 45.0\n'
+                   '[road]\ntype = "step"\nheight_m = 0.02\n')
+    scn, _ = load_scenario('bump_30kmh', params_files=[car],
+                           overrides=['vehicle.body_mass_kg=500'])
+    assert scn.vehicle.body_mass_kg == 500.0 and scn.vehicle.wheel_mass_kg == 45.0
+    assert isinstance(scn.road, roads.StepRoad) and scn.road.height_m == 0.02
+    notes = []
+    load_scenario('pothole_40kmh', params_files=[car], notes=notes)
+    assert any(str(car) in n and 'road.depth_m' in n and 'road.edge_m' in n for n in notes)
+    typo = tmp_path / 'typo.toml'
+    typo.write_text('[vehicle]\nbody_mas_kg = 450.0\n')
+    with pytest.raises(InputError, match=rf'^{typo}: unknown key .*closest: vehicle.body_mass_kg'):
+        load_scenario('bump_30kmh', params_files=[typo])
+    bad = tmp_path / 'bad.toml'
+    bad.write_text('[vehicle]\nspring_k_N_per_m = -1.0\n')
+    with pytest.raises(InputError, match=rf'^{bad}: vehicle.spring_k_N_per_m = -1.0'):
+        load_scenario('bump_30kmh', params_files=[bad], overrides=['vehicle.body_mass_kg=500'])
+
+
+def test_an_unknown_override_names_the_closest_keys():
+    with pytest.raises(InputError, match=r'unknown key .road.hieght_m. \(closest: road.height_m'):
+        load_scenario('bump_30kmh', overrides=['road.hieght_m=0.1'])
+    with pytest.raises(InputError, match="unknown key 'damper.hydraulic'"):
+        load_scenario('bump_30kmh', overrides=['damper.hydraulic={}'])
+
+
+# --- plausibility notes ------------------------------------------------------------
+
+@pytest.mark.parametrize('override, expect', [
+    ('road.speed_mps=100', 'road.speed_mps = 100 is above the usual 0 to 70 m/s; '
+                           'if it was given in km/h, that is 27.78 m/s'),
+    ('road.height_m=0.5', 'road.height_m = 0.5 is above the usual -0.35 to 0.35 m'),
+    ('vehicle.body_mass_kg=400000', 'if it was given in g, that is 400 kg'),
+    ('vehicle.spring_k_N_per_m=25', 'vehicle.spring_k_N_per_m = 25 is below the usual 2000 '
+                                    'to 1e+06 N/m; if it was given in N/mm, that is 2.5e+04'),
+    ('vehicle.tire_k_N_per_m=1e9', 'vehicle.tire_k_N_per_m = 1e+09 is above'),
+])
+def test_implausible_values_load_with_one_note_each(override, expect):
+    notes = []
+    scn, _ = load_scenario('bump_30kmh', overrides=[override], notes=notes)
+    assert len(notes) == 1 and expect in notes[0], notes
+    assert notes[0].startswith(override.split('=')[0])
+
+
+def test_bundled_scenarios_have_no_notes():
+    for name in bundled():
+        notes = []
+        load_scenario(name, notes=notes)
+        assert notes == [], (name, notes)
+
+
+def test_notes_go_to_stderr_and_the_run_goes_on(capsys, tmp_path):
+    out = tmp_path / 'fast'
+    assert main(['run', 'flat', '--quiet', '--out', str(out), '--set', 'road.speed_mps=90',
+                 '--set', 'scenario.duration_s=0.2']) == 0
+    captured = capsys.readouterr()
+    assert captured.err.strip().splitlines() == [
+        'note: road.speed_mps = 90 is above the usual 0 to 70 m/s; if it was given in km/h, '
+        'that is 25 m/s']
+    assert captured.out.strip() == str(out)
+
+
+def test_notes_are_not_printed_for_input_that_fails(capsys, tmp_path):
+    assert main(['run', 'bump_30kmh', '--quiet', '--set', 'road.speed_mps=90',
+                 '--set', 'vehicle.body_mass_kg=-1']) == 2
+    one_error_line(capsys)
+
+
+# --- CSV roads: the documented columns ---------------------------------------------
+
+def csv_profile(tmp_path, text, **keys):
+    path = tmp_path / 'road.csv'
+    path.write_text(text)
+    road = roads.load_road({'type': 'csv', 'path': str(path), 'speed_mps': 1.0, **keys}, 't')
+    return roads.profile(road, duration_s=3.0, seed=0)
+
+
+@pytest.mark.parametrize('header, scale, timed', [
+    ('x_m,z_m', 1.0, False), ('x_m,z_mm', 1e-3, False), ('x_mm,z_m', 1.0, False),
+    ('t_s,z_mm', 1e-3, True), ('t_s,x_m,z_m', 1.0, False)])
+def test_csv_road_columns_are_found_with_their_units(tmp_path, header, scale, timed):
+    axis = np.array([0.0, 1.0, 2.0, 3.0, 4.0]) * (1000.0 if header.startswith('x_mm') else 1.0)
+    z = [0.0, 5.0, 2.0, 0.0, 0.0]
+    cols = header.split(',')
+    rows = [','.join(str(a if c != 'z_m' and c != 'z_mm' else zz) for c in cols)
+            for a, zz in zip(axis, z)]
+    prof = csv_profile(tmp_path, header + '\n' + '\n'.join(rows) + '\n',
+                       speed_mps=0.5 if timed else 1.0)
+    # at 1 m/s (or in time) the height at t = 1 s is the second row
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(5.0 * scale)
+
+
+def test_csv_road_column_errors_name_the_key(tmp_path):
+    with pytest.raises(InputError, match='both z_m and z_mm'):
+        csv_profile(tmp_path, 'x_m,z_m,z_mm\n0,0,0\n1,0,0\n2,0,0\n3,0,0\n4,0,0\n')
+    with pytest.raises(InputError, match='no z_m or z_mm column .*road.z_column'):
+        csv_profile(tmp_path, 'x_m,height\n0,0\n1,0\n2,0\n3,0\n4,0\n')
+    with pytest.raises(InputError, match="road.z_column = 'h_mm' is not a column"):
+        csv_profile(tmp_path, 'x_m,z_mm\n0,0\n1,0\n2,0\n3,0\n4,0\n', z_column='h_mm')
+    prof = csv_profile(tmp_path, 'x_m,z_m,z_mm\n0,0,0\n1,1,7\n2,0,0\n3,0,0\n4,0,0\n',
+                       z_column='z_mm')
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(0.007)
