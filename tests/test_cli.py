@@ -108,3 +108,56 @@ def test_csv_round_trip_keeps_empty_fields_as_nan(tmp_path):
     assert list(back) == list(cols)
     for name in cols:
         np.testing.assert_array_equal(back[name], cols[name])
+
+
+@pytest.mark.parametrize('args, status', [(['scenarios'], 141), (['--help'], 0),
+                                          (['run', '--help'], 0)])
+def test_a_closed_pipe_ends_quietly(args, status):
+    """`dssa scenarios | head -1`: the reader goes away before the output comes
+    (141 = 128 + SIGPIPE as for any tool; argparse's help ignores the pipe)."""
+    p = subprocess.Popen([sys.executable, '-m', 'dssa_mujoco'] + args, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)
+    p.stdout.close()                  # before the child has written anything
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=60) == status
+    assert err == ''
+
+
+def _options(p):
+    import argparse
+    for action in p._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from ((f'{name} {opt}', a) for opt, a in _options(sub))
+        elif not isinstance(action, argparse._HelpAction):
+            yield (action.option_strings or [action.dest])[0], action
+
+
+def test_every_option_has_a_help_line_and_the_modes_are_listed():
+    from dssa_mujoco.cli import parser
+    from dssa_mujoco.damper_params import MODES
+    options = list(_options(parser()))
+    assert len(options) > 40
+    for name, action in options:
+        assert action.help and len(action.help) > 8, name
+    for cmd in ('render --fps', 'render --size', 'render --start', 'render --end',
+                'render --no-strip', 'render --quiet'):
+        assert cmd in dict(options), cmd
+    top = parser().format_help()
+    for command in ('run', 'compare', 'dyno', 'validate'):
+        help_text = [p for n, p in _subparsers(parser()) if n == command][0].format_help()
+        if command != 'validate':
+            assert all(mode in help_text for mode in MODES), command
+    assert f'Damper modes: {", ".join(MODES)}' in ' '.join(top.split())
+
+
+def _subparsers(p):
+    import argparse
+    for action in p._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            yield from action.choices.items()
+
+
+def test_compare_defaults_to_the_four_damping_modes():
+    from dssa_mujoco.cli import parser
+    assert parser().parse_args(['compare', 'flat']).dampers == 'passive,soft,hard,dssa'
