@@ -56,6 +56,8 @@ class Iso8608Road:
     fade_in_m: float = field(default=5.0, metadata=non_negative)
 
     def problems(self):
+        if self.speed_mps <= 0:
+            yield 'speed_mps', f'{self.speed_mps!r} must be > 0 for an iso8608 road'
         if self.n_max_per_m <= self.n_min_per_m:
             yield 'n_max_per_m', f'{self.n_max_per_m!r} must exceed n_min_per_m'
 

@@ -132,7 +132,7 @@ def build(table: dict, source, base_dir: Path | None = None,
     if kind not in ROAD_TYPES:
         raise InputError(f'{P.source_for(source, "road.type")}: road.type = {kind!r} must be '
                          f'one of {", ".join(map(repr, ROAD_TYPES))}')
-    return Scenario(
+    scn = Scenario(
         scenario=P.load(ScenarioInfo, info, where='scenario', source=source),
         road=load_road(road, source),
         vehicle=P.load(VehicleParams, _section(table, 'vehicle', source), where='vehicle',
@@ -143,6 +143,12 @@ def build(table: dict, source, base_dir: Path | None = None,
                       source=source),
         dyno=P.load(DynoParams, _section(table, 'dyno', source), where='dyno', source=source),
         base_dir=base_dir)
+    info, out = scn.scenario, scn.output
+    if info.kind != 'dyno' and info.duration_s < 2 * max(info.timestep_s, 1 / out.sample_hz):
+        raise InputError(f'{P.source_for(source, "scenario.duration_s")}: scenario.duration_s = '
+                         f'{info.duration_s!r} holds fewer than two output samples at '
+                         f'output.sample_hz = {out.sample_hz!r}')
+    return scn
 
 
 def plausibility_notes(s: Scenario) -> list[str]:

@@ -238,3 +238,15 @@ def test_csv_road_column_errors_name_the_key(tmp_path):
     prof = csv_profile(tmp_path, 'x_m,z_m,z_mm\n0,0,0\n1,1,7\n2,0,0\n3,0,0\n4,0,0\n',
                        z_column='z_mm')
     assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(0.007)
+
+
+# --- regressions: input that used to pass the checks and fail in the run ----------
+
+@pytest.mark.parametrize('overrides, expect', [
+    (['road.speed_mps=0'], 'must be > 0 for an iso8608 road'),
+    (['output.sample_hz=10', 'scenario.duration_s=0.15'], 'fewer than two output samples'),
+    (['scenario.duration_s=0.0015'], 'at least two steps'),
+])
+def test_input_that_cannot_run_is_refused_when_loaded(overrides, expect):
+    with pytest.raises(InputError, match=expect):
+        load_scenario('iso8608_C_60kmh', overrides=overrides)
