@@ -2,12 +2,11 @@
 
 import re
 import shlex
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from dssa_mujoco.cli import main
 from dssa_mujoco.damper_params import MODES
 from dssa_mujoco.scenario import bundled, read_toml
 from dssa_mujoco.sweep import load_sweep
@@ -86,7 +85,9 @@ def short_sweep(text: str) -> str:
     return re.sub(r'= \[([^,\]]+), ([^,\]]+),[^\]]*\]', r'= [\1, \2]', text)
 
 
-def test_the_using_it_examples_run(tmp_path):
+def test_the_using_it_examples_run(tmp_path, monkeypatch, capsys):
+    """Each command through ``main`` (what the ``dssa`` script calls), in one
+    process to spare the start-up of each."""
     commands = using_it_commands()
     assert len(commands) >= 10 and commands[0] == 'dssa scenarios'
     blocks = toml_blocks(section('Using it'))
@@ -95,17 +96,17 @@ def test_the_using_it_examples_run(tmp_path):
     (tmp_path / 'sweeps').mkdir()
     for sweep in (ROOT / 'sweeps').glob('*.toml'):
         (tmp_path / 'sweeps' / sweep.name).write_text(short_sweep(sweep.read_text()))
+    monkeypatch.chdir(tmp_path)
     for line in commands:
         args = shorter(shlex.split(line)[1:])
-        r = subprocess.run([sys.executable, '-m', 'dssa_mujoco', *args], cwd=tmp_path,
-                           capture_output=True, text=True, timeout=600)
-        assert 'Traceback' not in r.stderr, (line, r.stderr)
-        if args[0] == 'render' and r.returncode == 1 and 'OpenGL' in r.stderr:
+        status = main(args)
+        out, err = capsys.readouterr()
+        if args[0] == 'render' and status == 1 and 'OpenGL' in err:
             continue             # no OpenGL library on this machine: nothing to render with
-        assert r.returncode == 0, (line, r.stderr)
-        assert r.stdout.strip(), line
+        assert status == 0, (line, err)
+        assert out.strip(), line
     assert (tmp_path / 'runs' / 'pothole' / 'report.html').is_file()
     assert (tmp_path / 'runs' / 'fit' / 'fitted.toml').is_file()
     assert (tmp_path / 'runs' / 'mine' / 'metrics.json').is_file()
-    assert len((tmp_path / 'runs').glob('sweep_orifice_grid_*').__next__()
-               .joinpath('results.csv').read_text().splitlines()) == 1 + 4
+    results = next((tmp_path / 'runs').glob('sweep_orifice_grid_*')) / 'results.csv'
+    assert len(results.read_text().splitlines()) == 1 + 4
