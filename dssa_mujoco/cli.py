@@ -131,6 +131,18 @@ def _load(args, **kw):
     return scn, table
 
 
+class _ReaderGone(Exception):
+    """Whoever read our standard output went away (``dssa scenarios | head``)."""
+
+
+def _emit(text) -> None:
+    """One line of a command's output (paths, lists) on stdout."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        raise _ReaderGone from None
+
+
 def _say(args, text: str) -> None:
     if not args.quiet:
         print(text, file=sys.stderr)
@@ -156,7 +168,7 @@ def cmd_run(args) -> int:
                f'({m["realtime_factor"]:.0f}x real time)')
     if video:
         _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
-    print(out)
+    _emit(out)
     return 0
 
 
@@ -180,7 +192,7 @@ def cmd_compare(args) -> int:
                   workers=args.workers)
     if args.video or scn.output.video:
         _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
-    print(out / 'report.html')
+    _emit(out / 'report.html')
     return 0
 
 
@@ -203,7 +215,7 @@ def cmd_render(args) -> int:
                           end=args.end, strip=not args.no_strip, quiet=args.quiet)
     except NoBackend as e:
         raise SimulationError(None, str(e)) from None
-    print(path)
+    _emit(path)
     return 0
 
 
@@ -230,7 +242,7 @@ def cmd_dyno(args) -> int:
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'{scn.scenario.name}_{"-".join(modes)}')
     dyno(scn, modes, out, quiet=args.quiet)
-    print(out)
+    _emit(out)
     return 0
 
 
@@ -251,7 +263,7 @@ def cmd_sweep(args) -> int:
     failed = sum(1 for r in rows.values() if r['status'] != 'ok')
     _say(args, f'{len(rows)} variants in {out / "results.csv"}'
                + (f', {failed} failed (re-run to retry them)' if failed else ''))
-    print(out / 'results.csv')
+    _emit(out / 'results.csv')
     return 1 if failed else 0
 
 
@@ -268,7 +280,7 @@ def cmd_fit(args) -> int:
     _say(args, f'{args.model} fit to {len(data.force_N)} points: rms residual '
                f'{result.rms_residual_N:.1f} N ({100 * result.rel_rms_residual:.1f} % of the '
                f'rms force)')
-    print(out / 'fitted.toml')
+    _emit(out / 'fitted.toml')
     return 0
 
 
@@ -283,7 +295,7 @@ def cmd_validate(args) -> int:
     for c in checks:
         _say(args, f'  {"pass" if c.passed else "FAIL"}  {c.name:24s} {c.value:.3g} '
                    f'(tolerance {c.tolerance:.3g})')
-    print(out / 'validation.html')
+    _emit(out / 'validation.html')
     if failed:
         print(f'error: {len(failed)} of {len(checks)} checks failed: '
               + '; '.join(f'{c.name} {c.value:.3g} > {c.tolerance:.3g}' for c in failed),
@@ -298,7 +310,7 @@ def cmd_scenarios(args) -> int:
         t = read_toml(path)
         desc = t.get('scenario', {}).get('description', '')
         kind = t.get('scenario', {}).get('kind', 'road')
-        print(f'{name:28s} {kind:5s} {desc}')
+        _emit(f'{name:28s} {kind:5s} {desc}')
     return 0
 
 
@@ -314,9 +326,7 @@ def execute(command, args) -> int:
     reader of our output went away (``dssa scenarios | head``), quietly.
     """
     try:
-        status = command(args)
-        sys.stdout.flush()      # a closed pipe shows here, not at exit
-        return status
+        return command(args)
     except InputError as e:
         print(f'error: {e}', file=sys.stderr)
         return 2
@@ -326,7 +336,7 @@ def execute(command, args) -> int:
     except KeyboardInterrupt:
         print('error: interrupted', file=sys.stderr)
         return 130
-    except BrokenPipeError:
+    except _ReaderGone:
         _silence_stdout()
         return 141
 

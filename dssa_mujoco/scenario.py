@@ -171,15 +171,21 @@ class Origins:
 
     def __init__(self, default: str):
         self.default = default
-        self._set: dict[str, tuple[int, str]] = {}
+        self._set: dict[str, tuple[int, str]] = {}   # key -> (order, source)
+        self._count = 0
+
+    def set(self, key: str, source: str) -> None:
+        self._count += 1
+        self._set[key] = (self._count, source)
 
     def record(self, table: dict, source: str, prefix: str = '') -> None:
+        """Every leaf key of ``table`` as set by ``source``."""
         for k, v in table.items():
             key = f'{prefix}.{k}' if prefix else k
             if isinstance(v, dict) and v:
                 self.record(v, source, key)
             else:
-                self._set[key] = (len(self._set), source)
+                self.set(key, source)
 
     def __call__(self, key: str) -> str:
         key = key.split('[', 1)[0]
@@ -299,19 +305,13 @@ def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str |
         type_source = next((src for k, src in set_keys if k == 'road.type'), '--set')
         table = merge_layer(table, over, type_source, pending)
         for key, source in set_keys:
-            origins.record(_leaf(key), source)
+            origins.set(key, source)
         for key, source in set_keys:
             _check_override_key(table, key, source)
     scn = build(table, origins, base, path.stem)
     if notes is not None:
         notes.extend(pending + plausibility_notes(scn))
     return scn, table
-
-
-def _leaf(key: str) -> dict:
-    out: dict = {}
-    P.set_dotted(out, key, None, key)
-    return out
 
 
 def _check_override_key(table: dict, key: str, source: str) -> None:

@@ -161,3 +161,14 @@ def _subparsers(p):
 def test_compare_defaults_to_the_four_damping_modes():
     from dssa_mujoco.cli import parser
     assert parser().parse_args(['compare', 'flat']).dampers == 'passive,soft,hard,dssa'
+
+
+def test_a_run_whose_reader_went_away_keeps_its_results(tmp_path):
+    out = tmp_path / 'r'
+    p = subprocess.Popen([sys.executable, '-m', 'dssa_mujoco', 'run', 'flat', '--quiet',
+                          '--out', str(out), '--set', 'scenario.duration_s=0.2'],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=300) == 141 and err == ''
+    assert json.loads((out / 'metrics.json').read_text())['complete'] is True
