@@ -322,8 +322,9 @@ COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno'
 def execute(command, args) -> int:
     """Run one command; map its failures to exit statuses and one stderr line.
 
-    2: bad input; 1: a run that could not go on; 130: interrupted; 141: the
-    reader of our output went away (``dssa scenarios | head``), quietly.
+    2: bad input (a run too big for memory included); 1: a run that could
+    not go on; 130: interrupted; 141: the reader of our output went away
+    (``dssa scenarios | head``), quietly.
     """
     try:
         return command(args)
@@ -336,6 +337,10 @@ def execute(command, args) -> int:
     except KeyboardInterrupt:
         print('error: interrupted', file=sys.stderr)
         return 130
+    except MemoryError as e:    # asked for more than the machine has: the input's size
+        print(f'error: the run does not fit in memory ({e or "MemoryError"}); shorten '
+              'scenario.duration_s or lower output.sample_hz', file=sys.stderr)
+        return 2
     except _ReaderGone:
         _silence_stdout()
         return 141

@@ -172,3 +172,14 @@ def test_a_run_whose_reader_went_away_keeps_its_results(tmp_path):
     err = p.stderr.read().decode()
     assert p.wait(timeout=300) == 141 and err == ''
     assert json.loads((out / 'metrics.json').read_text())['complete'] is True
+
+
+def test_a_run_too_big_for_memory_is_one_line(capsys):
+    from dssa_mujoco import cli
+
+    def greedy(args):
+        raise MemoryError('Unable to allocate 7.28 TiB for an array')
+    assert cli.execute(greedy, None) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('error: the run does not fit in memory')
+    assert '7.28 TiB' in err[0]

@@ -25,8 +25,8 @@ def _render_or_skip(run_dir, **kw):
 @pytest.fixture(scope='module')
 def bump_runs(tmp_path_factory):
     out = tmp_path_factory.mktemp('render') / 'cmp'
-    assert main(['compare', 'bump_30kmh', '--out', str(out), '--quiet',
-                 '--set', 'scenario.duration_s=1.2']) == 0
+    assert main(['compare', 'bump_30kmh', '--dampers', 'passive,dssa', '--out', str(out),
+                 '--quiet', '--set', 'scenario.duration_s=1.2']) == 0
     return out
 
 
