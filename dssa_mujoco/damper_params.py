@@ -99,13 +99,18 @@ class OrificeParams:
 class HydraulicParams:
     """The twin-tube damper's geometry, fluid, valves, orifice and gas."""
 
-    piston_diameter_m: float = field(default=0.032, metadata=positive)
-    rod_diameter_m: float = field(default=0.020, metadata=positive)
+    piston_diameter_m: float = field(default=0.032, metadata=bounds(
+        gt=0.0, plausible=(0.01, 0.1)))
+    rod_diameter_m: float = field(default=0.020, metadata=bounds(
+        gt=0.0, plausible=(0.005, 0.05)))
     # Chamber lengths at the static ride position: +-0.1 m of usable stroke.
-    compression_chamber_length_m: float = field(default=0.15, metadata=positive)
-    rebound_chamber_length_m: float = field(default=0.12, metadata=positive)
+    compression_chamber_length_m: float = field(default=0.15, metadata=bounds(
+        gt=0.0, plausible=(0.01, 1.0)))
+    rebound_chamber_length_m: float = field(default=0.12, metadata=bounds(
+        gt=0.0, plausible=(0.01, 1.0)))
     # Mineral damper oil: 850 kg/m^3; sharp-edged orifices Cd ~ 0.7.
-    oil_density_kg_per_m3: float = field(default=850.0, metadata=positive)
+    oil_density_kg_per_m3: float = field(default=850.0, metadata=bounds(
+        gt=0.0, plausible=(600.0, 1100.0)))
     discharge_coefficient: float = field(default=0.7, metadata={'gt': 0.0, 'le': 1.0})
     # Oil alone is ~1.5 GPa; entrained air and tube wall compliance lower the
     # effective value a damper shows (hysteresis above ~5 Hz, seed G.c).
@@ -116,7 +121,7 @@ class HydraulicParams:
     vapour_pressure_Pa: float = field(default=2e3, metadata=non_negative)
     atmospheric_pressure_Pa: float = field(default=101325.0, metadata=positive)
     # Low-pressure twin tube: 5 bar absolute precharge, 0.1 l of gas.
-    gas_precharge_Pa: float = field(default=5e5, metadata=positive)
+    gas_precharge_Pa: float = field(default=5e5, metadata=bounds(gt=0.0, plausible=(1e5, 1e7)))
     gas_volume_m3: float = field(default=1.0e-4, metadata=positive)
     # 1 = isothermal (seed eq. 21); 1.4 = adiabatic air.
     gas_polytropic_index: float = field(default=1.0, metadata={'ge': 1.0, 'le': 1.67})

@@ -194,7 +194,9 @@ def load(cls, table: dict | None, *, where: str = '', source='input'):
     if problems is not None:
         for name, message in problems():
             key = _where(where, name)
-            raise InputError(f'{source_for(source, key)}: {key}: {message}')
+            notes = plausibility_notes(obj, where)    # often the cause: a unit slip
+            hint = f' (note: {"; ".join(notes)})' if notes else ''
+            raise InputError(f'{source_for(source, key)}: {key}: {message}{hint}')
     return obj
 
 

@@ -250,3 +250,20 @@ def test_csv_road_column_errors_name_the_key(tmp_path):
 def test_input_that_cannot_run_is_refused_when_loaded(overrides, expect):
     with pytest.raises(InputError, match=expect):
         load_scenario('iso8608_C_60kmh', overrides=overrides)
+
+
+def test_damper_geometry_in_millimetres_is_noted():
+    notes = []
+    load_scenario('bump_30kmh', overrides=['damper.hydraulic.piston_diameter_m=36'],
+                  notes=notes)
+    assert len(notes) == 1 and notes[0].startswith('damper.hydraulic.piston_diameter_m = 36 ')
+    assert 'if it was given in mm, that is 0.036 m' in notes[0]
+
+
+def test_a_check_across_keys_carries_the_unit_slip_that_caused_it():
+    with pytest.raises(InputError) as info:
+        load_scenario('bump_30kmh', overrides=['damper.hydraulic.rod_diameter_m=20'])
+    message = str(info.value)
+    assert message.startswith('--set damper.hydraulic.rod_diameter_m=20: ')
+    assert '(note: damper.hydraulic.rod_diameter_m = 20 is above' in message
+    assert 'if it was given in mm, that is 0.02 m' in message and '\n' not in message
