@@ -121,12 +121,17 @@ def test_keys_of_the_new_road_type_may_come_before_the_switch():
 
 
 @pytest.mark.parametrize('order', [1, -1])
-def test_override_order_does_not_matter(order, tmp_path):
+def test_override_order_does_not_matter(order, tmp_path, capsys):
+    """The issue's example: mode first failed ("is required"), path first worked."""
     table = tmp_path / 'curve.csv'
     table.write_text('vel_mps,force_N\n-1,-800\n1,1500\n')
-    sets = ['damper.mode="table"', f'damper.table.path="{table}"']
-    scn, _ = load_scenario('bump_30kmh', overrides=sets[::order])
-    assert scn.damper.mode == 'table' and scn.damper.table.path == str(table)
+    sets = ['damper.mode="table"', f'damper.table.path="{table}"'][::order]
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--quiet', '--out', str(out),
+                 '--set', 'scenario.duration_s=0.3'] + [a for s in sets for a in ('--set', s)]
+                ) == 0, capsys.readouterr().err
+    resolved = (out / 'scenario.resolved.toml').read_text()
+    assert 'mode = "table"' in resolved and f'path = "{table}"' in resolved
 
 
 def test_a_check_across_keys_names_the_override_that_broke_it():
