@@ -14,7 +14,7 @@ import sys
 import typing
 
 import pytest
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from dssa_mujoco import params as P
@@ -166,6 +166,7 @@ def test_invalid_values_are_input_errors_naming_the_key(case):
                                          max_size=12))
 def test_unknown_keys_are_input_errors(key, junk):
     dotted = f'{key.dotted}{junk}'
+    assume(dotted not in {k.dotted for k in SCHEMA})
     with pytest.raises(InputError, match='unknown key'):
         load_scenario('bump_30kmh', overrides=context(key) + [f'{dotted}=1.0'])
 
