@@ -62,3 +62,26 @@ def quarter_car_matrices(v, c_damper: float):
                 (piston, tube, 0.0, c_damper)]
     return _assemble(4, elements, [v.wheel_mass_kg, v.tube_mass_kg, v.piston_mass_kg,
                                    v.body_mass_kg])
+
+
+def time_response(M, C, K, b_k, b_c, t: np.ndarray, x0: np.ndarray,
+                  v0: np.ndarray) -> np.ndarray:
+    """Exact response x(t) of ``M x'' + C x' + K x = b_k x0 + b_c x0'`` from rest.
+
+    The state ``(x, x')`` starts at zero (the static equilibrium) and the
+    input height ``x0`` and rate ``v0`` (m, m/s, sampled at the uniform times
+    ``t``, s) are taken as linear between samples; each interval is then
+    solved exactly by the matrix exponential of the first-order system
+    (``scipy.signal.lsim``), so stiff mount modes need no small step.
+
+    Returns an array (len(t), ndof) of displacements from equilibrium, m.
+    """
+    from scipy import signal
+    n = M.shape[0]
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ C]])
+    B = np.vstack([np.zeros((n, 2)), np.column_stack([Mi @ b_k, Mi @ b_c])])
+    out = np.hstack([np.eye(n), np.zeros((n, n))])
+    system = signal.StateSpace(A, B, out, np.zeros((n, 2)))
+    _, x, _ = signal.lsim(system, np.column_stack([x0, v0]), t, interp=True)
+    return np.asarray(x).reshape(len(t), n)

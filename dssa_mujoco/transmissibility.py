@@ -30,6 +30,9 @@ class Transmissibility:
     force: np.ndarray           # complex body force / road force
     coherence: np.ndarray | None = None
     method: str = 'H1'
+    # stepped sine with a reference: the same estimator applied to the
+    # reference model's body response to the same road, complex body_z / road
+    reference_body: np.ndarray | None = None
 
 
 def body_force(columns, body_mass_kg: float) -> np.ndarray:
@@ -54,11 +57,22 @@ def from_record(columns, fs: float, body_mass_kg: float, static_tire_N: float,
 
 
 def stepped_sine(scn, frequencies_hz, *, amplitude_m: float = 0.003, settle_cycles: int = 6,
-                 cycles: int = 6, min_settle_s: float = 2.0) -> Transmissibility:
-    """One sine run per frequency; amplitude ratios by least squares."""
+                 cycles: int = 6, min_settle_s: float = 2.0,
+                 reference=None) -> Transmissibility:
+    """One sine run per frequency; amplitude ratios by least squares.
+
+    The ratio is fitted over the last ``cycles`` whole cycles; what is left of
+    the free transient the fade-in started leaks into that fit (most where
+    the forced response is small, above the body resonance).  ``reference``,
+    a function ``(t_s, road_m, road_vel_mps) -> body_z_m`` on the run's
+    step grid (for example the exact linear theory, ``linear.time_response``),
+    is driven by the same road and read by the same fit, so that comparing
+    ``body`` with ``reference_body`` compares like with like, transient
+    included.
+    """
     from .roads import SineRoad
     from .simulation import simulate
-    body, force = [], []
+    body, force, ref = [], [], []
     for f in frequencies_hz:
         settle = max(settle_cycles / f, min_settle_s)
         duration = settle + cycles / f
@@ -71,6 +85,11 @@ def stepped_sine(scn, frequencies_hz, *, amplitude_m: float = 0.003, settle_cycl
         m = t >= t[-1] - cycles / f + 0.5 * rec.sample_dt_s
         zr = spectra.sine_amplitude(t[m], c['road_m'][m], f)
         body.append(spectra.sine_amplitude(t[m], c['body_z_m'][m], f) / zr)
+        if reference is not None:
+            dt = s.scenario.timestep_s
+            grid = np.arange(int(round(duration / dt)) + 1) * dt
+            z_ref = np.interp(t, grid, reference(grid, *s.road_profile(duration).evaluate(grid)))
+            ref.append(spectra.sine_amplitude(t[m], z_ref[m], f) / zr)
         if np.isfinite(c['tire_force_N']).all():
             fr = spectra.sine_amplitude(t[m], road_force(c, rec.static['tire_N'])[m], f)
             fb = spectra.sine_amplitude(t[m], body_force(c, scn.vehicle.body_mass_kg)[m], f)
@@ -78,4 +97,5 @@ def stepped_sine(scn, frequencies_hz, *, amplitude_m: float = 0.003, settle_cycl
         else:
             force.append(np.nan)
     return Transmissibility(np.asarray(frequencies_hz, dtype=float), np.array(body),
-                            np.array(force), None, 'stepped sine')
+                            np.array(force), None, 'stepped sine',
+                            np.array(ref) if reference is not None else None)
