@@ -85,8 +85,9 @@ class Check:
         return f'{self.quantity(self.value)} (tolerance {self.quantity(self.tolerance)})'
 
     def line(self) -> str:
-        """One line for the terminal: ``pass  linear limit  0.0031 % (tolerance 0.1 %)``."""
-        return f'{self.status:7s} {self.name:24s} {self.result()}'
+        """One line for the terminal: ``pass    linear limit    0.0031 % (tolerance 0.1 %)``
+        or ``skipped road PSD        a sine road has no ISO 8608 class ...``."""
+        return f'{self.status:7s} {self.name:24s} {self.skipped or self.result()}'
 
 
 def skipped(name: str, reason: str, meaning: str = '') -> Check:
@@ -425,7 +426,8 @@ def write(checks: list[Check], scn, out: Path) -> None:
         plt = P._plt()
         fig, ax = plt.subplots(figsize=(6.5, 3.8), layout='constrained')
         d = lin.details
-        ax.loglog(d['dense_f_hz'], d['theory'], 'k-', lw=1, label='exact linear theory, steady state')
+        ax.loglog(d['dense_f_hz'], d['theory'], 'k-', lw=1,
+                  label='exact linear theory, steady state')
         ax.loglog(d['f_hz'], d['reference'], 's', mfc='none', color='k', ms=8,
                   label='exact linear solution, same road and fit')
         ax.loglog(d['f_hz'], d['simulated'], 'o', color='#dd5f32', ms=4,

@@ -1,13 +1,39 @@
-"""`dssa validate` on every bundled scenario, and on a setting that must fail."""
+"""`dssa validate`: passes healthy cars, fails broken ones on the right check."""
 
+import copy
 import json
 
+import numpy as np
 import pytest
 
+from dssa_mujoco import linear, simulation, spectra, validate as V
 from dssa_mujoco.cli import main
-from dssa_mujoco.scenario import bundled
+from dssa_mujoco.scenario import bundled, load_scenario
 
 SCENARIOS = sorted(bundled())
+
+# Front corners of realistic cars (typical published values: sprung mass per
+# corner, wheel and hub, coil spring rate at the wheel, tire rate).
+CARS = {
+    '500 kg body, 30 kN/m, 45 kg wheel': {'body_mass_kg': 500, 'spring_k_N_per_m': 30e3,
+                                          'wheel_mass_kg': 45},
+    'small car': {'body_mass_kg': 280, 'wheel_mass_kg': 30, 'spring_k_N_per_m': 20e3,
+                  'tire_k_N_per_m': 190e3},
+    'SUV': {'body_mass_kg': 600, 'wheel_mass_kg': 60, 'spring_k_N_per_m': 50e3,
+            'tire_k_N_per_m': 300e3},
+    'sports car': {'body_mass_kg': 320, 'wheel_mass_kg': 35, 'spring_k_N_per_m': 60e3,
+                   'tire_k_N_per_m': 260e3},
+}
+
+
+def car(name, scenario='iso8608_C_60kmh', duration_s=4.0, **extra):
+    sets = [f'vehicle.{k}={v}' for k, v in CARS[name].items()]
+    sets += [f'scenario.duration_s={duration_s}'] + [f'{k}={v}' for k, v in extra.items()]
+    return load_scenario(scenario, overrides=sets)[0]
+
+
+def by_name(checks):
+    return {c.name: c for c in checks}
 
 
 @pytest.mark.parametrize('name', SCENARIOS)
@@ -18,12 +44,57 @@ def test_bundled_scenarios_pass_validation(name, tmp_path, capsys):
     report = json.loads((out / 'validation.json').read_text())
     failed = [c for c in report['checks'] if not c['passed']]
     assert code == 0, failed
-    names = {c['name'] for c in report['checks']}
-    assert {'bench steady state', 'ISO 2631 Wk weighting'} <= names
-    if not name.startswith('dyno'):
-        assert {'timestep convergence', 'fluid conservation', 'energy balance',
-                'linear limit'} <= names
+    status = {c['name']: c['status'] for c in report['checks']}
+    assert status['bench steady state'] == 'pass'
+    assert status['ISO 2631 Wk weighting'] == 'pass'
+    assert status['damper dissipation'] == 'pass'
+    vehicle = ('timestep convergence', 'fluid conservation', 'energy balance', 'linear limit')
+    if name.startswith('dyno'):
+        assert {status[n] for n in vehicle} == {'skipped'}
+    else:
+        assert {status[n] for n in vehicle} == {'pass'}
+    assert status['road PSD'] == ('pass' if name.startswith('iso8608') else 'skipped')
     assert 'pass' in (out / 'validation.html').read_text()
+
+
+@pytest.mark.parametrize('name', sorted(CARS))
+def test_realistic_cars_pass_validation(name):
+    checks = V.validate(car(name))
+    assert all(c.passed for c in checks), V.summary(checks)
+    assert by_name(checks)['linear limit'].value < 2e-4
+
+
+def test_linear_limit_explains_the_old_stepped_sine_error():
+    """The old check set |simulated| against the steady-state theory; the free
+    transient the fade-in starts had not died out in its window, which at 3 Hz,
+    above the body mode, is > 1 % of the small forced response.  The same fit
+    applied to the exact linear solution of the same road sees the same
+    transient: the model itself is within 2e-4."""
+    scn = car('500 kg body, 30 kN/m, 45 kg wheel')
+    c = V.check_linear_limit(scn)
+    assert c.passed and c.value < 2e-4
+    f = np.array(c.details['f_hz'])
+    c_lin = float(np.mean(V.equivalent_linear(scn)))
+    mats, body = V.linear_matrices(scn, c_lin)
+    steady = np.abs(spectra.linear_response(*mats, f)[:, body])
+    old_error = np.abs(np.array(c.details['simulated']) / steady - 1)
+    assert old_error[f == 3.0][0] > 0.01
+    np.testing.assert_allclose(c.details['simulated'], c.details['reference'], rtol=2e-4)
+
+
+def test_time_response_matches_the_frequency_response():
+    scn = car('SUV')
+    mats, body = V.linear_matrices(scn, 1500.0)
+    f = 2.0
+    t = np.arange(0, 20, 1e-3)
+    z = 0.01 * np.sin(2 * np.pi * f * t)
+    v = 0.01 * 2 * np.pi * f * np.cos(2 * np.pi * f * t)
+    x = linear.time_response(*mats, t, z, v)[:, body]
+    m = t > 15
+    got = spectra.sine_amplitude(t[m], x[m], f) / spectra.sine_amplitude(t[m], z[m], f)
+    want = spectra.linear_response(*mats, np.array([f]))[0, body]
+    # inputs linear between samples: (2 pi f h)^2 / 12 = 1.3e-5 at 2 Hz, 1 ms
+    assert abs(got - want) / abs(want) < 3e-5
 
 
 def test_a_coarse_step_fails_with_a_one_line_summary(tmp_path, capsys):
@@ -32,3 +103,79 @@ def test_a_coarse_step_fails_with_a_one_line_summary(tmp_path, capsys):
     assert code == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('error: ') and 'timestep convergence' in err[0]
+
+
+@pytest.mark.parametrize('name', sorted(CARS))
+def test_a_coarse_step_fails_convergence_on_every_car(name):
+    scn = car(name, scenario='pothole_40kmh', duration_s=3.0, **{'scenario.timestep_s': 0.005})
+    _, c = V.check_convergence(scn)
+    assert not c.passed and c.value > 2 * V.CONVERGENCE_TOL
+
+
+def test_a_sign_flipped_damper_fails_the_dissipation_check(tmp_path):
+    table = tmp_path / 'flipped.csv'
+    table.write_text('vel_mps,force_N\n-1.0,800.0\n0.0,0.0\n1.0,-1700.0\n')
+    scn = car('small car', **{'damper.table.path': f'"{table}"', 'damper.mode': '"table"'})
+    c = V.check_dissipation(scn)
+    assert not c.passed and c.value == pytest.approx(1.0)
+    table.write_text('vel_mps,force_N\n-1.0,-800.0\n0.0,0.0\n1.0,1700.0\n')
+    assert V.check_dissipation(scn).passed
+
+
+def _patched_model(monkeypatch, edit):
+    """Make the compiled model differ from the parameters as ``edit`` says."""
+    original = simulation.trapezoidal_model
+
+    def broken(m):
+        m = copy.copy(m)
+        edit(m)
+        return original(m)
+    monkeypatch.setattr(simulation, 'trapezoidal_model', broken)
+
+
+def test_a_non_dissipative_element_fails_the_energy_balance(monkeypatch):
+    scn = car('500 kg body, 30 kN/m, 45 kg wheel', duration_s=6.0)
+    ok = V.check_energy(scn, simulation.simulate(scn))
+    assert ok.passed
+
+    def negative_spring_damping(m):   # the coil spring feeds energy in
+        m.tendon_damping[1] = -300.0
+    _patched_model(monkeypatch, negative_spring_damping)
+    c = V.check_energy(scn, simulation.simulate(scn))
+    assert not c.passed and c.value > 10 * c.tolerance
+
+
+def test_a_wrong_element_in_the_model_fails_the_linear_limit(monkeypatch):
+    scn = car('SUV')
+
+    def stiffer_spring(m):   # 2 % stiffer than the parameters say
+        m.tendon_stiffness[1] *= 1.02
+    _patched_model(monkeypatch, stiffer_spring)
+    c = V.check_linear_limit(scn)
+    assert not c.passed and c.value > 3 * c.tolerance
+
+
+def test_output_states_values_against_tolerances_and_skips_what_does_not_apply(tmp_path):
+    scn = load_scenario('rig_sine', overrides=['scenario.duration_s=3.0'])[0]
+    checks = V.validate(scn)
+    road = by_name(checks)['road PSD']
+    assert road.status == 'skipped' and 'ISO 8608' in road.skipped
+    assert road.line().startswith('skipped') and 'tolerance' not in road.line()
+    conv = by_name(checks)['timestep convergence']
+    assert conv.tolerance == V.CONVERGENCE_TOL     # the value itself, not a fraction of it
+    assert conv.result().endswith('(tolerance 1 %)') and ' % ' in conv.result()
+    V.write(checks, scn, tmp_path)
+    data = json.loads((tmp_path / 'validation.json').read_text())
+    rows = {c['name']: c for c in data['checks']}
+    assert rows['road PSD']['value'] is None and rows['road PSD']['status'] == 'skipped'
+    assert rows['energy balance']['unit'] == 'relative'
+    assert rows['energy balance']['result'].endswith('(tolerance 0.5 %)')
+    page = (tmp_path / 'validation.html').read_text()
+    assert 'skipped: a sine road has no ISO 8608 class' in page
+    assert '>1 %<' in page      # the tolerance with its unit
+
+
+def test_summary_names_failed_checks_with_units():
+    c = V.Check('energy balance', 0.0123, 0.005, False)
+    assert V.summary([c]) == '1 of 1 checks failed: energy balance 1.23 % (tolerance 0.5 %)'
+    assert V.summary([V.skipped('road PSD', 'no class')]) == ''
