@@ -85,3 +85,20 @@ def time_response(M, C, K, b_k, b_c, t: np.ndarray, x0: np.ndarray,
     system = signal.StateSpace(A, B, out, np.zeros((n, 2)))
     _, x, _ = signal.lsim(system, np.column_stack([x0, v0]), t, interp=True)
     return np.asarray(x).reshape(len(t), n)
+
+
+def modes(M, C, K) -> tuple[np.ndarray, np.ndarray]:
+    """Natural frequencies (Hz) and damping ratios of the damped system, lowest first.
+
+    From the eigenvalues ``lambda`` of the first-order system: frequency
+    ``|lambda| / 2 pi``, damping ratio ``-Re(lambda) / |lambda|``; one entry
+    per oscillating mode (a complex pair), overdamped modes left out.
+    """
+    n = M.shape[0]
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ C]])
+    lam = np.linalg.eigvals(A)
+    lam = lam[lam.imag > 0]
+    order = np.argsort(np.abs(lam))
+    lam = lam[order]
+    return np.abs(lam) / (2 * np.pi), -lam.real / np.abs(lam)

@@ -121,27 +121,45 @@ def road_metrics(rec, scn) -> dict:
 
 
 def resonances(rec) -> dict:
-    """Sprung- and unsprung-mass resonances from the body and wheel response.
+    """The vehicle's resonances from its response, where the run can show them.
 
-    The peak of |H1| from road to body displacement in the sprung band, and
-    from road to wheel displacement in the unsprung band; only when the road
-    excites a broad band (random or chirp) and the run is long enough.
+    Each is the interior peak of |H1| from the road (rig: the base) to a
+    part's displacement (``spectra.resonance_peak``), with a one-line note:
+    what was measured, or why there is no value (null).  Road runs: the
+    sprung-mass mode (body) in ``SPRUNG_BAND_HZ``, the wheel hop (wheel) in
+    ``UNSPRUNG_BAND_HZ``, and the tube on its bush (tube) from 30 Hz to 0.4 x
+    the sampling rate.  Rig runs have no wheel: the body on the spring, the
+    tube on the bush, and no unsprung mode.
     """
     c = rec.columns
     fs = 1.0 / rec.sample_dt_s
-    out = {'sprung_resonance_hz': None, 'unsprung_resonance_hz': None}
-    road = c['road_m']
-    if len(road) * rec.sample_dt_s < 8.0 or np.std(road) == 0:
-        return out
-    f, h, coh, _ = spectra.h1(road, c['body_z_m'], fs)
-    ok = coh > 0.5
-    if ok.any():
-        out['sprung_resonance_hz'] = spectra.peak_frequency(f, np.where(ok, np.abs(h), np.nan),
-                                                            SPRUNG_BAND_HZ)
-    wheel = c['wheel_z_m'] if np.isfinite(c['wheel_z_m']).all() else c['tube_z_m']
-    f, h, coh, _ = spectra.h1(road, wheel, fs)
-    ok = coh > 0.5
-    if ok.any():
-        out['unsprung_resonance_hz'] = spectra.peak_frequency(
-            f, np.where(ok, np.abs(h), np.nan), UNSPRUNG_BAND_HZ)
+    road = np.asarray(c['road_m'], dtype=float)
+    rig = not np.isfinite(c['wheel_z_m']).all()
+    targets = {'sprung': ('body_z_m', SPRUNG_BAND_HZ, 'body'),
+               'unsprung': (None, UNSPRUNG_BAND_HZ, 'wheel') if rig else
+               ('wheel_z_m', UNSPRUNG_BAND_HZ, 'wheel'),
+               'tube': ('tube_z_m', (30.0, 0.4 * fs), 'tube')}
+    source = 'base' if rig else 'road'
+    out = {}
+    w = spectra.welch_settings(len(road), fs)
+    have = len(road) >= w.nperseg and np.std(road) > 0
+    if have:
+        f, p_in = spectra.cross_spectrum(road, road, fs, w.nperseg, w.noverlap)
+    for name, (col, band, part) in targets.items():
+        value, note = None, ''
+        if col is None:
+            note = 'a rig has no wheel: no unsprung-mass mode (see tube_resonance_hz)'
+        elif not have:
+            note = f'the {source} does not move' if len(road) else 'no samples'
+        else:
+            y = np.asarray(c[col], dtype=float)
+            _, p_out = spectra.cross_spectrum(y, y, fs, w.nperseg, w.noverlap)
+            _, p_cross = spectra.cross_spectrum(road, y, fs, w.nperseg, w.noverlap)
+            value, why = spectra.resonance_peak(f, p_in.real, p_out.real, p_cross,
+                                                w.segments, band)
+            note = why or (f'peak of |H1| {source} -> {part} displacement in '
+                           f'{band[0]:g}-{band[1]:.3g} Hz ({w.segments} Welch segments of '
+                           f'{w.nperseg / fs:.3g} s, resolution {w.resolution_hz:.3g} Hz)')
+        out[f'{name}_resonance_hz'] = value
+        out[f'{name}_resonance_note'] = note
     return out

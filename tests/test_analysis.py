@@ -159,3 +159,143 @@ def test_cross_spectrum_equals_scipy():
                              detrend='constant')
         np.testing.assert_allclose(f, f2)
         np.testing.assert_allclose(sxy, ref, rtol=1e-10, atol=1e-14)
+
+
+# Resonances: only where the data can show one.
+
+def _spectra_of(x, y, fs, resolution_hz=spectra.DEFAULT_RESOLUTION_HZ):
+    w = spectra.welch_settings(len(x), fs, resolution_hz)
+    f, p_in = spectra.cross_spectrum(x, x, fs, w.nperseg, w.noverlap)
+    _, p_out = spectra.cross_spectrum(y, y, fs, w.nperseg, w.noverlap)
+    _, p_cross = spectra.cross_spectrum(x, y, fs, w.nperseg, w.noverlap)
+    return f, p_in.real, p_out.real, p_cross, w.segments
+
+
+def _oscillator(x, fs, f_n, zeta):
+    """Base-excited single-dof oscillator (exact discrete response)."""
+    from scipy import signal
+    w = 2 * np.pi * f_n
+    num, den = [2 * zeta * w, w * w], [1, 2 * zeta * w, w * w]
+    t = np.arange(len(x)) / fs
+    return signal.lsim((num, den), x, t)[1]
+
+
+def test_welch_segments_reach_the_end_of_the_record():
+    for n in (60_000, 60_001, 123_457):
+        w = spectra.welch_settings(n, 1000.0)
+        step = w.nperseg - w.noverlap
+        last_end = (w.segments - 1) * step + w.nperseg
+        assert n - w.segments < last_end <= n
+        assert w.noverlap <= w.nperseg // 2
+        assert w.segments == 1 + (n - w.nperseg) // (w.nperseg // 2)
+
+
+def test_resonance_peak_finds_a_known_mode_and_says_why_not_otherwise():
+    fs = 200.0
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=int(120 * fs))
+    y = _oscillator(x, fs, 6.3, 0.15)
+    f = np.linspace(0.5, 20, 20000)
+    w = 2 * np.pi * 6.3
+    s = 2j * np.pi * f
+    exact = f[np.argmax(np.abs((0.3 * w * s + w * w) / (s * s + 0.3 * w * s + w * w)))]
+    args = _spectra_of(x, y, fs)
+    found, why = spectra.resonance_peak(*args, (2.0, 15.0))
+    assert why == '' and found == pytest.approx(exact, abs=0.4 * 0.125)   # of a bin
+    # one segment: coherence is identically 1
+    one = _spectra_of(x[:1600], y[:1600], fs)
+    assert one[-1] == 1
+    assert spectra.resonance_peak(*one, (2.0, 15.0)) == (
+        None, 'only 1 Welch segment: coherence is meaningless (needs 6; a longer run)')
+    # the peak outside the band: the maximum sits at an edge
+    value, why = spectra.resonance_peak(*args, (8.0, 15.0))
+    assert value is None and why.endswith('maximum at the band edge')
+    # output unrelated to the input: low coherence
+    noise = rng.normal(size=len(x))
+    value, why = spectra.resonance_peak(*_spectra_of(x, y + 30 * noise, fs), (2.0, 15.0))
+    assert value is None and why.startswith('coherence')
+    # a sine is not a broadband input
+    t = np.arange(len(x)) / fs
+    sine = np.sin(2 * np.pi * 4.0 * t)
+    value, why = spectra.resonance_peak(*_spectra_of(sine, _oscillator(sine, fs, 6.3, 0.15),
+                                                     fs), (2.0, 15.0))
+    assert value is None and why == 'input not broadband in 2-15 Hz'
+    # a flat transfer has no peak
+    value, why = spectra.resonance_peak(*_spectra_of(x, 2 * x + 0.01 * noise, fs), (2.0, 15.0))
+    assert value is None and 'no interior peak' in why
+
+
+def test_rig_sine_reports_no_resonance_and_says_why():
+    scn, _ = load_scenario('rig_sine')
+    from dssa_mujoco.metrics import resonances
+    r = resonances(simulate(scn))
+    for key in ('sprung', 'unsprung', 'tube'):
+        assert r[f'{key}_resonance_hz'] is None
+    assert r['sprung_resonance_note'].startswith('only 1 Welch segment: coherence is meaningless')
+    assert 'a rig has no wheel' in r['unsprung_resonance_note']
+
+
+def test_rig_chirp_finds_the_body_mode_and_invents_no_mode_in_5_25_hz():
+    scn, _ = load_scenario('chirp_0.5-25Hz', overrides=[
+        'scenario.kind="rig"', 'damper.mode="linear"', 'damper.linear.static_force_N=0',
+        'damper.linear.c_rebound_Ns_per_m=1200', 'damper.linear.c_compression_Ns_per_m=1200'])
+    rec = simulate(scn)
+    from dssa_mujoco.metrics import resonances
+    r = resonances(rec)
+    assert r['unsprung_resonance_hz'] is None
+    fs = 1.0 / rec.sample_dt_s
+    for part in ('tube_z_m', 'piston_z_m', 'body_z_m'):
+        value, why = spectra.resonance_peak(*_spectra_of(rec['road_m'], rec[part], fs), (5, 25))
+        assert value is None and 'no interior peak' in why, (part, value)
+    # the body on its spring over the base: the exact linear |H| peak of the rig
+    M, C, K, bk, bc = linear.rig_matrices(scn.vehicle, 1200.0)
+    f = np.linspace(0.5, 3, 5000)
+    exact = spectra.peak_frequency(f, np.abs(spectra.linear_response(M, C, K, bk, bc, f)[:, 0]),
+                                   (0.5, 3))
+    assert r['sprung_resonance_hz'] == pytest.approx(exact, rel=0.02)
+
+
+@pytest.fixture(scope='module')
+def light_damper_runs():
+    """The quarter car with a light linear damper on an ISO road, at three sampling rates."""
+    sets = ['damper.mode="linear"', 'damper.linear.static_force_N=0',
+            'damper.linear.c_rebound_Ns_per_m=800', 'damper.linear.c_compression_Ns_per_m=800']
+    out = {}
+    for hz in (500, 800, 2000):
+        scn, _ = load_scenario('iso8608_C_60kmh', overrides=sets + [f'output.sample_hz={hz}'])
+        from dssa_mujoco.metrics import resonances
+        out[hz] = resonances(simulate(scn))
+    return scn, out
+
+
+def test_iso_road_resonances_match_the_linear_models_modes(light_damper_runs):
+    scn, runs = light_damper_runs
+    M, C, K, bk, bc = linear.quarter_car_matrices(scn.vehicle, 800.0)
+    f_modes, zeta = linear.modes(M, C, K)
+    assert zeta[0] < 0.15 and zeta[1] < 0.15
+    r = runs[2000]
+    assert r['sprung_resonance_hz'] == pytest.approx(f_modes[0], rel=0.03)
+    assert r['unsprung_resonance_hz'] == pytest.approx(f_modes[1], rel=0.05)
+    # and the peaks of the exact transfer functions, closer still
+    f = np.linspace(0.3, 30, 30000)
+    X = np.abs(spectra.linear_response(M, C, K, bk, bc, f))
+    assert r['sprung_resonance_hz'] == pytest.approx(
+        spectra.peak_frequency(f, X[:, 3], (0.5, 3)), rel=0.02)
+    assert r['unsprung_resonance_hz'] == pytest.approx(
+        spectra.peak_frequency(f, X[:, 0], (5, 25)), rel=0.02)
+    assert 'Welch segments' in r['sprung_resonance_note']
+
+
+def test_resonances_do_not_move_with_the_sampling_rate(light_damper_runs):
+    _, runs = light_damper_runs
+    resolution = 0.125
+    for key in ('sprung_resonance_hz', 'unsprung_resonance_hz'):
+        values = [r[key] for r in runs.values()]
+        assert max(values) - min(values) < 0.25 * resolution, (key, values)
+
+
+def test_modes_of_a_single_oscillator():
+    m, c, k = 2.0, 3.0, 800.0
+    f, zeta = linear.modes(np.array([[m]]), np.array([[c]]), np.array([[k]]))
+    assert f[0] == pytest.approx(np.sqrt(k / m) / (2 * np.pi))
+    assert zeta[0] == pytest.approx(c / (2 * np.sqrt(k * m)))
