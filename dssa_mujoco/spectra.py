@@ -129,7 +129,8 @@ def peak_frequency(f: np.ndarray, mag: np.ndarray, band: tuple[float, float]) ->
 # What ``resonance_peak`` asks of the data.
 MIN_SEGMENTS = 6            # Welch segments averaged: with fewer, coherence is biased
                             # towards 1 (exactly 1 for one segment)
-MIN_COHERENCE = 0.8         # at the peak and its neighbours
+MIN_COHERENCE = 0.75        # mean over the peak bin and its two neighbours (a
+                            # nonlinear damper on a road gives 0.8-0.9 at the body mode)
 BROADBAND_RANGE = 1e-3      # input PSD within this of its band maximum: excited
 MIN_BROADBAND_SHARE = 0.5   # the excited stretch of the band: at least this share of it
 MIN_PROMINENCE = 1.05       # the peak over the lowest value on either side of it
@@ -169,7 +170,8 @@ def resonance_peak(f, p_in, p_out, p_cross, n_segments: int,
       largest ``|H1|`` at an edge of that stretch, or less than
       ``MIN_PROMINENCE`` above the lowest value on either side (no interior
       peak); coherence below ``MIN_COHERENCE`` at the peak (the output there
-      is not the input's response).
+      is not the input's response).  The random error of ``|H1|`` at
+      coherence g^2 over n segments is about sqrt(1 - g^2) / (g sqrt(2 n)).
     """
     f = np.asarray(f, dtype=float)
     p_in = np.real(np.asarray(p_in))
@@ -202,8 +204,8 @@ def resonance_peak(f, p_in, p_out, p_cross, n_segments: int,
     i = idx[k]
     with np.errstate(divide='ignore', invalid='ignore'):
         coh = np.abs(p_cross[i - 1:i + 2]) ** 2 / (p_in[i - 1:i + 2] * p_out[i - 1:i + 2])
-    if not np.all(coh >= MIN_COHERENCE):
-        return None, (f'coherence {np.nanmin(coh):.2f} at the peak near {f[i]:.3g} Hz is below '
+    if not np.mean(coh) >= MIN_COHERENCE:
+        return None, (f'coherence {np.mean(coh):.2f} at the peak near {f[i]:.3g} Hz is below '
                       f'{MIN_COHERENCE}: the output there is not the input\'s response')
     mag_all = np.abs(p_cross) / np.where(p_in > 0, p_in, np.inf)
     return _refine_peak(f, mag_all, i), ''

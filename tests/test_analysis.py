@@ -247,12 +247,15 @@ def test_rig_chirp_finds_the_body_mode_and_invents_no_mode_in_5_25_hz():
     for part in ('tube_z_m', 'piston_z_m', 'body_z_m'):
         value, why = spectra.resonance_peak(*_spectra_of(rec['road_m'], rec[part], fs), (5, 25))
         assert value is None and 'no interior peak' in why, (part, value)
-    # the body on its spring over the base: the exact linear |H| peak of the rig
+    # the body on its spring over the base: the exact linear |H| peak of the
+    # rig, to the bias of an H1 estimate from a chirp that crosses the mode in
+    # about one Welch segment (coherence ~0.9 there; 7 % low here)
     M, C, K, bk, bc = linear.rig_matrices(scn.vehicle, 1200.0)
     f = np.linspace(0.5, 3, 5000)
     exact = spectra.peak_frequency(f, np.abs(spectra.linear_response(M, C, K, bk, bc, f)[:, 0]),
                                    (0.5, 3))
-    assert r['sprung_resonance_hz'] == pytest.approx(exact, rel=0.02)
+    assert r['sprung_resonance_hz'] == pytest.approx(exact, rel=0.1)
+    assert 'base -> body' in r['sprung_resonance_note']
 
 
 @pytest.fixture(scope='module')
@@ -299,3 +302,41 @@ def test_modes_of_a_single_oscillator():
     f, zeta = linear.modes(np.array([[m]]), np.array([[c]]), np.array([[k]]))
     assert f[0] == pytest.approx(np.sqrt(k / m) / (2 * np.pi))
     assert zeta[0] == pytest.approx(c / (2 * np.sqrt(k * m)))
+
+
+@pytest.fixture(scope='module')
+def linear_rig():
+    sets = ['scenario.kind="rig"', 'damper.mode="linear"', 'damper.linear.static_force_N=0',
+            'damper.linear.c_rebound_Ns_per_m=1500', 'damper.linear.c_compression_Ns_per_m=1500',
+            'output.sample_hz=1000']
+    scn, _ = load_scenario('chirp_0.5-25Hz', overrides=sets)
+    return scn, linear.rig_matrices(scn.vehicle, 1500.0)
+
+
+def _rig_force_theory(v, mats, f):
+    X = spectra.linear_response(*mats, f)
+    s = 2j * np.pi * f
+    return v.body_mass_kg * s ** 2 * X[:, 0] / ((v.bush_k_N_per_m + v.bush_c_Ns_per_m * s)
+                                                 * (1 - X[:, 1]))
+
+
+def test_rig_force_transmissibility_stepped_sine_matches_linear_theory(linear_rig):
+    scn, mats = linear_rig
+    freqs = np.array([0.8, 1.3, 2.5, 6.0, 15.0])
+    st = T.stepped_sine(scn, freqs)
+    assert np.isfinite(st.force).all()
+    np.testing.assert_allclose(np.abs(st.force), np.abs(_rig_force_theory(scn.vehicle, mats,
+                                                                          freqs)), rtol=0.01)
+
+
+def test_rig_force_transmissibility_from_a_chirp_matches_linear_theory(linear_rig):
+    scn, mats = linear_rig
+    rec = simulate(scn)
+    tr = T.from_record(rec.columns, 1000.0, scn.vehicle.body_mass_kg, 0.0, vehicle=scn.vehicle)
+    band = (tr.f_hz >= 0.7) & (tr.f_hz <= 15) & (tr.coherence > 0.99)
+    assert band.sum() > 80
+    theory = np.abs(_rig_force_theory(scn.vehicle, mats, tr.f_hz[band]))
+    # H1 leakage bias as for the road car's body transmissibility above
+    np.testing.assert_allclose(np.abs(tr.force[band]), theory, rtol=0.03)
+    # without the vehicle's bush the force transmissibility is unknown, not invented
+    assert np.isnan(T.from_record(rec.columns, 1000.0, scn.vehicle.body_mass_kg, 0.0).force).all()
