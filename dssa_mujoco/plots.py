@@ -203,8 +203,8 @@ def transmissibility(curves: dict, path: Path, title: str) -> Path:
         if tr.coherence is not None:
             ax[1, 0].semilogx(tr.f_hz[ok], tr.coherence[ok], **kw)
             ax[1, 1].semilogx(tr.f_hz[ok], tr.coherence[ok], **kw)
-    ax[0, 0].set_title('vibration transmissibility  |body z / road z|')
-    ax[0, 1].set_title('force transmissibility  |m_body a_body / dynamic tire force|')
+    ax[0, 0].set_title('vibration transmissibility\n|body z / road z|')
+    ax[0, 1].set_title('force transmissibility\n|m_body a_body / dynamic tire force (rig: bush)|')
     for a in ax[1]:
         a.set_ylim(0, 1.05)
         a.set_ylabel('coherence')
@@ -218,7 +218,7 @@ def transmissibility(curves: dict, path: Path, title: str) -> Path:
 def zone_occupancy(fractions: dict, path: Path, title: str) -> Path:
     """Share of the run in the soft, transient and hard zones, per damper."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 0.5 + 0.45 * len(fractions)), layout='constrained')
+    fig, ax = plt.subplots(figsize=(7, 1.2 + 0.45 * len(fractions)), layout='constrained')
     labels = list(fractions)
     left = np.zeros(len(labels))
     for k, (zone, col) in enumerate(zip(('soft', 'transient', 'hard'), ZONE_COLORS)):
@@ -230,7 +230,8 @@ def zone_occupancy(fractions: dict, path: Path, title: str) -> Path:
         left += vals
     ax.set_xlim(0, 100)
     ax.set_xlabel('share of the run (%) by damper stroke position')
-    ax.legend(loc='upper center', bbox_to_anchor=(0.5, -0.35), ncol=3)
+    # below the axis label, in the figure: constrained layout makes room for it
+    fig.legend(*ax.get_legend_handles_labels(), loc='outside lower center', ncol=3)
     ax.grid(False)
     fig.suptitle(title)
     return _save(fig, path)
@@ -270,23 +271,32 @@ def dyno_characteristic(by_mode: dict, path: Path, title: str) -> Path:
     energy per cycle against stroke amplitude; several modes overlay."""
     plt = _plt()
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.4), layout='constrained')
-    styles = ['-', '--', ':', '-.']
+    # one style per curve of an axes (line style and marker change together:
+    # 42 distinct pairs), the colour per mode
+    dashes = ['-', '--', ':', '-.', (0, (6, 2)), (0, (4, 1, 1, 1, 1, 1))]
+    markers = ['o', 's', '^', 'D', 'v', 'P', 'X']
+    counts = [0, 0]
+
+    def style(a: int) -> dict:
+        k = counts[a]
+        counts[a] += 1
+        return dict(ls=dashes[k % len(dashes)], marker=markers[k % len(markers)])
     for i, (mode, tests) in enumerate(by_mode.items()):
         amps = sorted({t.amplitude_m for t in tests})
-        for j, a in enumerate(amps):
+        for a in amps:
             sel = sorted((t for t in tests if t.amplitude_m == a), key=lambda t: t.peak_vel_mps)
             v = [t.peak_vel_mps for t in sel]
-            kw = dict(color=color(mode, i), ls=styles[j % 4], marker='o', ms=3, lw=1)
+            kw = dict(color=color(mode, i), ms=3, lw=1, **style(0))
             ax[0].plot(v, [t.force_N.max() for t in sel], label=f'{mode} ±{1000 * a:g} mm', **kw)
             ax[0].plot(v, [t.force_N.min() for t in sel], **kw)
         vels = sorted({round(t.peak_vel_mps, 6) for t in tests})
-        for j, v in enumerate(vels):
+        for v in vels:
             sel = sorted((t for t in tests if round(t.peak_vel_mps, 6) == v),
                          key=lambda t: t.amplitude_m)
             if len(sel) > 1:
                 ax[1].plot([1000 * t.amplitude_m for t in sel],
                            [t.energy_per_cycle_J for t in sel], color=color(mode, i),
-                           ls=styles[j % 4], marker='o', ms=3,
+                           ms=3, lw=1, **style(1),
                            label=f'{mode} {v:g} m/s' if len(vels) <= 6 else None)
     ax[0].axhline(0, color='0.6', lw=0.6)
     ax[0].set_xlabel('peak velocity (m/s)')

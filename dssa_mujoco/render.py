@@ -8,11 +8,16 @@ renderer where there is no GPU), then ``osmesa``; the user's own
 ``MUJOCO_GL`` is respected.  A folder of ``dssa compare`` gives one video
 with the dampers side by side, synchronised and labelled.
 
-The picture: the side camera, the road moving under the tire (its height is
-the profile, its texture scrolls at the driving speed), the spring, tube and
-rod moving, the orifice band on the tube coloured by the zone the piston is in
-(green soft, amber transient, red hard), and a panel with time, speed, damper
-force and body acceleration over a strip chart of body acceleration.
+The picture, one tile per run: a title bar (the run's name and damper), the
+side camera with the road drawn as its profile along the view (the heights
+the tire has met behind it and will meet ahead, ``z(x) = road(t + x / v)``,
+light and dark stretches scrolling at the driving speed; a rig's base plate
+moves as the base), the spring, tube and rod moving, the orifice band on the
+tube coloured by the zone the piston is in (green soft, amber transient, red
+hard), and under it the time, speed, damper force and body acceleration over
+a strip chart of body acceleration.  Runs of a comparison go into a grid of
+tiles at least ``MIN_TILE_W`` pixels wide: as many columns as ``--size``'s
+width holds, as many rows as needed (the frame grows).
 """
 
 from __future__ import annotations
@@ -29,6 +34,44 @@ from .errors import InputError
 BACKENDS = ('egl', 'osmesa')
 ZONE_RGBA = ((0.2, 0.8, 0.3, 1.0), (0.95, 0.7, 0.1, 1.0), (0.85, 0.15, 0.1, 1.0))
 CHECKER_PERIOD_M = 0.75       # road texture period along x (texrepeat 8 over 6 m)
+MIN_TILE_W = 480              # px: the narrowest tile of a comparison
+ROAD_HALF_LENGTH_M = 3.0      # the drawn road reaches this far either side of the tire
+ROAD_SEGMENTS = 120           # straight pieces of the drawn profile
+ROAD_RGBA = ((0.32, 0.32, 0.34, 1.0), (0.26, 0.26, 0.28, 1.0))
+ROAD_EDGE_RGBA = (0.95, 0.85, 0.3, 1.0)
+PROFILE_LINE_Y_M = 0.0        # the profile line: in the tire's plane, met at its contact
+
+
+def layout(n: int, width: int, height: int, strip: bool = True) -> dict:
+    """Tile grid and pixel sizes for ``n`` runs at ``--size`` ``width x height``.
+
+    One run: one tile of the given size.  Several: ``cols = max(1, width //
+    MIN_TILE_W)`` columns (at most n), tiles ``max(width // cols, MIN_TILE_W)``
+    wide and ``height`` tall, rows as needed.  Each tile: a title bar, the
+    scene, the text and strip panel under it.  Sizes are even (H.264).
+    """
+    cols = 1 if n == 1 else min(n, max(1, width // MIN_TILE_W))
+    rows = -(-n // cols)
+    tile_w = (width if n == 1 else max(width // cols, MIN_TILE_W)) // 2 * 2
+    height = height // 2 * 2
+    title_h = max(18, height // 18) // 2 * 2
+    panel_h = (height // 4 if strip else max(40, height // 9)) // 2 * 2
+    scene_h = height - title_h - panel_h
+    return {'cols': cols, 'rows': rows, 'tile_w': tile_w, 'tile_h': height,
+            'title_h': title_h, 'scene_h': scene_h, 'panel_h': panel_h,
+            'frame': (rows * height, cols * tile_w)}
+
+
+def _fit_font(path: str, lines: list[str], width: int, height: int):
+    """The largest font at ``path`` (at most ``height`` px a line) whose widest
+    line of ``lines`` fits in ``width`` px."""
+    from PIL import ImageFont
+    size = max(6, height)
+    while True:
+        font = ImageFont.truetype(path, size=size)
+        if size <= 6 or max(font.getlength(s) for s in lines) <= width:
+            return font
+        size -= 1
 
 
 class NoBackend(RuntimeError):
@@ -124,6 +167,11 @@ class Scene:
         o = self.table['damper']['hydraulic']['orifice']
         self.orifice = (o['center_m'], o['soft_half_length_m'], o['taper_length_m'])
         self.speed = float(self.table.get('road', {}).get('speed_mps', 0.0))
+        self.road_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, 'road_surface')
+        # a road travelled at a speed is drawn as its profile; the flat box goes
+        self.profile = self.road_geom >= 0 and self.speed > 0
+        if self.profile:
+            m.geom_rgba[self.road_geom, 3] = 0.0
         self.mode = self.table['damper']['mode']
         self.hydraulic = self.mode in ('dssa', 'passive', 'soft', 'hard')
         self.cam = 'side'
@@ -148,67 +196,147 @@ class Scene:
                 m.geom_rgba[self.zone_geom] = (0.4, 0.4, 0.45, 1.0)
         mujoco.mj_forward(m, d)
         self.renderer.update_scene(d, camera=self.cam)
+        if self.profile:
+            self._draw_road(c['t_s'][k])
         return self.renderer.render()
+
+    def road_heights(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Road height (m) at distance ``x`` (m, + ahead) from the tire at time t:
+        the height the tire meets at ``t + x / v`` (held at the run's ends)."""
+        c = self.cols
+        return np.interp(t + x / self.speed, c['t_s'], c['road_m'])
+
+    def _draw_road(self, t: float) -> None:
+        """The profile as boxes between neighbouring points, 0.1 m deep under
+        the surface, across the road's width; their shade changes every
+        ``CHECKER_PERIOD_M`` of road so that the road is seen to pass."""
+        import mujoco
+        scn = self.renderer.scene
+        x = np.linspace(-ROAD_HALF_LENGTH_M, ROAD_HALF_LENGTH_M, ROAD_SEGMENTS + 1)
+        z = self.road_heights(t, x)
+        depth, half_width = 0.05, 0.6
+        for i in range(ROAD_SEGMENTS):
+            if scn.ngeom >= scn.maxgeom:
+                break
+            dx, dz = x[i + 1] - x[i], z[i + 1] - z[i]
+            length = float(np.hypot(dx, dz))
+            a = np.arctan2(dz, dx)
+            # the box's x axis along the segment, z along its normal
+            rot = np.array([[np.cos(a), 0, -np.sin(a)], [0, 1, 0], [np.sin(a), 0, np.cos(a)]])
+            centre = np.array([0.5 * (x[i] + x[i + 1]), 0.0, 0.5 * (z[i] + z[i + 1])])
+            centre -= depth * rot[:, 2]
+            shade = int(np.floor((0.5 * (x[i] + x[i + 1]) + self.speed * t)
+                                 / CHECKER_PERIOD_M)) % 2
+            mujoco.mjv_initGeom(scn.geoms[scn.ngeom], mujoco.mjtGeom.mjGEOM_BOX,
+                                np.array([0.5 * length + 1e-3, half_width, depth]), centre,
+                                rot.ravel(), np.array(ROAD_RGBA[shade], dtype=np.float32))
+            scn.ngeom += 1
+            if scn.ngeom < scn.maxgeom:    # the profile as a line in the tire's plane
+                g = scn.geoms[scn.ngeom]
+                mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
+                                    np.eye(3).ravel(), np.array(ROAD_EDGE_RGBA, np.float32))
+                mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.006,
+                                     np.array([x[i], PROFILE_LINE_Y_M, z[i] + 0.006]),
+                                     np.array([x[i + 1], PROFILE_LINE_Y_M, z[i + 1] + 0.006]))
+                scn.ngeom += 1
+
+
+class Title:
+    """The bar over a tile: the run's name, centred, bold."""
+
+    def __init__(self, text: str, width: int, height: int):
+        from matplotlib import font_manager
+        from PIL import Image, ImageDraw
+        bold = font_manager.findfont(font_manager.FontProperties(weight='bold'))
+        font = _fit_font(bold, [text], width - 8, int(0.8 * height))
+        image = Image.new('RGB', (width, height), (235, 235, 238))
+        ImageDraw.Draw(image).text((width // 2, height // 2), text, font=font, fill=(0, 0, 0),
+                                   anchor='mm')
+        self.image = np.array(image)
 
 
 class Panel:
     """Text and a strip chart of body acceleration under a scene.
 
-    matplotlib draws the static part once (label, strip chart); each frame
-    then only copies it, writes the text with Pillow and draws the time
-    cursor as a pixel column (15 ms a frame with matplotlib blitting, under
-    1 ms so).
+    Top down: two lines of text (time and speed; damper force and body
+    acceleration), their font the largest that fits the tile's width, then
+    the strip chart in the space left below them, so that nothing overlaps.
+    matplotlib draws the strip chart once; each frame then only copies it,
+    writes the text with Pillow and draws the time cursor as a pixel column.
     """
 
-    def __init__(self, cols, label: str, width: int, height: int, t0: float, t1: float,
+    TEMPLATE = ('t = {t:6.2f} s   v = {v:5.1f} km/h',
+                'damper force {f:7.0f} N   body acc. {a:6.2f} m/s²')
+
+    def __init__(self, cols, width: int, height: int, t0: float, t1: float,
                  strip: bool, speed: float):
         import matplotlib
         matplotlib.use('Agg')
         import matplotlib.pyplot as plt
         from matplotlib import font_manager
-        from PIL import ImageFont
         dpi = 100
+        self.cols, self.speed = cols, speed
+        mono = font_manager.findfont(font_manager.FontProperties(family='monospace'))
+        widest = [line.format(t=-999.99, v=-999.9, f=-99999.0, a=-99.99)
+                  for line in self.TEMPLATE]
+        margin = max(2, round(0.01 * width))
+        line_h = max(9, (height // 6 if strip else height // 2 - 2))
+        self.font = _fit_font(mono, widest, width - 2 * margin, line_h)
+        ascent, descent = self.font.getmetrics()
+        self.spacing = 2
+        text_bottom = margin + 2 * (ascent + descent) + self.spacing
+        self.origin = (margin, margin)
+        self.text_bottom, self.strip_top = text_bottom, None
         fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
         fig.patch.set_facecolor('white')
-        self.cols, self.speed = cols, speed
-        fig.text(0.99, 0.96, label, va='top', ha='right', fontsize=max(8, height // 12),
-                 weight='bold')
         self.cursor = None
-        if strip:
-            ax = fig.add_axes([0.07, 0.14, 0.9, 0.48])
+        # the strip chart from below the text to the tick labels at the bottom,
+        # where there is room for one (24 px of axes)
+        room = height - (text_bottom + 6) - 16
+        if strip and room >= 24:
+            ax = fig.add_axes([0.1, 16 / height, 0.88, room / height])
             m = (cols['t_s'] >= t0) & (cols['t_s'] <= t1)
             ax.plot(cols['t_s'][m], cols['body_acc_mps2'][m], lw=0.7, color='#dd5f32')
             ax.set_xlim(t0, t1)
-            ax.set_ylabel('body acc.\n(m/s²)', fontsize=7)
-            ax.tick_params(labelsize=7)
+            ax.set_ylabel('m/s²', fontsize=6, labelpad=1)
+            ax.tick_params(labelsize=6, pad=1)
             ax.grid(alpha=0.3)
             fig.canvas.draw()
             # the time axis in image pixels: columns for t0, t1; rows of the axes
             (x0, y0), (x1, y1) = ax.transData.transform([(t0, ax.get_ylim()[0]),
                                                         (t1, ax.get_ylim()[1])])
             self.cursor = (t0, t1, x0, x1, int(round(height - y1)), int(round(height - y0)))
+            # the axes' top edge, tick labels included, in image rows
+            box = ax.get_tightbbox(fig.canvas.get_renderer())
+            self.strip_top = int(np.floor(height - box.y1))
         fig.canvas.draw()
         self.background = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
         plt.close(fig)
-        mono = font_manager.findfont(font_manager.FontProperties(family='monospace'))
-        self.font = ImageFont.truetype(mono, size=round(max(7, height // 16) * dpi / 72))
-        self.origin = (round(0.01 * width), round(0.04 * height))
+
+    def text(self, k: int) -> str:
+        c = self.cols
+        return '\n'.join(self.TEMPLATE).format(t=c['t_s'][k], v=3.6 * self.speed,
+                                               f=c['damper_force_N'][k],
+                                               a=c['body_acc_mps2'][k])
 
     def frame(self, k: int) -> np.ndarray:
         from PIL import Image, ImageDraw
         c = self.cols
         image = Image.fromarray(self.background)
-        ImageDraw.Draw(image).multiline_text(
-            self.origin,
-            f't = {c["t_s"][k]:6.2f} s   v = {3.6 * self.speed:5.1f} km/h\n'
-            f'damper force {c["damper_force_N"][k]:7.0f} N   '
-            f'body acc. {c["body_acc_mps2"][k]:6.2f} m/s²', font=self.font, fill=(0, 0, 0))
+        ImageDraw.Draw(image).multiline_text(self.origin, self.text(k), font=self.font,
+                                             fill=(0, 0, 0), spacing=self.spacing)
         out = np.array(image)
         if self.cursor is not None:
             t0, t1, x0, x1, top, bottom = self.cursor
             col = int(round(x0 + (c['t_s'][k] - t0) / (t1 - t0) * (x1 - x0)))
             out[top:bottom, max(col, 0):col + 1] = 0
         return out
+
+
+def tile_title(run: Path, mode: str, several: bool) -> str:
+    """A tile's title: the damper, and the run's folder where that differs."""
+    return f'{run.name} damper' if several and run.name == mode else (
+        f'{run.name} ({mode} damper)' if several else f'{mode} damper')
 
 
 def use_bundled_ffmpeg() -> None:
@@ -221,6 +349,26 @@ def use_bundled_ffmpeg() -> None:
         mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
 
 
+# The options of ``dssa render`` (and of this module's child process), with
+# their help lines: ``cli.py`` may build its parser from the same list.
+OPTIONS = (
+    ('run_dir', dict(help='a run folder (with timeseries.csv) or a comparison folder '
+                          '(one video, the runs side by side)')),
+    ('--fps', dict(type=int, metavar='N',
+                   help='frames per second (default: output.fps of the run, 30)')),
+    ('--size', dict(metavar='WxH',
+                    help='pixels of one run\'s picture (default: output.size, 960x540); a '
+                         f'comparison puts its runs in a grid of tiles at least {MIN_TILE_W} '
+                         'px wide, as many columns as W holds, and the frame grows by rows')),
+    ('--start', dict(type=float, metavar='S', help='first second to show (default: 0)')),
+    ('--end', dict(type=float, metavar='S',
+                   help='last second to show (default: the end of the run)')),
+    ('--no-strip', dict(action='store_true',
+                        help='no strip chart of body acceleration under the scene')),
+    ('--quiet', dict(action='store_true', help='no progress bar')),
+)
+
+
 def _child(argv) -> int:
     import argparse
     try:
@@ -229,14 +377,10 @@ def _child(argv) -> int:
         print(f'note: no OpenGL with MUJOCO_GL={os.environ.get("MUJOCO_GL")} '
               f'({type(e).__name__}: {e})', file=sys.stderr)
         return 3
-    ap = argparse.ArgumentParser(prog='dssa_mujoco.render')
-    ap.add_argument('run_dir')
-    ap.add_argument('--fps', type=int)
-    ap.add_argument('--size')
-    ap.add_argument('--start', type=float)
-    ap.add_argument('--end', type=float)
-    ap.add_argument('--no-strip', action='store_true')
-    ap.add_argument('--quiet', action='store_true')
+    ap = argparse.ArgumentParser(prog='dssa_mujoco.render',
+                                 description='render video.mp4 of a run or comparison folder')
+    for flag, kw in OPTIONS:
+        ap.add_argument(flag, **kw)
     a = ap.parse_args(argv)
     run_dir = Path(a.run_dir)
     runs = _runs(run_dir)
@@ -246,11 +390,9 @@ def _child(argv) -> int:
     size = a.size or first.get('output', {}).get('size', '960x540')
     width, height = (int(v) for v in size.lower().split('x'))
     n = len(runs)
-    panel_w = (width // n) // 2 * 2
-    scene_h = (height * 3 // 4) // 2 * 2 if not a.no_strip else (height - 60) // 2 * 2
-    panel_h = height - scene_h
+    g = layout(n, width, height, strip=not a.no_strip)
     try:
-        scenes = [Scene(r, panel_w, scene_h) for r in runs]
+        scenes = [Scene(r, g['tile_w'], g['scene_h']) for r in runs]
     except Exception as e:  # noqa: BLE001 - any failure to make a GL context
         print(f'note: no OpenGL context with MUJOCO_GL={os.environ.get("MUJOCO_GL")} '
               f'({type(e).__name__}: {e})', file=sys.stderr)
@@ -262,25 +404,29 @@ def _child(argv) -> int:
         print(f'error: --start/--end must lie within 0-{t[-1]:.3g} s', file=sys.stderr)
         return 2
     t_frames = np.arange(t0, t1, 1.0 / fps)
-    panels = [Panel(s.cols, runs[i].name if n > 1 else s.mode, panel_w, panel_h, t0, t1,
-                    not a.no_strip, s.speed) for i, s in enumerate(scenes)]
+    titles = [Title(tile_title(r, s.mode, n > 1), g['tile_w'], g['title_h'])
+              for r, s in zip(runs, scenes)]
+    panels = [Panel(s.cols, g['tile_w'], g['panel_h'], t0, t1, not a.no_strip, s.speed)
+              for s in scenes]
+    blank = np.full((g['tile_h'], g['tile_w'], 3), 255, dtype=np.uint8)
     import mediapy
     use_bundled_ffmpeg()
     from .progress import Progress
     out = run_dir / 'video.mp4'
     tmp = run_dir / 'video.tmp.mp4'
     with Progress(len(t_frames), 'rendering', enabled=not a.quiet, unit='frames') as bar, \
-            mediapy.VideoWriter(tmp, shape=(scene_h + panel_h, panel_w * n), fps=fps,
-                                codec='h264') as writer:
+            mediapy.VideoWriter(tmp, shape=g['frame'], fps=fps, codec='h264') as writer:
         idx = [_frames_for(s.cols, t_frames) for s in scenes]
         for j in range(len(t_frames)):
-            tiles = [np.vstack([s.frame(idx[i][j]), p.frame(idx[i][j])])
-                     for i, (s, p) in enumerate(zip(scenes, panels))]
-            writer.add_image(np.hstack(tiles))
+            tiles = [np.vstack([ti.image, s.frame(idx[i][j]), p.frame(idx[i][j])])
+                     for i, (ti, s, p) in enumerate(zip(titles, scenes, panels))]
+            tiles += [blank] * (g['rows'] * g['cols'] - n)
+            writer.add_image(np.vstack([np.hstack(tiles[r * g['cols']:(r + 1) * g['cols']])
+                                        for r in range(g['rows'])]))
             bar.update(j + 1)
     os.replace(tmp, out)
     if not a.quiet:
-        print(f'wrote {out} ({len(t_frames)} frames, {panel_w * n}x{scene_h + panel_h}, '
+        print(f'wrote {out} ({len(t_frames)} frames, {g["frame"][1]}x{g["frame"][0]}, '
               f'{fps} fps)', file=sys.stderr)
     return 0
 
