@@ -205,10 +205,15 @@ def transmissibility(curves: dict, path: Path, title: str) -> Path:
             ax[1, 1].semilogx(tr.f_hz[ok], tr.coherence[ok], **kw)
     ax[0, 0].set_title('vibration transmissibility\n|body z / road z|')
     ax[0, 1].set_title('force transmissibility\n|m_body a_body / dynamic tire force (rig: bush)|')
+    single = all(tr.coherence is not None and np.allclose(tr.coherence[np.isfinite(
+        tr.coherence)], 1.0) for tr in curves.values())
     for a in ax[1]:
         a.set_ylim(0, 1.05)
         a.set_ylabel('coherence')
         a.set_xlabel('frequency (Hz)')
+        if single:      # one Welch segment: coherence is 1 by construction
+            a.text(0.5, 0.4, 'one Welch segment: coherence is 1 by construction and says '
+                   'nothing (a longer run)', transform=a.transAxes, ha='center', fontsize=7)
     for a in ax[0]:
         a.legend()
     fig.suptitle(title)

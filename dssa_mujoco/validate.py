@@ -194,8 +194,13 @@ def check_energy(scn, rec, tol=0.005):
     # Work as the integrator does it: a force evaluated at t_n (the tire, the
     # bush's spring) acts on the centred displacement (q_n+1 - q_n-1)/2, a
     # force applied across a step (damping, the damper) on q_n+1 - q_n.
+    # The centred sum covers [t_0, t_n-1] but for half of the first and last
+    # steps; those halves are added with the end forces (otherwise the
+    # static load's work over them, some 0.3 J on the rig, shows as an
+    # imbalance that does not shrink with the run's length).
     def work(force, disp):
-        return float(np.sum(force[1:-1] * (disp[2:] - disp[:-2]) / 2))
+        return float(np.sum(force[1:-1] * (disp[2:] - disp[:-2]) / 2)
+                     + force[0] * (disp[1] - disp[0]) / 2 + force[-1] * (disp[-1] - disp[-2]) / 2)
 
     def damping(c_, rel):
         return float(c_ * np.sum(np.diff(rel) ** 2) / dt)
