@@ -113,7 +113,8 @@ def test_the_road_is_drawn_as_the_profile_the_tire_meets():
 
 def test_every_render_option_has_a_help_line():
     flags = [flag for flag, _ in R.OPTIONS]
-    assert {'run_dir', '--fps', '--size', '--start', '--end', '--no-strip', '--quiet'} <= set(flags)
+    expected = {'run_dir', '--fps', '--size', '--start', '--end', '--no-strip', '--quiet'}
+    assert expected <= set(flags)
     assert all(kw.get('help') for _, kw in R.OPTIONS)
 
 

@@ -179,3 +179,17 @@ def test_summary_names_failed_checks_with_units():
     c = V.Check('energy balance', 0.0123, 0.005, False)
     assert V.summary([c]) == '1 of 1 checks failed: energy balance 1.23 % (tolerance 0.5 %)'
     assert V.summary([V.skipped('road PSD', 'no class')]) == ''
+
+
+def test_energy_balance_closes_to_second_order_on_a_short_run():
+    """A 3 s rig run: the work sums cover the whole run (first and last half
+    steps included), so nothing but the step's own error is left over."""
+    values = []
+    for dt in (1e-3, 5e-4):
+        scn = load_scenario('rig_sine', overrides=['scenario.duration_s=3.0',
+                                                   f'scenario.timestep_s={dt}',
+                                                   f'output.sample_hz={1 / dt}'])[0]
+        c = V.check_energy(scn, simulation.simulate(scn))
+        values.append(c.value)
+    assert values[0] < 1e-4
+    assert values[1] < values[0] / 3       # second order: a quarter per halving
