@@ -340,3 +340,16 @@ def test_rig_force_transmissibility_from_a_chirp_matches_linear_theory(linear_ri
     np.testing.assert_allclose(np.abs(tr.force[band]), theory, rtol=0.03)
     # without the vehicle's bush the force transmissibility is unknown, not invented
     assert np.isnan(T.from_record(rec.columns, 1000.0, scn.vehicle.body_mass_kg, 0.0).force).all()
+
+
+def test_resonances_of_a_run_that_stopped_at_once_are_null_with_a_reason():
+    from types import SimpleNamespace
+
+    from dssa_mujoco.metrics import resonances
+    empty = {k: np.array([]) for k in ('road_m', 'body_z_m', 'wheel_z_m', 'tube_z_m')}
+    r = resonances(SimpleNamespace(columns=empty, sample_dt_s=1e-3))
+    assert r['sprung_resonance_hz'] is None and r['sprung_resonance_note'] == 'no samples'
+    flat = {k: np.zeros(40_000) for k in empty}
+    r = resonances(SimpleNamespace(columns=flat, sample_dt_s=1e-3))
+    assert r['unsprung_resonance_hz'] is None
+    assert r['unsprung_resonance_note'] == 'the road does not move'
