@@ -269,6 +269,9 @@ def check_linear_limit(scn, tol=LINEAR_LIMIT_TOL):
     from .transmissibility import stepped_sine
     c_r, c_c = equivalent_linear(scn)
     c = 0.5 * (c_r + c_c)
+    if not c > 0:
+        return skipped('linear limit', f'the damper\'s mean slope is {c:.0f} N s/m: a damper '
+                       'that does not dissipate has no stable linear limit to compare with')
     lin = dataclasses.replace(scn, damper=dataclasses.replace(
         scn.damper, mode='linear', linear=dataclasses.replace(
             scn.damper.linear, c_rebound_Ns_per_m=c, c_compression_Ns_per_m=c,

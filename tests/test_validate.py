@@ -193,3 +193,19 @@ def test_energy_balance_closes_to_second_order_on_a_short_run():
         values.append(c.value)
     assert values[0] < 1e-4
     assert values[1] < values[0] / 3       # second order: a quarter per halving
+
+
+def test_validate_fails_a_sign_flipped_damper_table_end_to_end(tmp_path, capsys):
+    table = tmp_path / 'flipped.csv'
+    table.write_text('vel_mps,force_N\n-1.0,800.0\n0.0,0.0\n1.0,-1700.0\n')
+    out = tmp_path / 'v'
+    code = main(['validate', 'bump_30kmh', '--out', str(out), '--quiet',
+                 '--set', 'scenario.duration_s=2.0', '--set', f'damper.table.path="{table}"',
+                 '--set', 'damper.mode="table"'])
+    assert code == 1
+    assert 'damper dissipation' in capsys.readouterr().err
+    report = json.loads((out / 'validation.json').read_text())
+    status = {c['name']: c['status'] for c in report['checks']}
+    assert status['damper dissipation'] == 'FAIL'
+    assert status['fluid conservation'] == 'skipped' and status['road PSD'] == 'skipped'
+    assert status['linear limit'] == 'skipped'     # no stable linear limit to compare with
