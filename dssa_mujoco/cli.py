@@ -64,19 +64,10 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser('render', help='render video.mp4 of a run or comparison folder',
                        description='Render video.mp4 of a run folder or, side by side, of '
                                    'a comparison folder.')
-    p.add_argument('run_dir', help='a run or comparison folder')
-    p.add_argument('--fps', type=int, metavar='N',
-                   help='frames per second of the video (default: output.fps of the run)')
-    p.add_argument('--size', metavar='WxH',
-                   help='frame size in pixels, e.g. 1280x720 (default: output.size)')
-    p.add_argument('--start', type=float, metavar='S',
-                   help='first second of the run to show (default: 0)')
-    p.add_argument('--end', type=float, metavar='S',
-                   help='last second of the run to show (default: the end)')
-    p.add_argument('--no-strip', action='store_true',
-                   help='no strip chart of the time histories under the scene')
+    from .render import OPTIONS as render_options
+    for flag, kw in render_options:
+        p.add_argument(flag, **kw)
     p.add_argument('--force', action='store_true', help='overwrite an existing video.mp4')
-    p.add_argument('--quiet', action='store_true', help='no progress bar or chatter')
 
     p = sub.add_parser('dyno', help='run the damper test bench',
                        description='Run a dyno scenario on the damper test bench.')
@@ -291,15 +282,12 @@ def cmd_validate(args) -> int:
                               default_name=f'validate_{scn.scenario.name}')
     checks = V.validate(scn)
     V.write(checks, scn, out)
-    failed = [c for c in checks if not c.passed]
     for c in checks:
-        _say(args, f'  {"pass" if c.passed else "FAIL"}  {c.name:24s} {c.value:.3g} '
-                   f'(tolerance {c.tolerance:.3g})')
+        _say(args, f'  {c.line()}')
     _emit(out / 'validation.html')
+    failed = V.summary(checks)
     if failed:
-        print(f'error: {len(failed)} of {len(checks)} checks failed: '
-              + '; '.join(f'{c.name} {c.value:.3g} > {c.tolerance:.3g}' for c in failed),
-              file=sys.stderr)
+        print(f'error: {failed}', file=sys.stderr)
         return 1
     return 0
 

@@ -184,7 +184,8 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
         images['power spectral densities'] = P.psds(cols, plots_dir / 'psd.png', title)
     if duration >= 8.0 and broadband:
         curves = {m: from_record(cols[m], fs, scn.vehicle.body_mass_kg,
-                                 statics[m].get('tire_N', 0.0)) for m in modes}
+                                 statics[m].get('tire_N', 0.0), vehicle=scn.vehicle)
+                  for m in modes}
         images['transmissibility'] = P.transmissibility(
             curves, plots_dir / 'transmissibility.png', f'{title} (H1 estimates)')
     images['damper force during the run'] = P.force_velocity(
