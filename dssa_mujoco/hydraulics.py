@@ -21,19 +21,26 @@ seed eq. 21).
 Continuity
 ----------
 Oil density follows ``rho(p) = rho0 exp((p - p_ref) / K)`` with an effective
-bulk modulus K (oil, entrained air and tube compliance together).  With flows
-counted as reference-density volume flows, the oil content ``V e(p)``
-(``e = rho / rho0``) of each chamber obeys::
+bulk modulus K (oil, entrained air and tube compliance together).  The valve
+laws give volume flows; the oil content they carry (mass over rho0) is the
+volume flow times the density ratio ``e = rho / rho0`` of the oil that flows,
+that of the chamber it leaves (``content_flow``)::
 
-    d/dt [V_c e(p_c)] = Q_p + Q_b          (seed eqs. 1-2)
-    d/dt [V_r e(p_r)] = -Q_p               (seed eqs. 3-4)
-    d/dt  V_g         = Q_b                (seed eq. 22)
+    F_p = e_up Q_p,   F_b = e_up Q_b
 
 where ``Q_p`` is the piston-valve flow from the rebound to the compression
-chamber and ``Q_b`` the body-valve flow from the reservoir to the compression
-chamber (both signed).  For small ``p / K`` this is the seed's
-``(V/K) dp/dt = Q_in - dV/dt``; written on the content it conserves oil
-exactly in discrete time.
+chamber and ``Q_b`` the body-valve flow from the reservoir to the
+compression chamber (both signed).  The oil content ``V e(p)`` of each
+chamber obeys::
+
+    d/dt [V_c e(p_c)] = F_p + F_b          (seed eqs. 1-2)
+    d/dt [V_r e(p_r)] = -F_p               (seed eqs. 3-4)
+    d/dt  V_g         = F_b                (seed eq. 22)
+
+For small ``p / K`` this is the seed's ``(V/K) dp/dt = Q_in - dV/dt``;
+written on the content it conserves oil exactly in discrete time, and with
+the upstream density the steady constant-velocity force does not depend on
+K (in rebound the piston passes exactly ``A_r v`` of rebound-chamber oil).
 
 Valves
 ------
@@ -57,9 +64,10 @@ which at rest is the gas force ``-(p_a - p_atm) A_rod`` pushing the rod out.
 Integration
 -----------
 Backward Euler over the step, solved by Newton's method.  The Jacobian is a
-positive diagonal (compliances) plus ``dt`` times a graph Laplacian of the
-valve conductances, so it is symmetric positive definite and the step is
-unconditionally stable; the 3x3 system is solved in closed form.
+positive diagonal (compliances) plus ``dt`` times the upwinded valve
+conductances (a graph Laplacian up to the ``dp / K`` density factors), and
+has arrow structure (no rebound-reservoir coupling): the 3x3 system is
+solved in closed form.
 
 Implementation
 --------------
@@ -168,9 +176,9 @@ def body_flow(c, dp):
 
 
 # Below the vapour pressure a chamber holds vapour as well as oil: its
-# content falls with a compliance this many times the oil's, so a cavity of
-# 10 % of the chamber sits only ~1 kPa below the vapour pressure.
-CAVITY_COMPLIANCE = 1e5
+# content per chamber volume falls by this much per Pa, so a cavity of 10 %
+# of the chamber sits only 1 kPa below the vapour pressure, whatever K.
+CAVITY_COMPLIANCE_PER_PA = 1e-4
 
 
 @jit
@@ -184,7 +192,7 @@ def density_ratio(c, p):
         e = math.exp((p - c.p_ref) / c.bulk)
         return e, e / c.bulk
     e_v = math.exp((c.p_vap - c.p_ref) / c.bulk)
-    slope = e_v * CAVITY_COMPLIANCE / c.bulk
+    slope = e_v * CAVITY_COMPLIANCE_PER_PA
     return e_v + (p - c.p_vap) * slope, slope
 
 
@@ -222,27 +230,62 @@ def rod_force(c, p_c, p_r, v):
 
 
 @jit
-def _residual(c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0):
-    qp, gp, dqx = piston_flow(c, pr - pc, x1)
-    qb, gb = body_flow(c, pa - pc)
-    ec, dec = density_ratio(c, pc)
-    er, der = density_ratio(c, pr)
-    vg = gas_volume(c, pa)
-    r_c = v_c1 * ec - m_c0 - dt * (qp + qb)
-    r_r = v_r1 * er - m_r0 + dt * qp
-    r_a = vg_0 - vg + dt * qb
-    # Diagonal of the Jacobian; off-diagonals are -dt*gp (c-r), -dt*gb (c-a).
-    j11 = v_c1 * dec + dt * (gp + gb)
-    j22 = v_r1 * der + dt * gp
-    j33 = vg / (c.n_gas * pa) + dt * gb
-    return r_c, r_r, r_a, j11, j22, j33, dt * gp, dt * gb, dqx, ec, er
+def oil_density_ratio(c, p):
+    """e(p) of the liquid oil that leaves a chamber at pressure p, and de/dp.
+
+    The oil in a cavitating chamber is liquid at the vapour pressure.
+    """
+    if p >= c.p_vap:
+        e = math.exp((p - c.p_ref) / c.bulk)
+        return e, e / c.bulk
+    return math.exp((c.p_vap - c.p_ref) / c.bulk), 0.0
 
 
 @jit
-def _solve(j11, j22, j33, o12, o13, b1, b2, b3):
-    """Solve [[j11,-o12,-o13],[-o12,j22,0],[-o13,0,j33]] y = b in closed form."""
-    y1 = (b1 + o12 * b2 / j22 + o13 * b3 / j33) / (j11 - o12 * o12 / j22 - o13 * o13 / j33)
-    return y1, (b2 + o12 * y1) / j22, (b3 + o13 * y1) / j33
+def content_flow(c, q, g, p_from, p_to):
+    """Oil-content flow ``e_up Q`` of a volume flow Q(p_from - p_to).
+
+    ``q, g``: the volume flow (positive from ``p_from`` to ``p_to``) and its
+    derivative with respect to ``p_from - p_to``.  The flow carries the
+    density of the chamber it leaves.  Returns ``(F, dF/dp_from, dF/dp_to)``.
+    """
+    if q >= 0.0:
+        e, de = oil_density_ratio(c, p_from)
+        return e * q, de * q + e * g, -e * g
+    e, de = oil_density_ratio(c, p_to)
+    return e * q, e * g, de * q - e * g
+
+
+@jit
+def _residual(c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0):
+    qp, gp, dqx = piston_flow(c, pr - pc, x1)
+    qb, gb = body_flow(c, pa - pc)
+    fp, fp_r, fp_c = content_flow(c, qp, gp, pr, pc)
+    fb, fb_a, fb_c = content_flow(c, qb, gb, pa, pc)
+    ec, dec = density_ratio(c, pc)
+    er, der = density_ratio(c, pr)
+    vg = gas_volume(c, pa)
+    r_c = v_c1 * ec - m_c0 - dt * (fp + fb)
+    r_r = v_r1 * er - m_r0 + dt * fp
+    r_a = vg_0 - vg + dt * fb
+    # The Jacobian is an arrow: rows/columns (c, r, a), no r-a coupling.
+    j11 = v_c1 * dec - dt * (fp_c + fb_c)
+    j12 = -dt * fp_r
+    j13 = -dt * fb_a
+    j21 = dt * fp_c
+    j22 = v_r1 * der + dt * fp_r
+    j31 = dt * fb_c
+    j33 = vg / (c.n_gas * pa) + dt * fb_a
+    # d(fp)/dx at fixed pressures: the upstream density times dQ/dx.
+    e_up = fp / qp if qp != 0.0 else ec
+    return (r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, e_up * dqx, ec, er)
+
+
+@jit
+def _solve(j11, j12, j13, j21, j22, j31, j33, b1, b2, b3):
+    """Solve [[j11, j12, j13], [j21, j22, 0], [j31, 0, j33]] y = b in closed form."""
+    y1 = (b1 - j12 * b2 / j22 - j13 * b3 / j33) / (j11 - j12 * j21 / j22 - j13 * j31 / j33)
+    return y1, (b2 - j21 * y1) / j22, (b3 - j31 * y1) / j33
 
 
 MAX_ITER = 60
@@ -271,14 +314,14 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
     m_r0 = v_r0 * density_ratio(c, pr0)[0]
     vg_0 = gas_volume(c, pa0)
     pc, pr, pa = gc, gr, ga
-    r_c, r_r, r_a, j11, j22, j33, o12, o13, dqx, ec, er = _residual(
+    r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, dfx, ec, er = _residual(
         c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0)
     norm = abs(r_c) + abs(r_r) + abs(r_a)
     converged = False
     it = 0
     while it < MAX_ITER:
         it += 1
-        dpc, dpr, dpa = _solve(j11, j22, j33, o12, o13, -r_c, -r_r, -r_a)
+        dpc, dpr, dpa = _solve(j11, j12, j13, j21, j22, j31, j33, -r_c, -r_r, -r_a)
         full = max(abs(dpc), abs(dpr), abs(dpa))
         if full < TOL_PA:
             # Converged: take the last (tiny) Newton step without another
@@ -292,7 +335,7 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
             npc = max(pc + step * dpc, _P_MIN)
             npr = max(pr + step * dpr, _P_MIN)
             npa = max(pa + step * dpa, 1.0)
-            r_c, r_r, r_a, j11, j22, j33, o12, o13, dqx, ec, er = _residual(
+            r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, dfx, ec, er = _residual(
                 c, npc, npr, npa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0)
             new_norm = abs(r_c) + abs(r_r) + abs(r_a)
             if new_norm <= norm:
@@ -300,8 +343,8 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
             step *= 0.5
         pc, pr, pa, norm = npc, npr, npa, new_norm
     # Sensitivity d(p)/d(x1) = -J^-1 dR/dx1 at the solution.
-    s_c, s_r, s_a = _solve(j11, j22, j33, o12, o13,
-                           -(c.a_p * ec - dt * dqx), -(-c.a_r * er + dt * dqx), 0.0)
+    s_c, s_r, s_a = _solve(j11, j12, j13, j21, j22, j31, j33,
+                           -(c.a_p * ec - dt * dfx), -(-c.a_r * er + dt * dfx), 0.0)
     return pc, pr, pa, s_c, s_r, s_a, it, converged
 
 
@@ -413,19 +456,67 @@ def _invert(fun, q: float) -> float:
 def steady_state(carr, v: float, x: float = 0.0) -> State:
     """Quasi-static pressures at stroke velocity v and stroke x.
 
-    Incompressible steady flow: the rebound chamber delivers ``Q_p = A_r v``
-    through the piston, the reservoir delivers ``Q_b = A_rod v`` through the
-    body valve, and the gas has followed the rod volume,
-    ``V_g = V_g0 + A_rod x``.  Each valve law is inverted for its pressure
-    drop (a monotone one-dimensional root): the closed-form characteristic
-    against which the dynamic model is checked.
+    The pressures the time-domain model settles at under a constant stroke
+    velocity, with the chamber volumes taken as those at x.  The reservoir
+    gas has taken up the oil the cylinder gained since rest at x = 0,
+    ``V_g = V_g0 + [V_c e(p_c) + V_r e(p_r)](x) - [V_c e + V_r e](rest)``
+    (``V_g0 + A_rod x`` for incompressible oil); with the
+    content flows of the module docstring (each carrying the density of the
+    chamber it leaves, ``e_up``) and constant pressures, the balances are::
+
+        rebound chamber:      F_p = A_r v e(p_r)
+        compression chamber:  F_p + F_b = A_p v e(p_c)
+
+    with ``F_p = e_up Q_p(p_r - p_c, x)``, ``F_b = e_up Q_b(p_a - p_c)``.
+    A chamber cannot sit below the vapour pressure: if the balances put it
+    there, it cavitates, sits at ``p_vap``, and its own balance is dropped
+    (the vapour cavity takes the volume the valves do not deliver); the other
+    chamber's balance then fixes the remaining pressure.  (The reservoir
+    pressure then depends on how long the cavity has grown; it is given as
+    for full chambers, and the force does not depend on it.)  Each valve law is
+    inverted for its pressure drop (a monotone one-dimensional root); the
+    densities are found by fixed-point iteration (they differ from the
+    reference by ``dp / K``).
     """
     c = carr[0]
+    p_vap = float(c['p_vap'])
     p_a = static_pressure(carr, x)
-    dp_b = _invert(lambda dp: body_flow(c, dp)[0], c['a_rod'] * v)
-    p_c = p_a - dp_b
-    dp_p = _invert(lambda dp: piston_flow(c, dp, x)[0], c['a_r'] * v)
-    return State(p_c, p_c + dp_p, p_a)
+    a_p, a_r = float(c['a_p']), float(c['a_r'])
+    v_c, v_r = chamber_volumes(c, x)
+    p0 = float(c['p_g0'])
+    content0 = fluid_content(carr, State(p0, p0, p0), 0.0)
+    e = lambda p: float(oil_density_ratio(c, p)[0])  # noqa: E731
+    piston = lambda dp: piston_flow(c, dp, x)[0]  # noqa: E731
+    body = lambda dp: body_flow(c, dp)[0]  # noqa: E731
+    p_c = p_r = p_a
+    for _ in range(50):
+        e_c, e_r, e_a = e(p_c), e(p_r), e(p_a)
+        # Rebound chamber: content flow A_r v e_r through the piston.
+        q_p = a_r * v * e_r / (e_r if v > 0 else e_c)
+        f_b = v * (a_p * e_c - a_r * e_r)
+        q_b = f_b / (e_a if f_b > 0 else e_c)
+        new_c = p_a - _invert(body, q_b)
+        if new_c < p_vap:                 # the compression chamber cavitates
+            new_c = p_vap
+        new_r = new_c + _invert(piston, q_p)
+        if new_r < p_vap:                 # the rebound chamber cavitates
+            new_r = p_vap
+
+            def balance(pc):
+                qp, qb = piston(p_vap - pc), body(p_a - pc)
+                fp = qp * (e(p_vap) if qp > 0 else e(pc))
+                fb = qb * (e(p_a) if qb > 0 else e(pc))
+                return fp + fb - a_p * v * e(pc)
+            from scipy.optimize import brentq
+            new_c = brentq(balance, p_vap, 1e9, xtol=1e-9, rtol=1e-14, maxiter=500)
+        v_g = (v_c * density_ratio(c, max(new_c, p_vap))[0]
+               + v_r * density_ratio(c, max(new_r, p_vap))[0] - content0)
+        new_a = float(c['p_g0'] * (c['v_g0'] / v_g) ** c['n_gas'])
+        done = abs(new_c - p_c) + abs(new_r - p_r) + abs(new_a - p_a) < 1e-6
+        p_c, p_r, p_a = new_c, new_r, new_a
+        if done:
+            break
+    return State(p_c, p_r, p_a)
 
 
 def steady_force(carr, v: float, x: float = 0.0) -> float:

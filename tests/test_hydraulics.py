@@ -213,3 +213,59 @@ def test_piecewise_is_continuous_with_its_slopes():
         assert d.curve(knee - 1e-9)[0] == pytest.approx(d.curve(knee + 1e-9)[0], abs=1e-4)
     assert d.curve(0.01)[1] == p.rebound_slopes_Ns_per_m[0]
     assert d.curve(-1.0)[1] == p.compression_slopes_Ns_per_m[2]
+
+
+def _constant_velocity_force(params, mode, v, hold_s=0.06, dt=2e-5):
+    """Time-domain force at the end of a constant-velocity stroke across the
+    travel (from +90 mm in compression, from -90 mm in rebound)."""
+    damper = make_damper(DamperParams(hydraulic=params), mode)
+    x_start = -0.09 if v > 0 else 0.09
+    x = x_start + v * dt * np.arange(int(hold_s / dt))
+    x = x[np.abs(x) <= 0.095]
+    r = run_stroke(damper, x, dt)
+    return r['force_N'][-1], damper, x[-1]
+
+
+@pytest.mark.parametrize('v', [1.0, 2.0, 3.0, -1.0, -2.0, -3.0])
+def test_constant_velocity_force_does_not_depend_on_bulk_modulus(v):
+    """Each content flow carries its upstream chamber's density, so the
+    steady force is the same for stiff and very stiff oil (it was +3.8 %
+    at 3 m/s for 1 GPa against 1e11 Pa with reference-density flows).
+
+    In rebound the piston passes exactly A_r v of rebound-chamber oil, so
+    only the gas volume feels K (< 0.05 %).  In compression a genuine
+    O(dp/K) effect remains: oil leaving the compression chamber at 100 bar
+    expands into the rebound chamber, so the body valve passes
+    A_rod v + A_r v (p_c - p_r)/K: 0.3 % of force at 3 m/s with 1 GPa.
+    """
+    forces = {}
+    for bulk in (1e9, 1e11):
+        h = dataclasses.replace(HydraulicParams(), bulk_modulus_Pa=bulk)
+        forces[bulk] = _constant_velocity_force(h, 'hard', v)[0]
+        damper = make_damper(DamperParams(hydraulic=h), 'hard')
+        forces[bulk, 'steady'] = hy.steady_force(damper.constants, v, 0.0)
+    tol = 5e-4 if v > 0 else 4e-3
+    assert forces[1e9] == pytest.approx(forces[1e11], rel=tol)
+    assert forces[1e9, 'steady'] == pytest.approx(forces[1e11, 'steady'], rel=tol)
+
+
+@pytest.mark.parametrize('precharge', [1.2e5, 2e5, 5e5])
+def test_steady_state_never_below_vapour_pressure(precharge):
+    h = dataclasses.replace(HydraulicParams(), gas_precharge_Pa=precharge)
+    for mode in ('hard', 'soft'):
+        carr = h.constants(mode)
+        for v in np.concatenate([-np.geomspace(0.01, 3.0, 12), np.geomspace(0.01, 3.0, 12)]):
+            s = hy.steady_state(carr, v)
+            assert min(s.p_comp, s.p_reb) >= h.vapour_pressure_Pa
+            assert s.p_res > 0
+
+
+@pytest.mark.parametrize('precharge, v', [(1.2e5, 1.5), (1.2e5, 3.0), (5e5, 3.0), (5e5, 2.0),
+                                          (5e5, -3.0)])
+def test_steady_force_matches_the_time_domain_when_cavitating(precharge, v):
+    h = dataclasses.replace(HydraulicParams(), gas_precharge_Pa=precharge)
+    f, damper, x_end = _constant_velocity_force(h, 'hard', v)
+    s = hy.steady_state(damper.constants, v, x_end)
+    if v >= 3.0:
+        assert s.p_comp == h.vapour_pressure_Pa      # this case does cavitate
+    assert hy.steady_force(damper.constants, v, x_end) == pytest.approx(f, rel=2e-3)
