@@ -130,6 +130,14 @@ class Damper:
         """(F, dF/dv) of an algebraic damper at stroke velocity v."""
         return self.step(self.new_state(), 0.0, 0.0, v, 1.0)[1:]
 
+    def steady_force(self, v: float, x: float = 0.0) -> float:
+        """Quasi-static force at constant stroke velocity v (m/s) and stroke x (m),
+        tension positive, N, for every mode (``hydraulics.steady_force`` for the
+        hydraulic modes, the force law for the algebraic ones)."""
+        if self.hydraulic:
+            return hy.steady_force(self.constants, v, x)
+        return float(self.curve(v)[0])
+
     def static_force(self) -> float:
         if self.hydraulic:
             return hy.force(self.constants, hy.static_state(self.constants))
@@ -187,6 +195,9 @@ def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None 
                                           *q.rebound_slopes_Ns_per_m, *q.compression_knees_mps,
                                           *q.compression_slopes_Ns_per_m), params=q)
     if mode == 'table':
+        if not p.table.path:
+            raise InputError('damper.table.path: is required for the table damper (a CSV '
+                             'with columns vel_mps, force_N)')
         path = Path(p.table.path)
         if base_dir is not None and not path.is_absolute():
             path = base_dir / path

@@ -393,6 +393,23 @@ def coupled_step(carr, w, x0, x1, v, dt):
     w[W_STATUS] = 0.0 if (ok1 and ok2) else 1.0
 
 
+@jit
+def drive_stroke(carr, w, x, dt, force):
+    """Drive the damper through the stroke samples x (step dt), in place.
+
+    ``w``: a workspace at rest at ``x[0]`` (``new_workspace``); ``force``
+    receives the rod force at each sample, the velocity of each step being
+    its backward difference.  Returns False if a pressure solve failed.
+    """
+    ok = True
+    for k in range(len(x)):
+        x0 = x[k - 1] if k > 0 else x[0]
+        coupled_step(carr, w, x0, x[k], (x[k] - x0) / dt, dt)
+        force[k] = w[W_FORCE]
+        ok = ok and w[W_STATUS] == 0.0
+    return ok
+
+
 def static_pressure(carr, x: float = 0.0) -> float:
     """Pressure at rest at stroke x: the gas has followed the rod volume."""
     c = carr[0]

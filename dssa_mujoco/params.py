@@ -163,6 +163,8 @@ def valid_keys(cls, prefix: str = '') -> list[str]:
 
 
 def _toml_value(value) -> str:
+    if hasattr(value, 'dtype') and getattr(value, 'shape', None) == ():
+        value = value.item()     # a NumPy scalar: its plain Python value
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, int):

@@ -2,14 +2,24 @@
 
 import dataclasses
 import json
+import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from dssa_mujoco import fit, hydraulics as hy
 from dssa_mujoco.cli import main
-from dssa_mujoco.damper_params import HydraulicParams
-from dssa_mujoco.dampers import piecewise_force
+from dssa_mujoco.damper_params import DamperParams, HydraulicParams
+from dssa_mujoco.dampers import make_damper, piecewise_force
+from dssa_mujoco.dyno import loops_table, run_dyno
+from dssa_mujoco.outputs import read_csv, write_csv
+from dssa_mujoco.params import _toml_value, dumps_toml
+from dssa_mujoco.scenario import load_scenario
+
+DATA = Path(__file__).parent / 'data'
+# A published 13-point characteristic (see the file's header for its source).
+XC90 = DATA / 'xc90_rear_damper.csv'
 
 RNG = np.random.default_rng(42)
 PUBLISHED = """vel_mps,force_N
@@ -112,3 +122,164 @@ def test_bad_data_is_a_clear_error(tmp_path, capsys, text, expect):
     assert main(['fit', str(tmp_path / 'bad.csv'), '--out', str(tmp_path / 'o'), '--quiet']) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and expect in err[0] and 'bad.csv' in err[0]
+
+
+def _sheet(tmp_path, points, name='sheet.csv', weights=None):
+    head = 'vel_mps,force_N' + (',weight' if weights is not None else '')
+    rows = [f'{v},{f}' + (f',{w}' if weights is not None else '')
+            for (v, f), w in zip(points, weights if weights is not None else [None] * len(points))]
+    (tmp_path / name).write_text('\n'.join([head] + rows) + '\n')
+    return tmp_path / name
+
+
+# Six points of the published characteristic: three velocities per direction,
+# the common industrial data-sheet format.
+SIX = [(0.104, 658), (0.312, 1224), (0.832, 2652), (-0.104, -895), (-0.312, -1119),
+       (-0.832, -1751)]
+
+
+@pytest.mark.parametrize('model', ['linear', 'piecewise'])
+def test_six_point_data_sheet_is_fitted_and_reproduced_on_the_bench(tmp_path, model):
+    data = _sheet(tmp_path, SIX)
+    out = tmp_path / 'fit'
+    assert main(['fit', str(data), '--model', model, '--out', str(out), '--quiet']) == 0
+    info = json.loads((out / 'fit.json').read_text())
+    worst = info['worst_rel_error']
+    if model == 'piecewise':     # knees at the data points: exact
+        assert worst < 1e-9
+    bench = tmp_path / 'bench'
+    speeds = sorted({abs(v) for v, _ in SIX})
+    assert main(['dyno', 'dyno_sine_series', '--params', str(out / 'fitted.toml'), '--out',
+                 str(bench), '--quiet', '--set', 'dyno.amplitudes_m=[0.05]', '--set',
+                 f'dyno.peak_velocities_mps={speeds}']) == 0
+    ch = read_csv(bench / 'characteristic.csv')
+    for v, f in SIX:
+        i = int(np.argmin(np.abs(ch['peak_vel_mps'] - abs(v))))
+        got = ch['force_rebound_N'][i] if v > 0 else ch['force_compression_N'][i]
+        err = abs(got - f) / abs(f)
+        assert err <= worst + 2e-3          # the bench reproduces the fit's own error
+        if model == 'piecewise':
+            assert err < 0.05
+
+
+@pytest.mark.parametrize('model', ['linear', 'piecewise'])
+def test_a_zero_velocity_point_fixes_the_static_force(tmp_path, model):
+    r = fit.fit(fit.read_data(_sheet(tmp_path, SIX + [(0.0, -120.0)])), model)
+    params = getattr(r.damper, model)
+    assert params.static_force_N == -120.0
+    assert r.notes['static_force'].startswith('fixed')
+
+
+def test_every_point_counts_on_the_published_characteristic():
+    """Relative residuals: the low-speed points are fitted as well as the large
+    forces, and the table's (0, 0) point is kept."""
+    r = fit.fit(fit.read_data(XC90), 'piecewise')
+    assert r.damper.piecewise.static_force_N == 0.0
+    assert r.worst['rel_error'] < 0.05
+    d = fit.read_data(XC90)
+    low = np.abs(d.vel_mps) == 0.04
+    rel = np.abs(r.predicted_N[low] - d.force_N[low]) / np.abs(d.force_N[low])
+    assert rel.max() < 0.02
+
+
+def test_a_weight_column_weights_the_points(tmp_path):
+    pts = SIX + [(0.05, 500.0)]
+    plain = fit.fit(fit.read_data(_sheet(tmp_path, pts, 'a.csv')), 'linear')
+    heavy = fit.fit(fit.read_data(_sheet(tmp_path, pts, 'b.csv', [1] * 6 + [100])), 'linear')
+    f_plain = plain.predicted_N[-1]
+    f_heavy = heavy.predicted_N[-1]
+    assert abs(f_heavy - 500.0) < 0.5 * abs(f_plain - 500.0)
+
+
+def test_hydraulic_fit_of_a_characteristic_cannot_identify_an_orifice():
+    r = fit.fit(fit.read_data(XC90), 'hydraulic')
+    assert r.damper.mode == 'passive'
+    assert 'not identifiable' in r.notes['orifice']
+    assert r.rel_rms_residual < 0.05
+
+
+def test_the_dynos_characteristic_csv_is_fit_input(tmp_path):
+    out = tmp_path / 'd'
+    assert main(['dyno', 'dyno_sine_series', '--damper', 'hard', '--out', str(out), '--quiet',
+                 '--set', 'dyno.amplitudes_m=[0.05]', '--set',
+                 'dyno.peak_velocities_mps=[0.05, 0.26, 0.52]']) == 0
+    d = fit.read_data(out / 'characteristic.csv')
+    ch = read_csv(out / 'characteristic.csv')
+    assert d.kind == 'characteristic' and len(d.force_N) == 2 * len(ch['peak_vel_mps'])
+    np.testing.assert_array_equal(np.sort(d.force_N),
+                                  np.sort(np.concatenate([ch['force_rebound_N'],
+                                                          ch['force_compression_N']])))
+    r = fit.fit(d, 'piecewise')
+    assert r.worst['rel_error'] < 1e-9
+
+
+def test_toml_values_are_plain_numbers():
+    assert _toml_value(np.float64(1587.25)) == '1587.25'
+    assert _toml_value(np.int64(3)) == '3'
+    text = dumps_toml({'damper': {'linear': {'c_rebound_Ns_per_m': np.float64(2.5)}}})
+    assert tomllib.loads(text)['damper']['linear']['c_rebound_Ns_per_m'] == 2.5
+
+
+@pytest.mark.parametrize('model', fit.MODELS)
+def test_fit_round_trip_through_params(tmp_path, model):
+    """fit -> fitted.toml (plain TOML) -> dssa run --params: the run's damper
+    is the fitted one and reproduces the fit."""
+    out = tmp_path / 'fit'
+    assert main(['fit', str(XC90), '--model', model, '--out', str(out), '--quiet']) == 0
+    toml = tomllib.loads((out / 'fitted.toml').read_text())
+    run = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--params', str(out / 'fitted.toml'), '--out', str(run),
+                 '--quiet', '--set', 'scenario.duration_s=0.5']) == 0
+    resolved = tomllib.loads((run / 'scenario.resolved.toml').read_text())
+    assert resolved['damper']['mode'] == toml['damper']['mode']
+    scn, _ = load_scenario('bump_30kmh', params_files=[out / 'fitted.toml'])
+    damper = make_damper(scn.damper)
+    d = fit.read_data(XC90)
+    r = fit.fit(d, model)
+    got = np.array([damper.steady_force(v) for v in d.vel_mps])
+    np.testing.assert_allclose(got, r.predicted_N, rtol=1e-6, atol=1e-6)
+    info = json.loads((out / 'fit.json').read_text())
+    assert info['worst_rel_error'] == pytest.approx(r.worst['rel_error'])
+    assert {'line', 'vel_mps', 'force_N', 'predicted_N'} <= set(info['worst_point'])
+
+
+def _perturbed():
+    h = HydraulicParams()
+    pv, bv = h.piston_valve, h.body_valve
+    return dataclasses.replace(
+        h, piston_valve=dataclasses.replace(pv, bleed_area_m2=1.5e-6, rebound=dataclasses.replace(
+            pv.rebound, crack_Pa=7.5e5)),
+        body_valve=dataclasses.replace(bv, compression=dataclasses.replace(
+            bv.compression, crack_Pa=3.4e5)),
+        orifice=dataclasses.replace(h.orifice, width_m=1.8e-3))
+
+
+@pytest.fixture(scope='module')
+def bench_loops(tmp_path_factory):
+    """Noise-free dyno loops of a perturbed damper, with and without its orifice."""
+    scn, _ = load_scenario('dyno_sine_series', overrides=[
+        'dyno.amplitudes_m=[0.005, 0.025]', 'dyno.peak_velocities_mps=[0.13, 0.52]'])
+    scn = dataclasses.replace(scn, damper=dataclasses.replace(scn.damper,
+                                                              hydraulic=_perturbed()))
+    folder = tmp_path_factory.mktemp('loops')
+    paths = {}
+    for mode in ('dssa', 'passive'):
+        paths[mode] = folder / f'{mode}.csv'
+        write_csv(paths[mode], loops_table(run_dyno(scn, mode)))
+    return paths
+
+
+def test_hydraulic_fit_recovers_a_dssa_from_its_loops(bench_loops):
+    r = fit.fit(fit.read_data(bench_loops['dssa']), 'hydraulic')
+    assert r.damper.mode == 'dssa' and r.notes['orifice'].startswith('identified')
+    assert r.rel_rms_residual < 0.005
+    got, want = (fit.hydraulic_parameters(p) for p in (r.damper.hydraulic, _perturbed()))
+    for name in got:
+        assert got[name] == pytest.approx(want[name], rel=0.015), name
+
+
+def test_hydraulic_fit_of_passive_loops_invents_no_orifice(bench_loops):
+    r = fit.fit(fit.read_data(bench_loops['passive']), 'hydraulic')
+    assert r.damper.mode == 'passive'
+    assert r.notes['orifice'].startswith('not identified')
+    assert r.rel_rms_residual < 0.005
