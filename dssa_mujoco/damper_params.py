@@ -18,7 +18,7 @@ import numpy as np
 from . import hydraulics as hy
 from ._jit import ENABLED as jit_enabled
 from .params import non_negative, positive
-from .valves import series_area
+from .valves import orifice_flow, series_area
 
 MODES = ('dssa', 'passive', 'soft', 'hard', 'linear', 'piecewise', 'table')
 HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
@@ -38,9 +38,17 @@ class ValveParams:
             yield 'full_open_Pa', (f'{self.full_open_Pa!r} must exceed crack_Pa = '
                                    f'{self.crack_Pa!r}')
 
-    def law(self, rho: float, cd: float) -> tuple[float, ...]:
-        """The constants of ``valves.valve_flow`` (fields ``P_CR ... R_FULL``)."""
-        a = rho / (2.0 * cd * cd * self.port_area_m2 ** 2)
+    def port_coefficient(self, rho: float, cd: float) -> float:
+        """rho / (2 Cd^2 A_port^2) of the port, Pa s^2/m^6."""
+        return rho / (2.0 * cd * cd * self.port_area_m2 ** 2)
+
+    def law(self, rho: float, cd: float, with_port: bool = True) -> tuple[float, ...]:
+        """The constants of ``valves.valve_flow`` (fields ``P_CR ... R_FULL``).
+
+        ``with_port=False``: the valve alone, for a valve whose port is shared
+        with a bleed (``valves.shared_port_flow``).
+        """
+        a = self.port_coefficient(rho, cd) if with_port else 0.0
         b = (self.full_open_Pa - self.crack_Pa) / self.max_flow_m3ps
         return (self.crack_Pa, b, a, self.full_open_Pa + a * self.max_flow_m3ps ** 2,
                 a + self.full_open_Pa / self.max_flow_m3ps ** 2)
@@ -48,7 +56,14 @@ class ValveParams:
 
 @dataclass(frozen=True)
 class PistonValveParams:
-    """Piston valve (1): bleed (4), rebound blow-off (5), intake (6), port (3)."""
+    """Piston valve (1): bleed (4), rebound blow-off (5), intake (6), port (3).
+
+    The rebound ports (``rebound.port_area_m2``, the seed's A_d1) feed the
+    bleed and the blow-off disc together (seed eqs. 13-15); the bleed's
+    ``bleed_port_area_m2`` is its own passage in series with the bleed
+    orifice.  In compression the bleed flows back through the rebound ports
+    (eq. 6); the intake valve has its own ports (A_d2, eq. 7).
+    """
 
     # 1.2 mm^2 bleed: ~250 N at 0.1 m/s rebound before the blow-off opens.
     bleed_area_m2: float = field(default=1.2e-6, metadata=positive)
@@ -64,7 +79,13 @@ class PistonValveParams:
 
 @dataclass(frozen=True)
 class BodyValveParams:
-    """Body valve (2): bleed, compression blow-off, rebound suction (7), port (8)."""
+    """Body valve (2): bleed, compression blow-off, rebound suction (7), port (8).
+
+    As the piston: the compression ports (``compression.port_area_m2``, the
+    seed's A_a3) feed the bleed and the blow-off together (eqs. 10-12); in
+    rebound the bleed flows back through them (eq. 18) and the suction valve
+    has its own port (A_d4, eq. 19).
+    """
 
     bleed_area_m2: float = field(default=0.8e-6, metadata=positive)
     bleed_port_area_m2: float = field(default=2e-5, metadata=positive)
@@ -161,17 +182,25 @@ class HydraulicParams:
             dp_t=self.laminar_transition_Pa, p_vap=self.vapour_pressure_Pa,
             p_atm=self.atmospheric_pressure_Pa, p_g0=self.gas_precharge_Pa,
             v_g0=self.gas_volume_m3, n_gas=self.gas_polytropic_index, cd_k=cd_k,
-            piston_bleed=cd_k * series_area(pv.bleed_area_m2, pv.bleed_port_area_m2),
-            piston_rebound=pv.rebound.law(rho, cd),
+            piston_rebound=pv.rebound.law(rho, cd, with_port=False),
             piston_compression=pv.compression.law(rho, cd),
-            body_bleed=cd_k * series_area(bv.bleed_area_m2, bv.bleed_port_area_m2),
             body_rebound=bv.rebound.law(rho, cd),
-            body_compression=bv.compression.law(rho, cd),
+            body_compression=bv.compression.law(rho, cd, with_port=False),
             ds_mode={'dssa': hy.DS_STROKE, 'soft': hy.DS_OPEN}.get(mode, hy.DS_CLOSED),
             ds_wh=o.width_m * o.height_m, ds_center=o.center_m,
             ds_z1=o.soft_half_length_m, ds_z2=o.taper_length_m,
             f_coulomb=self.friction_coulomb_N, c_viscous=self.friction_viscous_Ns_per_m,
             v_smooth=self.friction_smoothing_mps)
+        for prefix, assembly, shared in (('piston', pv, pv.rebound),
+                                         ('body', bv, bv.compression)):
+            bleed = series_area(assembly.bleed_area_m2, assembly.bleed_port_area_m2)
+            a_port = shared.port_coefficient(rho, cd)
+            q_crack = orifice_flow(shared.crack_Pa, cd_k * bleed, self.laminar_transition_Pa)[0]
+            values.update({
+                f'{prefix}_bleed': cd_k * series_area(bleed, shared.port_area_m2),
+                f'{prefix}_bleed_orifice': cd_k * bleed,
+                f'{prefix}_port': a_port,
+                f'{prefix}_open_dp': shared.crack_Pa + a_port * q_crack ** 2})
         for name, value in values.items():
             c[name] = value
         # Interpreted kernels need attribute access to the fields.

@@ -44,14 +44,15 @@ K (in rebound the piston passes exactly ``A_r v`` of rebound-chamber oil).
 
 Valves
 ------
-Both valve assemblies have the same structure (``valves`` module): a bleed
-orifice in series with its port restriction, in parallel with one
-spring-loaded valve per direction, each in series with its own port.  The
-piston assembly's rebound valve is the blow-off valve (seed eq. 15), its
-compression valve the intake valve (eq. 7); the body assembly's compression
-valve is the blow-off valve (eq. 12), its rebound valve the suction valve
-(eq. 19).  The displacement-sensitive orifice (eqs. 8, 9, 16) bypasses the
-piston in both directions.
+Both valve assemblies have the seed's structure (``valves`` module).  In its
+main direction (piston: rebound, eqs. 13-15; body: compression, eqs. 10-12)
+the flow passes the assembly's port restriction to the node in front of the
+valve disc, where it divides between the bleed orifice and the blow-off
+valve (``shared_port_flow``).  In the other direction the bleed flows back
+through the same port, in series, in parallel with the check valve
+(piston: intake, eq. 7; body: suction, eq. 19) and its own port.  The
+displacement-sensitive orifice (eqs. 8, 9, 16) bypasses the piston in both
+directions.
 
 Force
 -----
@@ -85,7 +86,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._jit import jit
-from .valves import ds_orifice_area, orifice_flow, valve_flow
+from .valves import ds_orifice_area, orifice_flow, shared_port_flow, valve_flow
 
 _VALVE = ('f8', 5)   # see valves.P_CR ... valves.R_FULL
 
@@ -105,9 +106,15 @@ CONSTANTS = np.dtype([
     ('n_gas', 'f8'),             # polytropic index
     ('cd_k', 'f8'),              # Cd sqrt(2 / rho), m/s per sqrt(Pa)
     ('piston_bleed', 'f8'),      # Cd A_eff sqrt(2/rho) of the piston bleed path
+    ('piston_bleed_orifice', 'f8'),  # Cd A_pb sqrt(2/rho) of the bleed orifice alone
+    ('piston_port', 'f8'),       # rho/(2 Cd^2 A_d1^2) of the shared rebound port
+    ('piston_open_dp', 'f8'),    # p_r - p_c at which the blow-off cracks, Pa
     ('piston_rebound', _VALVE),  # blow-off valve law (opens for p_r > p_c)
     ('piston_compression', _VALVE),  # intake valve law (opens for p_c > p_r)
     ('body_bleed', 'f8'),        # Cd A_eff sqrt(2/rho) of the body bleed path
+    ('body_bleed_orifice', 'f8'),    # Cd A_bb sqrt(2/rho) of the bleed orifice alone
+    ('body_port', 'f8'),         # rho/(2 Cd^2 A_d3^2) of the shared compression port
+    ('body_open_dp', 'f8'),      # p_c - p_a at which the body blow-off cracks, Pa
     ('body_rebound', _VALVE),    # suction valve law (opens for p_a > p_c)
     ('body_compression', _VALVE),    # body blow-off law (opens for p_c > p_a)
     ('ds_mode', 'i8'),           # DS_CLOSED, DS_STROKE or DS_OPEN
@@ -132,16 +139,6 @@ class State(NamedTuple):
 
 
 @jit
-def _assembly_flow(dp, k_bleed, rebound, compression, dp_t):
-    q, g = orifice_flow(dp, k_bleed, dp_t)
-    if dp > 0.0:
-        qv, gv = valve_flow(dp, rebound)
-        return q + qv, g + gv
-    qv, gv = valve_flow(-dp, compression)
-    return q - qv, g + gv
-
-
-@jit
 def ds_area(c, x):
     """Displacement-sensitive orifice area (m^2) and dA/dx at stroke x."""
     if c.ds_mode == DS_STROKE:
@@ -157,8 +154,13 @@ def piston_flow(c, dp, x):
 
     ``dp = p_r - p_c``.  Returns (Q, dQ/d(dp), dQ/dx).
     """
-    q, g = _assembly_flow(dp, c.piston_bleed, c.piston_rebound,
-                          c.piston_compression, c.dp_t)
+    if dp > 0.0:   # rebound: port, then bleed and blow-off (seed eqs. 13-15)
+        q, g = shared_port_flow(dp, c.piston_port, c.piston_bleed_orifice, c.piston_rebound,
+                                c.dp_t, c.piston_open_dp, c.piston_bleed)
+    else:          # compression: bleed + port (eq. 6) and intake + its port (eq. 7)
+        q, g = orifice_flow(dp, c.piston_bleed, c.dp_t)
+        qv, gv = valve_flow(-dp, c.piston_compression)
+        q, g = q - qv, g + gv
     area, darea = ds_area(c, x)
     if area > 0.0 or darea != 0.0:
         f, df = orifice_flow(dp, c.cd_k, c.dp_t)
@@ -172,7 +174,13 @@ def body_flow(c, dp):
 
     ``dp = p_a - p_c``.  Returns (Q, dQ/d(dp)).
     """
-    return _assembly_flow(dp, c.body_bleed, c.body_rebound, c.body_compression, c.dp_t)
+    if dp < 0.0:   # compression: port, then bleed and blow-off (seed eqs. 10-12)
+        q, g = shared_port_flow(-dp, c.body_port, c.body_bleed_orifice, c.body_compression,
+                                c.dp_t, c.body_open_dp, c.body_bleed)
+        return -q, g
+    q, g = orifice_flow(dp, c.body_bleed, c.dp_t)   # rebound: eqs. 18 and 19
+    qv, gv = valve_flow(dp, c.body_rebound)
+    return q + qv, g + gv
 
 
 # Below the vapour pressure a chamber holds vapour as well as oil: its

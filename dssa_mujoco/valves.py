@@ -116,3 +116,60 @@ def ds_orifice_area(x: float, wh: float, x_center: float, z1: float,
         return 0.0, 0.0
     slope = -wh / z2
     return wh * (1.0 - (d - z1) / z2), slope if s > 0.0 else -slope
+
+
+@jit
+def shared_port_flow(dp: float, a_port: float, k_bleed: float, law, dp_t: float,
+                     dp_open: float, k_series: float) -> tuple[float, float]:
+    """A port restriction feeding a bleed orifice and a valve in parallel (forward).
+
+    The seed's eqs. 10-12 and 13-15: the flow passes the port (``dp_port =
+    a_port Q^2``) to the node in front of the valve disc, where it divides
+    between the bleed orifice and the valve::
+
+        dp = a_port Q^2 + s,   Q = Q_bleed(s) + Q_valve(s)
+
+    Below ``dp_open`` (the drop at which the valve sees its cracking
+    pressure) only the bleed flows, and bleed and port are two orifices in
+    series, ``k_series``.  Above it ``s`` is found by Newton's method from
+    ``s = dp`` (where the residual is positive; safeguarded by bisection).
+
+    Args:
+      dp: pressure difference across the assembly in its forward direction, Pa.
+      a_port: port coefficient rho / (2 Cd^2 A_port^2), Pa s^2/m^6.
+      k_bleed: ``Cd A_bleed sqrt(2/rho)`` of the bleed orifice alone.
+      law: the valve's law (``valve_flow``).
+      dp_open: ``p_cr + a_port Q_bleed(p_cr)^2``, Pa.
+      k_series: ``Cd A sqrt(2/rho)`` of bleed and port in series.
+
+    Returns:
+      (Q in m^3/s, dQ/d(dp)).
+    """
+    if dp <= dp_open:
+        return orifice_flow(dp, k_series, dp_t)
+    lo, hi = law[P_CR], dp
+    s = dp
+    q, dq = 0.0, 0.0
+    for _ in range(60):
+        qb, gb = orifice_flow(s, k_bleed, dp_t)
+        qv, gv = valve_flow(s, law)
+        q, dq = qb + qv, gb + gv
+        g = s + a_port * q * q - dp
+        dg = 1.0 + 2.0 * a_port * q * dq
+        if g > 0.0:
+            hi = s
+        else:
+            lo = s
+        step = g / dg
+        s_new = s - step
+        if not lo < s_new < hi:
+            s_new = 0.5 * (lo + hi)
+        if abs(s_new - s) < 1e-6 * (1.0 + dp * 1e-9) or hi - lo < 1e-6:
+            s = s_new
+            qb, gb = orifice_flow(s, k_bleed, dp_t)
+            qv, gv = valve_flow(s, law)
+            q, dq = qb + qv, gb + gv
+            break
+        s = s_new
+    # dQ/d(dp) = dQ/ds ds/d(dp), with ds/d(dp) = 1 / (1 + 2 a_port Q dQ/ds)
+    return q, dq / (1.0 + 2.0 * a_port * q * dq)

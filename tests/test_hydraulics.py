@@ -87,13 +87,15 @@ def test_constant_velocity_force_matches_closed_form(mode, v):
 
 
 def test_bleed_regime_against_hand_formula(hparams):
-    """Low-speed rebound of the hard damper: the piston passes only its bleed."""
+    """Low-speed rebound of the hard damper: the piston passes only its bleed,
+    through the rebound ports it shares with the blow-off (seed eqs. 13-15)."""
     carr = hparams.constants('hard')
     v = 0.05
     s = hy.steady_state(carr, v)
     pv = hparams.piston_valve
     q = (math.pi / 4 * (hparams.piston_diameter_m ** 2 - hparams.rod_diameter_m ** 2)) * v
-    a_eff = series_area(pv.bleed_area_m2, pv.bleed_port_area_m2)
+    a_eff = series_area(series_area(pv.bleed_area_m2, pv.bleed_port_area_m2),
+                        pv.rebound.port_area_m2)
     dp = hparams.oil_density_kg_per_m3 / 2 * (q / (hparams.discharge_coefficient * a_eff)) ** 2
     assert dp < pv.rebound.crack_Pa
     assert s.p_reb - s.p_comp == pytest.approx(dp, rel=1e-3)

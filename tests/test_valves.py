@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from dssa_mujoco.damper_params import ValveParams
-from dssa_mujoco.valves import ds_orifice_area, orifice_flow, series_area, valve_flow
+from dssa_mujoco.valves import (ds_orifice_area, orifice_flow, series_area, shared_port_flow,
+                                valve_flow)
 
 RHO, CD = 850.0, 0.7
 K = CD * 2e-6 * math.sqrt(2 / RHO)
@@ -92,3 +93,53 @@ def test_orifice_area_slope_and_offset_centre():
     assert a == pytest.approx(WH / 2)
     assert da == pytest.approx(-WH / Z2)
     assert ds_orifice_area(0.02 - 11e-3, WH, 0.02, Z1, Z2)[1] == pytest.approx(WH / Z2)
+
+
+def _shared_assembly():
+    """The default piston's rebound: the rebound ports feed bleed and blow-off."""
+    from dssa_mujoco.damper_params import PistonValveParams
+    pv = PistonValveParams()
+    k_bleed = CD * series_area(pv.bleed_area_m2, pv.bleed_port_area_m2) * math.sqrt(2 / RHO)
+    a_port = pv.rebound.port_coefficient(RHO, CD)
+    law = np.array(pv.rebound.law(RHO, CD, with_port=False))
+    q_crack = orifice_flow(pv.rebound.crack_Pa, k_bleed, 1e4)[0]
+    dp_open = pv.rebound.crack_Pa + a_port * q_crack ** 2
+    k_series = CD * series_area(series_area(pv.bleed_area_m2, pv.bleed_port_area_m2),
+                                pv.rebound.port_area_m2) * math.sqrt(2 / RHO)
+    return pv, (a_port, k_bleed, law, 1e4, dp_open, k_series)
+
+
+@pytest.mark.parametrize('dp', [2e5, 6.5e5, 1e6, 3e6, 4e6, 8e6])
+def test_shared_port_divides_between_bleed_and_valve(dp):
+    """Seed eqs. 13-15: dp = a Q^2 + s, Q = Q_bleed(s) + Q_valve(s), and the
+    valve sees only the node pressure s."""
+    pv, args = _shared_assembly()
+    a_port, k_bleed, law, dp_t, dp_open, _ = args
+    q, g = shared_port_flow(dp, *args)
+    s = dp - a_port * q * q
+    if dp > dp_open:
+        assert q == pytest.approx(orifice_flow(s, k_bleed, dp_t)[0] + valve_flow(s, law)[0],
+                                  rel=1e-9)
+        assert s > pv.rebound.crack_Pa
+    else:
+        assert valve_flow(s, law)[0] == 0.0
+    h = 1e-3 * dp
+    fd = (shared_port_flow(dp + h, *args)[0] - shared_port_flow(dp - h, *args)[0]) / (2 * h)
+    assert g == pytest.approx(fd, rel=2e-3)
+
+
+def test_shared_port_is_continuous_where_the_valve_cracks():
+    _, args = _shared_assembly()
+    dp_open = args[4]
+    below = shared_port_flow(dp_open * (1 - 1e-9), *args)[0]
+    above = shared_port_flow(dp_open * (1 + 1e-9), *args)[0]
+    assert above == pytest.approx(below, rel=1e-3)
+
+
+def test_a_shared_port_passes_less_than_separate_ports():
+    """The bleed's flow also loses pressure in the blow-off's port."""
+    pv, args = _shared_assembly()
+    separate_law = np.array(pv.rebound.law(RHO, CD))
+    dp = 3e6
+    separate = orifice_flow(dp, args[5], 1e4)[0] + valve_flow(dp, separate_law)[0]
+    assert shared_port_flow(dp, *args)[0] < separate
