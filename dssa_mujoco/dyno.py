@@ -7,13 +7,22 @@ MuJoCo bench (``models/damper_dyno.xml``), which with the rod's weight tared
 is the damper force, tension positive.
 
 Programmes (``[dyno]``):
-  ``sine``      each amplitude at each frequency (or at the frequency giving
-                each peak velocity, ``peak_velocities_mps``): concentric
-                curves in the phase plane, as in the seed;
-  ``triangle``  constant-velocity strokes of each amplitude at each velocity;
+  ``sine``      each amplitude at each frequency, ``frequencies_hz``, or at the
+                frequency giving each peak velocity, ``peak_velocities_mps``
+                (give one of the two; with neither, the peak velocities
+                ``DEFAULT_PEAK_VELOCITIES``): concentric curves in the phase
+                plane, as in the seed;
+  ``triangle``  constant-velocity strokes of each amplitude at each velocity
+                (or at ``4 a f`` for each frequency);
   ``random``    band-limited random stroke (2-30 Hz in the seed).
 ``settle_cycles`` are driven first (faded in) and discarded; ``cycles`` are
 recorded.
+
+Step: each test runs at the scenario's ``timestep_s`` or finer, at least
+``SAMPLES_PER_CYCLE`` steps per cycle of its frequency (for the random test,
+of its band's upper edge), because the backward-Euler pressures converge at
+first order in the step: the work per cycle of a 30 Hz loop is then within
+1 % of a ten times finer step (``bench_step``).
 """
 
 from __future__ import annotations
@@ -29,14 +38,18 @@ from .dampers import make_damper, run_stroke
 from .models import load_spec
 
 
+DEFAULT_PEAK_VELOCITIES = (0.05, 0.13, 0.26, 0.52, 1.04)   # m/s
+SAMPLES_PER_CYCLE = 1000
+
+
 @dataclass(frozen=True)
 class DynoParams:
     test: str = field(default='sine', metadata={'choices': ('sine', 'triangle', 'random')})
     amplitudes_m: tuple[float, ...] = field(default=(0.005, 0.012, 0.025, 0.05),
                                             metadata=P.positive)
+    # One of the two; with neither, DEFAULT_PEAK_VELOCITIES.
     frequencies_hz: tuple[float, ...] = field(default=(), metadata=P.positive)
-    peak_velocities_mps: tuple[float, ...] = field(default=(0.05, 0.13, 0.26, 0.52, 1.04),
-                                                   metadata=P.positive)
+    peak_velocities_mps: tuple[float, ...] = field(default=(), metadata=P.positive)
     cycles: int = field(default=2, metadata={'ge': 1})
     settle_cycles: int = field(default=1, metadata={'ge': 0})
     random_band_hz: tuple[float, ...] = field(default=(2.0, 30.0), metadata=P.positive)
@@ -44,9 +57,11 @@ class DynoParams:
     random_duration_s: float = field(default=20.0, metadata=P.positive)
 
     def problems(self):
-        if self.test in ('sine', 'triangle') and not (self.frequencies_hz
-                                                      or self.peak_velocities_mps):
-            yield 'frequencies_hz', 'give frequencies_hz or peak_velocities_mps'
+        if self.frequencies_hz and self.peak_velocities_mps:
+            yield 'frequencies_hz', (
+                f'{list(self.frequencies_hz)!r} and peak_velocities_mps = '
+                f'{list(self.peak_velocities_mps)!r} are both given: give one of the two '
+                '(set the other to [])')
         if len(self.random_band_hz) != 2 or self.random_band_hz[0] >= self.random_band_hz[1]:
             yield 'random_band_hz', f'{list(self.random_band_hz)!r} must be [low, high] in Hz'
 
@@ -73,13 +88,19 @@ class Test:
 
 def programme(p: DynoParams):
     """(amplitude, frequency or velocity) pairs of a sine or triangle programme."""
+    velocities = p.peak_velocities_mps or (() if p.frequencies_hz else DEFAULT_PEAK_VELOCITIES)
     for a in p.amplitudes_m:
-        if p.peak_velocities_mps:
-            for v in p.peak_velocities_mps:
-                yield a, (v / (2 * math.pi * a) if p.test == 'sine' else v)
-        else:
-            for f in p.frequencies_hz:
-                yield a, (f if p.test == 'sine' else 4 * a * f)
+        for v in velocities:
+            yield a, (v / (2 * math.pi * a) if p.test == 'sine' else v)
+        for f in p.frequencies_hz:
+            yield a, (f if p.test == 'sine' else 4 * a * f)
+
+
+def bench_step(frequency_hz: float, timestep_s: float) -> float:
+    """The step of a test at ``frequency_hz``: ``timestep_s`` or finer, at least
+    ``SAMPLES_PER_CYCLE`` per cycle."""
+    return min(timestep_s, 1.0 / (SAMPLES_PER_CYCLE * frequency_hz))
+
 
 
 def sine_stroke(a: float, f: float, settle: int, cycles: int, dt: float):
@@ -147,16 +168,20 @@ class LoadCell:
 def run_dyno(scn, mode: str | None = None) -> list[Test]:
     """Every test of the scenario's programme with one damper mode."""
     p: DynoParams = scn.dyno
-    dt = scn.scenario.timestep_s
+    base_dt = scn.scenario.timestep_s
     damper = make_damper(scn.damper, mode, base_dir=scn.base_dir)
-    cell = LoadCell(dt)
+    cell = LoadCell(base_dt)    # a static reading: the bench's step does not enter it
     tests = []
     if p.test == 'random':
-        cases = [(p.random_rms_m, math.nan, random_stroke(p, dt, scn.scenario.seed))]
+        dt = bench_step(p.random_band_hz[1], base_dt)
+        cases = [(p.random_rms_m, math.nan, dt, random_stroke(p, dt, scn.scenario.seed))]
     else:
         make = sine_stroke if p.test == 'sine' else triangle_stroke
-        cases = [(a, q, make(a, q, p.settle_cycles, p.cycles, dt)) for a, q in programme(p)]
-    for a, q, (t, x, rec) in cases:
+        cases = []
+        for a, q in programme(p):
+            dt = bench_step(q if p.test == 'sine' else q / (4 * a), base_dt)
+            cases.append((a, q, dt, make(a, q, p.settle_cycles, p.cycles, dt)))
+    for a, q, dt, (t, x, rec) in cases:
         r = run_stroke(damper, x, dt)
         force = cell.read(x[rec], r['vel_mps'][rec], r['force_N'][rec])
         pressures = np.column_stack([r['p_comp_Pa'][rec], r['p_reb_Pa'][rec],

@@ -32,7 +32,8 @@ def write_dyno(scn, mode: str, out: Path) -> list:
         'force_compression_min_N': float(ch['force_compression_N'].min()),
         'energy_per_cycle_max_J': float(ch['energy_per_cycle_J'].max()),
         'loop_area_max_Nmps': max(loop_area(t) for t in tests),
-        'complete': True, 'timestep_s': s.scenario.timestep_s, 'wall_s': wall,
+        'complete': True, 'timestep_s': s.scenario.timestep_s,
+        'timestep_min_s': min(float(t.t_s[1] - t.t_s[0]) for t in tests), 'wall_s': wall,
         'seed': s.scenario.seed, 'versions': versions(),
     }
     outputs.write_json(out / 'metrics.json', m)

@@ -410,13 +410,20 @@ def _stroke_forces(carr, tests, n, fit_step: bool):
     least one period long) is first driven through one period of its own
     periodic continuation, so that it is recorded in its periodic state, as
     a dyno records it.
-    With ``fit_step`` long tests are decimated to ``FIT_SAMPLES_PER_TEST``
-    samples (the forces are returned on the kept samples, NaN elsewhere).
+    With ``fit_step`` long tests are decimated towards ``FIT_SAMPLES_PER_TEST``
+    samples, never below the bench's steps per cycle (the forces are
+    returned on the kept samples, NaN elsewhere).
     """
     from . import hydraulics as hy
+    from .dyno import bench_step
     out = np.full(n, np.nan)
     for dt, x, idx, freq in tests:
-        k = max(1, math.ceil(len(x) / FIT_SAMPLES_PER_TEST)) if fit_step else 1
+        k = 1
+        if fit_step:   # decimate, but keep the bench's steps per cycle (dyno.bench_step)
+            k = math.ceil(len(x) / FIT_SAMPLES_PER_TEST)
+            if freq > 0:
+                k = min(k, math.floor(bench_step(freq, math.inf) / dt * (1 + 1e-9)))
+            k = max(k, 1)
         xs, ids = x[::k], idx[::k]
         period = 1.0 / freq if freq > 0 else math.inf
         if period <= dt * (len(x) - 1):

@@ -149,38 +149,41 @@ def ds_area(c, x):
 
 
 @jit
-def piston_flow(c, dp, x):
+def piston_flow(c, dp, x, s_guess=-1.0):
     """Piston valve plus orifice flow from the rebound to the compression chamber.
 
-    ``dp = p_r - p_c``.  Returns (Q, dQ/d(dp), dQ/dx).
+    ``dp = p_r - p_c``; ``s_guess``: a guess of the pressure drop across the
+    blow-off in rebound (``valves.shared_port_flow``).  Returns
+    (Q, dQ/d(dp), dQ/dx, that drop or -1).
     """
     if dp > 0.0:   # rebound: port, then bleed and blow-off (seed eqs. 13-15)
-        q, g = shared_port_flow(dp, c.piston_port, c.piston_bleed_orifice, c.piston_rebound,
-                                c.dp_t, c.piston_open_dp, c.piston_bleed)
+        q, g, s = shared_port_flow(dp, c.piston_port, c.piston_bleed_orifice,
+                                   c.piston_rebound, c.dp_t, c.piston_open_dp, c.piston_bleed,
+                                   s_guess)
     else:          # compression: bleed + port (eq. 6) and intake + its port (eq. 7)
         q, g = orifice_flow(dp, c.piston_bleed, c.dp_t)
         qv, gv = valve_flow(-dp, c.piston_compression)
-        q, g = q - qv, g + gv
+        q, g, s = q - qv, g + gv, -1.0
     area, darea = ds_area(c, x)
     if area > 0.0 or darea != 0.0:
         f, df = orifice_flow(dp, c.cd_k, c.dp_t)
-        return q + area * f, g + area * df, darea * f
-    return q, g, 0.0
+        return q + area * f, g + area * df, darea * f, s
+    return q, g, 0.0, s
 
 
 @jit
-def body_flow(c, dp):
+def body_flow(c, dp, s_guess=-1.0):
     """Body valve flow from the reservoir to the compression chamber.
 
-    ``dp = p_a - p_c``.  Returns (Q, dQ/d(dp)).
+    ``dp = p_a - p_c``.  Returns (Q, dQ/d(dp), the blow-off's drop or -1).
     """
     if dp < 0.0:   # compression: port, then bleed and blow-off (seed eqs. 10-12)
-        q, g = shared_port_flow(-dp, c.body_port, c.body_bleed_orifice, c.body_compression,
-                                c.dp_t, c.body_open_dp, c.body_bleed)
-        return -q, g
+        q, g, s = shared_port_flow(-dp, c.body_port, c.body_bleed_orifice, c.body_compression,
+                                   c.dp_t, c.body_open_dp, c.body_bleed, s_guess)
+        return -q, g, s
     q, g = orifice_flow(dp, c.body_bleed, c.dp_t)   # rebound: eqs. 18 and 19
     qv, gv = valve_flow(dp, c.body_rebound)
-    return q + qv, g + gv
+    return q + qv, g + gv, -1.0
 
 
 # Below the vapour pressure a chamber holds vapour as well as oil: its
@@ -250,28 +253,31 @@ def oil_density_ratio(c, p):
 
 
 @jit
-def content_flow(c, q, g, p_from, p_to):
-    """Oil-content flow ``e_up Q`` of a volume flow Q(p_from - p_to).
+def content_flow(q, g, e_from, de_from, e_to, de_to):
+    """Oil-content flow ``e_up Q`` of a volume flow Q from one chamber to another.
 
-    ``q, g``: the volume flow (positive from ``p_from`` to ``p_to``) and its
-    derivative with respect to ``p_from - p_to``.  The flow carries the
-    density of the chamber it leaves.  Returns ``(F, dF/dp_from, dF/dp_to)``.
+    ``q, g``: the volume flow (positive from ``from`` to ``to``) and its
+    derivative with respect to ``p_from - p_to``; ``e, de``: each chamber's
+    ``oil_density_ratio``.  The flow carries the density of the chamber it
+    leaves.  Returns ``(F, dF/dp_from, dF/dp_to)``.
     """
     if q >= 0.0:
-        e, de = oil_density_ratio(c, p_from)
-        return e * q, de * q + e * g, -e * g
-    e, de = oil_density_ratio(c, p_to)
-    return e * q, e * g, de * q - e * g
+        return e_from * q, de_from * q + e_from * g, -e_from * g
+    return e_to * q, e_to * g, de_to * q - e_to * g
 
 
 @jit
-def _residual(c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0):
-    qp, gp, dqx = piston_flow(c, pr - pc, x1)
-    qb, gb = body_flow(c, pa - pc)
-    fp, fp_r, fp_c = content_flow(c, qp, gp, pr, pc)
-    fb, fb_a, fb_c = content_flow(c, qb, gb, pa, pc)
+def _residual(c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0, sp, sb):
+    qp, gp, dqx, sp = piston_flow(c, pr - pc, x1, sp)
+    qb, gb, sb = body_flow(c, pa - pc, sb)
     ec, dec = density_ratio(c, pc)
     er, der = density_ratio(c, pr)
+    # The oil leaving a chamber: its density, or at the vapour pressure in a cavity.
+    oc, doc = (ec, dec) if pc >= c.p_vap else oil_density_ratio(c, pc)
+    orr, dor = (er, der) if pr >= c.p_vap else oil_density_ratio(c, pr)
+    oa, doa = oil_density_ratio(c, pa) if qb > 0.0 else (1.0, 0.0)   # only if upstream
+    fp, fp_r, fp_c = content_flow(qp, gp, orr, dor, oc, doc)
+    fb, fb_a, fb_c = content_flow(qb, gb, oa, doa, oc, doc)
     vg = gas_volume(c, pa)
     r_c = v_c1 * ec - m_c0 - dt * (fp + fb)
     r_r = v_r1 * er - m_r0 + dt * fp
@@ -286,7 +292,7 @@ def _residual(c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0):
     j33 = vg / (c.n_gas * pa) + dt * fb_a
     # d(fp)/dx at fixed pressures: the upstream density times dQ/dx.
     e_up = fp / qp if qp != 0.0 else ec
-    return (r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, e_up * dqx, ec, er)
+    return (r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, e_up * dqx, ec, er, sp, sb)
 
 
 @jit
@@ -302,14 +308,16 @@ _P_MIN = -1e6   # pressure floor of a Newton iterate (a deep cavity), Pa
 
 
 @jit
-def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
+def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga, sp=-1.0, sb=-1.0):
     """Advance the pressures over a step in which the stroke goes x0 -> x1.
 
     Backward Euler on the oil contents (module docstring), Newton's method
-    from the guess ``(gc, gr, ga)`` with backtracking on the residual norm.
+    from the guess ``(gc, gr, ga)`` with backtracking on the residual norm;
+    ``sp, sb`` guess the blow-off valves' pressure drops (-1: none).
 
     Returns:
-      ``(p_c, p_r, p_a, dpc_dx1, dpr_dx1, dpa_dx1, iterations, converged)``;
+      ``(p_c, p_r, p_a, dpc_dx1, dpr_dx1, dpa_dx1, iterations, converged,
+      sp, sb)``;
       the sensitivities of the new pressures to the end-of-step stroke couple
       the damper implicitly into the mechanical integrator.  A chamber
       pressure below the vapour pressure means a cavity (``density_ratio``);
@@ -322,8 +330,9 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
     m_r0 = v_r0 * density_ratio(c, pr0)[0]
     vg_0 = gas_volume(c, pa0)
     pc, pr, pa = gc, gr, ga
-    r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, dfx, ec, er = _residual(
-        c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0)
+    # The valves' node pressures of the last residual start the next one's.
+    r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, dfx, ec, er, sp, sb = _residual(
+        c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0, sp, sb)
     norm = abs(r_c) + abs(r_r) + abs(r_a)
     converged = False
     it = 0
@@ -343,8 +352,8 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
             npc = max(pc + step * dpc, _P_MIN)
             npr = max(pr + step * dpr, _P_MIN)
             npa = max(pa + step * dpa, 1.0)
-            r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, dfx, ec, er = _residual(
-                c, npc, npr, npa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0)
+            r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, dfx, ec, er, sp, sb = _residual(
+                c, npc, npr, npa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0, sp, sb)
             new_norm = abs(r_c) + abs(r_r) + abs(r_a)
             if new_norm <= norm:
                 break
@@ -353,13 +362,13 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
     # Sensitivity d(p)/d(x1) = -J^-1 dR/dx1 at the solution.
     s_c, s_r, s_a = _solve(j11, j12, j13, j21, j22, j31, j33,
                            -(c.a_p * ec - dt * dfx), -(-c.a_r * er + dt * dfx), 0.0)
-    return pc, pr, pa, s_c, s_r, s_a, it, converged
+    return pc, pr, pa, s_c, s_r, s_a, it, converged, sp, sb
 
 
 # Layout of the workspace of ``coupled_step``.
 W_PC, W_PR, W_PA, W_FORCE, W_F_PRED, W_TANGENT, W_CAV = range(7)
-W_PRED, W_SENS, W_X_PRED, W_STATUS = 7, 10, 13, 14
-WORKSPACE = 15
+W_PRED, W_SENS, W_X_PRED, W_STATUS, W_NODE = 7, 10, 13, 14, 15
+WORKSPACE = 17
 
 
 @jit
@@ -367,7 +376,8 @@ def coupled_step(carr, w, x0, x1, v, dt):
     """Commit the step x0 -> x1 and predict the next one, in place on ``w``.
 
     The workspace ``w`` (``WORKSPACE`` floats, layout ``W_*``) holds the
-    committed pressures and the last prediction.  This call
+    committed pressures, the last prediction and the blow-off valves' last
+    pressure drops (the start of their next solve).  This call
 
     1. integrates the pressures over the step just taken, x0 -> x1 (Newton
        starting from the last prediction moved along its sensitivity);
@@ -384,10 +394,12 @@ def coupled_step(carr, w, x0, x1, v, dt):
         gc = max(w[W_PRED] + w[W_SENS] * dx, _P_MIN)
         gr = max(w[W_PRED + 1] + w[W_SENS + 1] * dx, _P_MIN)
         ga = max(w[W_PRED + 2] + w[W_SENS + 2] * dx, 1.0)
-    pc, pr, pa, _, _, _, _, ok1 = implicit_step(
-        c, w[W_PC], w[W_PR], w[W_PA], x0, x1, dt, gc, gr, ga)
+    pc, pr, pa, _, _, _, _, ok1, sp, sb = implicit_step(
+        c, w[W_PC], w[W_PR], w[W_PA], x0, x1, dt, gc, gr, ga, w[W_NODE], w[W_NODE + 1])
+    w[W_NODE], w[W_NODE + 1] = sp, sb
     x2 = x1 + v * dt
-    qc, qr, qa, s_c, s_r, s_a, _, ok2 = implicit_step(c, pc, pr, pa, x1, x2, dt, pc, pr, pa)
+    qc, qr, qa, s_c, s_r, s_a, _, ok2, _, _ = implicit_step(c, pc, pr, pa, x1, x2, dt,
+                                                           pc, pr, pa, sp, sb)
     w[W_PC], w[W_PR], w[W_PA] = pc, pr, pa
     w[W_FORCE] = rod_force(c, pc, pr, v)
     w[W_F_PRED] = rod_force(c, qc, qr, v)
@@ -431,6 +443,7 @@ def new_workspace(carr, x: float = 0.0) -> np.ndarray:
     w[W_PC] = w[W_PR] = w[W_PA] = p0
     w[W_PRED:W_PRED + 3] = p0
     w[W_X_PRED] = np.nan
+    w[W_NODE:W_NODE + 2] = -1.0
     return w
 
 
@@ -451,7 +464,7 @@ def step(carr, s: State, x0: float, x1: float, dt: float) -> State:
     Raises:
       FloatingPointError: if Newton's method does not converge.
     """
-    pc, pr, pa, _, _, _, it, ok = implicit_step(carr[0], s[0], s[1], s[2], x0, x1, dt,
+    pc, pr, pa, _, _, _, it, ok, _, _ = implicit_step(carr[0], s[0], s[1], s[2], x0, x1, dt,
                                                 s[0], s[1], s[2])
     if not ok:
         raise FloatingPointError(f'hydraulic Newton solve did not converge in {it} '

@@ -50,7 +50,7 @@ def orifice_flow(dp: float, k: float, dp_t: float) -> tuple[float, float]:
       (Q in m^3/s, dQ/d(dp) in m^3/(s Pa)).
     """
     s = dp * dp + dp_t * dp_t
-    r = s ** -0.25
+    r = 1.0 / math.sqrt(math.sqrt(s))     # s^(-1/4), two square roots beat a power
     q = k * dp * r
     dq = k * (0.5 * dp * dp + dp_t * dp_t) * r / s
     return q, dq
@@ -120,7 +120,8 @@ def ds_orifice_area(x: float, wh: float, x_center: float, z1: float,
 
 @jit
 def shared_port_flow(dp: float, a_port: float, k_bleed: float, law, dp_t: float,
-                     dp_open: float, k_series: float) -> tuple[float, float]:
+                     dp_open: float, k_series: float,
+                     s_guess: float = -1.0) -> tuple[float, float, float]:
     """A port restriction feeding a bleed orifice and a valve in parallel (forward).
 
     The seed's eqs. 10-12 and 13-15: the flow passes the port (``dp_port =
@@ -132,7 +133,8 @@ def shared_port_flow(dp: float, a_port: float, k_bleed: float, law, dp_t: float,
     Below ``dp_open`` (the drop at which the valve sees its cracking
     pressure) only the bleed flows, and bleed and port are two orifices in
     series, ``k_series``.  Above it ``s`` is found by Newton's method from
-    ``s = dp`` (where the residual is positive; safeguarded by bisection).
+    ``s_guess`` (a previous solution; ``s = dp`` without one), safeguarded by
+    bisection on ``[p_cr, dp]``.
 
     Args:
       dp: pressure difference across the assembly in its forward direction, Pa.
@@ -141,14 +143,16 @@ def shared_port_flow(dp: float, a_port: float, k_bleed: float, law, dp_t: float,
       law: the valve's law (``valve_flow``).
       dp_open: ``p_cr + a_port Q_bleed(p_cr)^2``, Pa.
       k_series: ``Cd A sqrt(2/rho)`` of bleed and port in series.
+      s_guess: a guess of the node pressure drop s, Pa (<= 0: none).
 
     Returns:
-      (Q in m^3/s, dQ/d(dp)).
+      (Q in m^3/s, dQ/d(dp), s in Pa; -1 below ``dp_open``).
     """
     if dp <= dp_open:
-        return orifice_flow(dp, k_series, dp_t)
+        q, dq = orifice_flow(dp, k_series, dp_t)
+        return q, dq, -1.0
     lo, hi = law[P_CR], dp
-    s = dp
+    s = s_guess if lo < s_guess < hi else dp
     q, dq = 0.0, 0.0
     for _ in range(60):
         qb, gb = orifice_flow(s, k_bleed, dp_t)
@@ -160,16 +164,15 @@ def shared_port_flow(dp: float, a_port: float, k_bleed: float, law, dp_t: float,
             hi = s
         else:
             lo = s
-        step = g / dg
-        s_new = s - step
+        s_new = s - g / dg
         if not lo < s_new < hi:
             s_new = 0.5 * (lo + hi)
-        if abs(s_new - s) < 1e-6 * (1.0 + dp * 1e-9) or hi - lo < 1e-6:
+        if abs(s_new - s) < 1e-2 or hi - lo < 1e-2:
+            # Newton has converged (quadratically): the last correction, to
+            # first order, without another evaluation.
+            q += dq * (s_new - s)
             s = s_new
-            qb, gb = orifice_flow(s, k_bleed, dp_t)
-            qv, gv = valve_flow(s, law)
-            q, dq = qb + qv, gb + gv
             break
         s = s_new
     # dQ/d(dp) = dQ/ds ds/d(dp), with ds/d(dp) = 1 / (1 + 2 a_port Q dQ/ds)
-    return q, dq / (1.0 + 2.0 * a_port * q * dq)
+    return q, dq / (1.0 + 2.0 * a_port * q * dq), s

@@ -8,7 +8,7 @@ import pytest
 from dssa_mujoco import hydraulics as hy
 from dssa_mujoco.cli import main
 from dssa_mujoco.dampers import make_damper
-from dssa_mujoco.dyno import LoadCell, loop_area, run_dyno
+from dssa_mujoco.dyno import DEFAULT_PEAK_VELOCITIES, LoadCell, bench_step, loop_area, run_dyno
 from dssa_mujoco.outputs import read_csv
 from dssa_mujoco.scenario import load_scenario
 
@@ -87,3 +87,47 @@ def test_random_test_covers_the_phase_plane(tmp_path):
 def test_dyno_rejects_road_scenarios(capsys):
     assert main(['dyno', 'bump_30kmh', '--quiet']) == 2
     assert 'dyno scenarios' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('amplitude', [0.005, 0.0001])
+def test_the_bench_step_resolves_a_30hz_loop(amplitude):
+    """At 30 Hz a 1 ms step is 33 samples a cycle (4 % high work at 5 mm,
+    14-31 % low at 0.1 mm): the bench picks a finer step from the frequency,
+    and its work per cycle is within 1 % of a ten times finer step."""
+    overrides = ['dyno.peak_velocities_mps=[]', 'dyno.frequencies_hz=[30.0]',
+                 f'dyno.amplitudes_m=[{amplitude}]', 'scenario.timestep_s=0.001']
+    scn, _ = load_scenario('dyno_sine_series', overrides=overrides)
+    (chosen,) = run_dyno(scn, 'dssa')
+    dt = chosen.t_s[1] - chosen.t_s[0]
+    assert dt == pytest.approx(bench_step(30.0, 1e-3)) and dt < 1e-3
+    fine_scn, _ = load_scenario('dyno_sine_series', overrides=overrides[:-1] + [
+        f'scenario.timestep_s={dt / 10}'])
+    (fine,) = run_dyno(fine_scn, 'dssa')
+    assert fine.t_s[1] - fine.t_s[0] == pytest.approx(dt / 10)
+    assert chosen.energy_per_cycle_J == pytest.approx(fine.energy_per_cycle_J, rel=0.01)
+
+
+def test_frequencies_hz_run_those_frequencies():
+    scn, _ = load_scenario('dyno_sine_series', overrides=[
+        'dyno.peak_velocities_mps=[]', 'dyno.frequencies_hz=[1.0, 3.0]',
+        'dyno.amplitudes_m=[0.01]'])
+    assert [t.frequency_hz for t in run_dyno(scn, 'linear')] == [1.0, 3.0]
+
+
+def test_frequencies_without_peak_velocities_in_a_scenario_file(tmp_path):
+    path = tmp_path / 'my_dyno.toml'
+    path.write_text('[scenario]\nname = "my_dyno"\nkind = "dyno"\n\n[dyno]\n'
+                    'amplitudes_m = [0.01]\nfrequencies_hz = [1.0, 3.0]\n')
+    scn, _ = load_scenario(str(path))
+    assert [t.frequency_hz for t in run_dyno(scn, 'linear')] == [1.0, 3.0]
+    default, _ = load_scenario(str(path), overrides=['dyno.frequencies_hz=[]'])
+    assert [round(t.peak_vel_mps, 9) for t in run_dyno(default, 'linear')] == list(
+        DEFAULT_PEAK_VELOCITIES)
+
+
+def test_frequencies_and_peak_velocities_together_are_an_input_error(capsys):
+    assert main(['dyno', 'dyno_sine_series', '--quiet', '--set',
+                 'dyno.frequencies_hz=[1.0, 3.0]']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('error:')
+    assert 'dyno.frequencies_hz' in err[0] and 'peak_velocities_mps' in err[0]

@@ -115,7 +115,7 @@ def test_shared_port_divides_between_bleed_and_valve(dp):
     valve sees only the node pressure s."""
     pv, args = _shared_assembly()
     a_port, k_bleed, law, dp_t, dp_open, _ = args
-    q, g = shared_port_flow(dp, *args)
+    q, g, _ = shared_port_flow(dp, *args)
     s = dp - a_port * q * q
     if dp > dp_open:
         assert q == pytest.approx(orifice_flow(s, k_bleed, dp_t)[0] + valve_flow(s, law)[0],
