@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -62,11 +63,7 @@ def test_steady_force_opposes_velocity(mode):
     damper = make_damper(DamperParams(), mode)
     f0 = damper.static_force()
     for v in np.concatenate([-np.geomspace(1e-3, 2.0, 25), np.geomspace(1e-3, 2.0, 25)]):
-        if mode in HYD:
-            f = hy.steady_force(damper.constants, v)
-        else:
-            f = damper.curve(v)[0]
-        assert (f - f0) * v > 0
+        assert (damper.steady_force(v) - f0) * v > 0
 
 
 def _triangle(v, dt, hold_s=0.3, x_start=0.0):
@@ -271,3 +268,30 @@ def test_steady_force_matches_the_time_domain_when_cavitating(precharge, v):
     if v >= 3.0:
         assert s.p_comp == h.vapour_pressure_Pa      # this case does cavitate
     assert hy.steady_force(damper.constants, v, x_end) == pytest.approx(f, rel=2e-3)
+
+
+def _readme_snippet():
+    text = (Path(__file__).parents[1] / 'README.md').read_text()
+    block = text[text.index('From Python'):]
+    start = block.index('```python') + len('```python')
+    return block[start:block.index('```', start)]
+
+
+@pytest.mark.parametrize('mode', MODES)
+def test_the_readme_python_snippet_works_for_every_mode(mode, tmp_path, capsys):
+    code = _readme_snippet()
+    assert "make_damper(DamperParams(), 'dssa')" in code
+    if mode == 'table':
+        # Without its CSV the table damper is a clear error, not "Is a directory".
+        with pytest.raises(InputError, match='damper.table.path'):
+            exec(code.replace("'dssa'", "'table'"), {})
+        path = tmp_path / 'fv.csv'
+        path.write_text('vel_mps,force_N\n-1,-800\n0,0\n1,1300\n')
+        code = code.replace('DamperParams()', f'DamperParams(table=TableParams({str(path)!r}))')
+        code = 'from dssa_mujoco.damper_params import TableParams\n' + code
+    exec(code.replace("'dssa'", repr(mode)), {})
+    rows = [line.split() for line in capsys.readouterr().out.strip().splitlines()]
+    assert len(rows) == 5
+    for v, f_reb, f_comp in rows:
+        assert float(f_reb) > float(f_comp)       # rebound above compression
+        assert np.isfinite(float(f_reb)) and np.isfinite(float(f_comp))
