@@ -17,7 +17,7 @@ import numpy as np
 
 from . import hydraulics as hy
 from ._jit import ENABLED as jit_enabled
-from .params import non_negative, positive
+from .params import load, merge, non_negative, positive, to_table
 from .valves import orifice_flow, series_area
 
 MODES = ('dssa', 'passive', 'soft', 'hard', 'linear', 'piecewise', 'table')
@@ -261,6 +261,11 @@ class TableParams:
 class DamperParams:
     mode: str = field(default='dssa', metadata={'choices': MODES})
     hydraulic: HydraulicParams = field(default_factory=HydraulicParams)
+    # [damper.passive]: optional overrides of [damper.hydraulic] for the
+    # passive mode only (a nested table of its keys); empty: the DSSA's own
+    # twin tube with the orifice closed.
+    passive: dict = field(default_factory=dict, hash=False,
+                          metadata={'overrides': 'hydraulic'})
     linear: LinearParams = field(default_factory=LinearParams)
     piecewise: PiecewiseParams = field(default_factory=PiecewiseParams)
     table: TableParams = field(default_factory=TableParams)
@@ -268,3 +273,26 @@ class DamperParams:
     def problems(self):
         if self.mode == 'table' and not self.table.path:
             yield 'table.path', 'is required when mode = "table"'
+
+    def passive_hydraulic(self) -> HydraulicParams:
+        """The passive mode's twin tube: ``hydraulic`` with the ``passive`` overrides."""
+        if not self.passive:
+            return self.hydraulic
+        return load(HydraulicParams, merge(to_table(self.hydraulic), self.passive),
+                    where='damper.passive', source='damper parameters')
+
+
+def _leaves(table: dict, prefix: str = ''):
+    for k, v in table.items():
+        if isinstance(v, dict):
+            yield from _leaves(v, f'{prefix}{k}.')
+        else:
+            yield f'{prefix}{k}', v
+
+
+def describe_passive(p: DamperParams) -> str:
+    """Which passive damper a run used, in words (for reports)."""
+    if not p.passive:
+        return "the DSSA's own twin-tube damper with the displacement-sensitive orifice closed"
+    items = ', '.join(f'{k} = {v!r}' for k, v in _leaves(p.passive))
+    return f"the DSSA's twin-tube damper with the orifice closed and the overrides {items}"

@@ -181,7 +181,7 @@ def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None 
     """The damper model for ``p.mode`` (or ``mode``)."""
     mode = mode or p.mode
     if mode in HYDRAULIC_MODES:
-        h = p.hydraulic
+        h = p.passive_hydraulic() if mode == 'passive' else p.hydraulic
         # 2 % of each chamber is left when the damper is taken to bottom out.
         travel = (-0.98 * h.compression_chamber_length_m, 0.98 * h.rebound_chamber_length_m)
         return Damper(mode, HYDRAULIC, carr=h.constants(mode), params=h, travel=travel)

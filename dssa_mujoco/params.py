@@ -109,6 +109,17 @@ def load(cls, table: dict | None, *, where: str = '', source: str = 'input'):
     for name, f in fields.items():
         tp = _type_of(cls, f.name)
         key = _where(where, name)
+        if 'overrides' in f.metadata:
+            # A table of optional overrides of another field's table: kept as
+            # given, checked by loading that field's values with it merged in.
+            sub = table.get(name, {})
+            if not isinstance(sub, dict):
+                raise InputError(f'{source}: {key} must be a table, got {sub!r}')
+            base = fields[f.metadata['overrides']]
+            load(_type_of(cls, base.name), merge(to_table(kwargs[base.name]), sub), where=key,
+                 source=source)
+            kwargs[f.name] = merge({}, sub)
+            continue
         if dataclasses.is_dataclass(tp):
             sub = table.get(name, {})
             if not isinstance(sub, dict):
@@ -147,6 +158,8 @@ def to_table(obj) -> dict:
             out[key_of(f)] = to_table(value)
         elif isinstance(value, tuple):
             out[key_of(f)] = list(value)
+        elif isinstance(value, dict):
+            out[key_of(f)] = merge({}, value)
         else:
             out[key_of(f)] = value
     return out
@@ -155,9 +168,12 @@ def to_table(obj) -> dict:
 def valid_keys(cls, prefix: str = '') -> list[str]:
     """Every dotted leaf key of a parameter class."""
     keys = []
+    names = {key_of(f): f.name for f in dataclasses.fields(cls)}
     for f in dataclasses.fields(cls):
         tp = _type_of(cls, f.name)
         key = _where(prefix, key_of(f))
+        if 'overrides' in f.metadata:     # the keys of the table it overrides
+            tp = _type_of(cls, names[f.metadata['overrides']])
         keys.extend(valid_keys(tp, key) if dataclasses.is_dataclass(tp) else [key])
     return keys
 

@@ -295,3 +295,42 @@ def test_the_readme_python_snippet_works_for_every_mode(mode, tmp_path, capsys):
     for v, f_reb, f_comp in rows:
         assert float(f_reb) > float(f_comp)       # rebound above compression
         assert np.isfinite(float(f_reb)) and np.isfinite(float(f_comp))
+
+
+def test_passive_overrides_apply_to_the_passive_mode_only(tmp_path):
+    from dssa_mujoco.cli import main
+    from dssa_mujoco.damper_params import describe_passive
+    from dssa_mujoco.scenario import load_scenario
+    override = 'damper.passive.piston_valve.bleed_area_m2=2.4e-6'
+    scn, _ = load_scenario('bump_30kmh', overrides=[override,
+                                                    'damper.hydraulic.gas_precharge_Pa=4e5'])
+    p = scn.damper
+    forces = {m: make_damper(p, m).steady_force(0.05) for m in ('passive', 'hard', 'dssa')}
+    plain, _ = load_scenario('bump_30kmh', overrides=['damper.hydraulic.gas_precharge_Pa=4e5'])
+    assert forces['hard'] == make_damper(plain.damper, 'hard').steady_force(0.05)
+    assert forces['passive'] != pytest.approx(forces['hard'], rel=0.05)   # a bigger bleed
+    assert make_damper(p, 'passive').params.piston_valve.bleed_area_m2 == 2.4e-6
+    # the [damper.hydraulic] values not overridden still apply to the passive mode
+    assert make_damper(p, 'passive').params.gas_precharge_Pa == 4e5
+    assert describe_passive(p) == ("the DSSA's twin-tube damper with the orifice closed and "
+                                   "the overrides piston_valve.bleed_area_m2 = 2.4e-06")
+    assert 'orifice closed' in describe_passive(plain.damper)
+    assert make_damper(plain.damper, 'passive').steady_force(0.3) == make_damper(
+        plain.damper, 'hard').steady_force(0.3)
+    # the resolved scenario shows the overrides, and reads back to the same damper
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--damper', 'passive', '--out', str(out), '--quiet',
+                 '--set', override, '--set', 'scenario.duration_s=0.3']) == 0
+    text = (out / 'scenario.resolved.toml').read_text()
+    assert '[damper.passive.piston_valve]\nbleed_area_m2 = 2.4e-06' in text
+    again, _ = load_scenario(str(out / 'scenario.resolved.toml'))
+    assert again.damper.passive == {'piston_valve': {'bleed_area_m2': 2.4e-6}}
+
+
+def test_a_bad_passive_override_names_its_key():
+    with pytest.raises(InputError, match=r'damper\.passive\.piston_valve\.bleed_aera_m2'):
+        load(DamperParams, {'passive': {'piston_valve': {'bleed_aera_m2': 1e-6}}},
+             where='damper', source='s.toml')
+    with pytest.raises(InputError, match=r'damper\.passive\.rod_diameter_m'):
+        load(DamperParams, {'passive': {'rod_diameter_m': 0.05}}, where='damper',
+             source='s.toml')
