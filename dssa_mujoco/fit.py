@@ -365,7 +365,6 @@ VALVE_FIT = ('piston_valve.bleed_area_m2', 'piston_valve.rebound.crack_Pa',
              'piston_valve.rebound.slope', 'body_valve.bleed_area_m2',
              'body_valve.compression.crack_Pa', 'body_valve.compression.slope')
 ORIFICE_FIT = ('orifice.width_m', 'orifice.soft_half_length_m')
-HYDRAULIC_FIT = VALVE_FIT
 # at most this many samples per test are simulated while fitting (decimated)
 FIT_SAMPLES_PER_TEST = 1200
 
