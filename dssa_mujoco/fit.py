@@ -402,6 +402,17 @@ def _with(base, names, values):
     return p
 
 
+def _top_frequency(x: np.ndarray, dt: float, share: float = 0.99) -> float:
+    """The frequency below which ``share`` of the stroke velocity's power lies, Hz."""
+    v = np.diff(x) / dt
+    spec = np.abs(np.fft.rfft((v - v.mean()) * np.hanning(len(v)))) ** 2
+    f = np.fft.rfftfreq(len(v), dt)
+    power = np.cumsum(spec)
+    if power[-1] <= 0:
+        return 1.0 / (dt * len(x))
+    return float(f[min(np.searchsorted(power, share * power[-1]), len(f) - 1)])
+
+
 def _stroke_forces(carr, tests, n, fit_step: bool):
     """Time-domain force of the hydraulic damper at every sample of every test.
 
@@ -410,8 +421,9 @@ def _stroke_forces(carr, tests, n, fit_step: bool):
     periodic continuation, so that it is recorded in its periodic state, as
     a dyno records it.
     With ``fit_step`` long tests are decimated towards ``FIT_SAMPLES_PER_TEST``
-    samples, never below the bench's steps per cycle (the forces are
-    returned on the kept samples, NaN elsewhere).
+    samples, never below the bench's steps per cycle of the test's frequency
+    (without one, of its stroke's top frequency, ``_top_frequency``); the
+    forces are returned on the kept samples, NaN elsewhere.
     """
     from . import hydraulics as hy
     from .dyno import bench_step
@@ -420,9 +432,8 @@ def _stroke_forces(carr, tests, n, fit_step: bool):
         k = 1
         if fit_step:   # decimate, but keep the bench's steps per cycle (dyno.bench_step)
             k = math.ceil(len(x) / FIT_SAMPLES_PER_TEST)
-            if freq > 0:
-                k = min(k, math.floor(bench_step(freq, math.inf) / dt * (1 + 1e-9)))
-            k = max(k, 1)
+            f_top = freq if freq > 0 else _top_frequency(x, dt)
+            k = max(1, min(k, math.floor(bench_step(f_top, math.inf) / dt * (1 + 1e-9))))
         xs, ids = x[::k], idx[::k]
         period = 1.0 / freq if freq > 0 else math.inf
         if period <= dt * (len(x) - 1):
