@@ -25,6 +25,11 @@ exact closed-form solution::
     dp        = (a + p_m/q_m^2) Q^2                  (fully open)
 
 solved for Q without iteration.
+
+Port shared by a bleed and a valve (seed eqs. 10-12, 13-15): the flow passes
+the port to the node in front of the valve disc and divides there,
+``dp = a Q^2 + s``, ``Q = Q_bleed(s) + Q_valve(s)``; one scalar root in the
+node drop ``s`` (``shared_port_flow``).
 """
 
 from __future__ import annotations
