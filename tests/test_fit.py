@@ -283,3 +283,23 @@ def test_hydraulic_fit_of_passive_loops_invents_no_orifice(bench_loops):
     assert r.damper.mode == 'passive'
     assert r.notes['orifice'].startswith('not identified')
     assert r.rel_rms_residual < 0.005
+
+
+def test_hydraulic_fit_of_a_random_test(tmp_path):
+    """A time series without a frequency (the seed's 2-30 Hz random stroke) is
+    simulated at the steps its stroke's top frequency needs."""
+    scn, _ = load_scenario('dyno_random', overrides=['dyno.random_duration_s=3.0'])
+    path = tmp_path / 'random.csv'
+    write_csv(path, loops_table(run_dyno(scn, 'passive')))
+    d = fit.read_data(path)
+    assert fit._top_frequency(d.tests[0][1], d.tests[0][0]) == pytest.approx(30.0, rel=0.05)
+    r = fit.fit(d, 'hydraulic')
+    assert r.damper.mode == 'passive' and r.rel_rms_residual < 0.02
+
+
+def test_too_few_points_for_the_hydraulic_model_is_a_clear_error(tmp_path, capsys):
+    data = _sheet(tmp_path, SIX[:2] + SIX[3:5])     # four points, six parameters
+    assert main(['fit', str(data), '--model', 'hydraulic', '--out', str(tmp_path / 'o'),
+                 '--quiet']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'too little data for the hydraulic model' in err[0]
