@@ -145,6 +145,14 @@ class Damper:
         """(F, dF/dv) of an algebraic damper at stroke velocity v."""
         return self.step(self.new_state(), 0.0, 0.0, v, 1.0)[1:]
 
+    def steady_force(self, v: float, x: float = 0.0) -> float:
+        """Quasi-static force at constant stroke velocity v (m/s) and stroke x (m),
+        tension positive, N, for every mode (``hydraulics.steady_force`` for the
+        hydraulic modes, the force law for the algebraic ones)."""
+        if self.hydraulic:
+            return hy.steady_force(self.constants, v, x)
+        return float(self.curve(v)[0])
+
     def static_force(self) -> float:
         if self.hydraulic:
             return hy.force(self.constants, hy.static_state(self.constants))
@@ -188,7 +196,7 @@ def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None 
     """The damper model for ``p.mode`` (or ``mode``)."""
     mode = mode or p.mode
     if mode in HYDRAULIC_MODES:
-        h = p.hydraulic
+        h = p.passive_hydraulic() if mode == 'passive' else p.hydraulic
         # 2 % of each chamber is left when the damper is taken to bottom out.
         travel = (-0.98 * h.compression_chamber_length_m, 0.98 * h.rebound_chamber_length_m)
         return Damper(mode, HYDRAULIC, carr=h.constants(mode), params=h, travel=travel)
@@ -202,6 +210,9 @@ def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None 
                                           *q.rebound_slopes_Ns_per_m, *q.compression_knees_mps,
                                           *q.compression_slopes_Ns_per_m), params=q)
     if mode == 'table':
+        if not p.table.path:
+            raise InputError('damper.table.path: is required for the table damper (a CSV '
+                             'with columns vel_mps, force_N)')
         path = Path(p.table.path)
         if base_dir is not None and not path.is_absolute():
             path = base_dir / path

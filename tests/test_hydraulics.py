@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -62,11 +63,7 @@ def test_steady_force_opposes_velocity(mode):
     damper = make_damper(DamperParams(), mode)
     f0 = damper.static_force()
     for v in np.concatenate([-np.geomspace(1e-3, 2.0, 25), np.geomspace(1e-3, 2.0, 25)]):
-        if mode in HYD:
-            f = hy.steady_force(damper.constants, v)
-        else:
-            f = damper.curve(v)[0]
-        assert (f - f0) * v > 0
+        assert (damper.steady_force(v) - f0) * v > 0
 
 
 def _triangle(v, dt, hold_s=0.3, x_start=0.0):
@@ -87,13 +84,15 @@ def test_constant_velocity_force_matches_closed_form(mode, v):
 
 
 def test_bleed_regime_against_hand_formula(hparams):
-    """Low-speed rebound of the hard damper: the piston passes only its bleed."""
+    """Low-speed rebound of the hard damper: the piston passes only its bleed,
+    through the rebound ports it shares with the blow-off (seed eqs. 13-15)."""
     carr = hparams.constants('hard')
     v = 0.05
     s = hy.steady_state(carr, v)
     pv = hparams.piston_valve
     q = (math.pi / 4 * (hparams.piston_diameter_m ** 2 - hparams.rod_diameter_m ** 2)) * v
-    a_eff = series_area(pv.bleed_area_m2, pv.bleed_port_area_m2)
+    a_eff = series_area(series_area(pv.bleed_area_m2, pv.bleed_port_area_m2),
+                        pv.rebound.port_area_m2)
     dp = hparams.oil_density_kg_per_m3 / 2 * (q / (hparams.discharge_coefficient * a_eff)) ** 2
     assert dp < pv.rebound.crack_Pa
     assert s.p_reb - s.p_comp == pytest.approx(dp, rel=1e-3)
@@ -213,3 +212,125 @@ def test_piecewise_is_continuous_with_its_slopes():
         assert d.curve(knee - 1e-9)[0] == pytest.approx(d.curve(knee + 1e-9)[0], abs=1e-4)
     assert d.curve(0.01)[1] == p.rebound_slopes_Ns_per_m[0]
     assert d.curve(-1.0)[1] == p.compression_slopes_Ns_per_m[2]
+
+
+def _constant_velocity_force(params, mode, v, hold_s=0.06, dt=2e-5):
+    """Time-domain force at the end of a constant-velocity stroke across the
+    travel (from +90 mm in compression, from -90 mm in rebound)."""
+    damper = make_damper(DamperParams(hydraulic=params), mode)
+    x_start = -0.09 if v > 0 else 0.09
+    x = x_start + v * dt * np.arange(int(hold_s / dt))
+    x = x[np.abs(x) <= 0.095]
+    r = run_stroke(damper, x, dt)
+    return r['force_N'][-1], damper, x[-1]
+
+
+@pytest.mark.parametrize('v', [1.0, 2.0, 3.0, -1.0, -2.0, -3.0])
+def test_constant_velocity_force_does_not_depend_on_bulk_modulus(v):
+    """Each content flow carries its upstream chamber's density, so the
+    steady force is the same for stiff and very stiff oil (it was +3.8 %
+    at 3 m/s for 1 GPa against 1e11 Pa with reference-density flows).
+
+    In rebound the piston passes exactly A_r v of rebound-chamber oil, so
+    only the gas volume feels K (< 0.05 %).  In compression a genuine
+    O(dp/K) effect remains: oil leaving the compression chamber at 100 bar
+    expands into the rebound chamber, so the body valve passes
+    A_rod v + A_r v (p_c - p_r)/K: 0.3 % of force at 3 m/s with 1 GPa.
+    """
+    forces = {}
+    for bulk in (1e9, 1e11):
+        h = dataclasses.replace(HydraulicParams(), bulk_modulus_Pa=bulk)
+        forces[bulk] = _constant_velocity_force(h, 'hard', v)[0]
+        damper = make_damper(DamperParams(hydraulic=h), 'hard')
+        forces[bulk, 'steady'] = hy.steady_force(damper.constants, v, 0.0)
+    tol = 5e-4 if v > 0 else 4e-3
+    assert forces[1e9] == pytest.approx(forces[1e11], rel=tol)
+    assert forces[1e9, 'steady'] == pytest.approx(forces[1e11, 'steady'], rel=tol)
+
+
+@pytest.mark.parametrize('precharge', [1.2e5, 2e5, 5e5])
+def test_steady_state_never_below_vapour_pressure(precharge):
+    h = dataclasses.replace(HydraulicParams(), gas_precharge_Pa=precharge)
+    for mode in ('hard', 'soft'):
+        carr = h.constants(mode)
+        for v in np.concatenate([-np.geomspace(0.01, 3.0, 12), np.geomspace(0.01, 3.0, 12)]):
+            s = hy.steady_state(carr, v)
+            assert min(s.p_comp, s.p_reb) >= h.vapour_pressure_Pa
+            assert s.p_res > 0
+
+
+@pytest.mark.parametrize('precharge, v', [(1.2e5, 1.5), (1.2e5, 3.0), (5e5, 3.0), (5e5, 2.0),
+                                          (5e5, -3.0)])
+def test_steady_force_matches_the_time_domain_when_cavitating(precharge, v):
+    h = dataclasses.replace(HydraulicParams(), gas_precharge_Pa=precharge)
+    f, damper, x_end = _constant_velocity_force(h, 'hard', v)
+    s = hy.steady_state(damper.constants, v, x_end)
+    if v >= 3.0:
+        assert s.p_comp == h.vapour_pressure_Pa      # this case does cavitate
+    assert hy.steady_force(damper.constants, v, x_end) == pytest.approx(f, rel=2e-3)
+
+
+def _readme_snippet():
+    text = (Path(__file__).parents[1] / 'README.md').read_text()
+    block = text[text.index('From Python'):]
+    start = block.index('```python') + len('```python')
+    return block[start:block.index('```', start)]
+
+
+@pytest.mark.parametrize('mode', MODES)
+def test_the_readme_python_snippet_works_for_every_mode(mode, tmp_path, capsys):
+    code = _readme_snippet()
+    assert "make_damper(DamperParams(), 'dssa')" in code
+    if mode == 'table':
+        # Without its CSV the table damper is a clear error, not "Is a directory".
+        with pytest.raises(InputError, match='damper.table.path'):
+            exec(code.replace("'dssa'", "'table'"), {})
+        path = tmp_path / 'fv.csv'
+        path.write_text('vel_mps,force_N\n-1,-800\n0,0\n1,1300\n')
+        code = code.replace('DamperParams()', f'DamperParams(table=TableParams({str(path)!r}))')
+        code = 'from dssa_mujoco.damper_params import TableParams\n' + code
+    exec(code.replace("'dssa'", repr(mode)), {})
+    rows = [line.split() for line in capsys.readouterr().out.strip().splitlines()]
+    assert len(rows) == 5
+    for v, f_reb, f_comp in rows:
+        assert float(f_reb) > float(f_comp)       # rebound above compression
+        assert np.isfinite(float(f_reb)) and np.isfinite(float(f_comp))
+
+
+def test_passive_overrides_apply_to_the_passive_mode_only(tmp_path):
+    from dssa_mujoco.cli import main
+    from dssa_mujoco.damper_params import describe_passive
+    from dssa_mujoco.scenario import load_scenario
+    override = 'damper.passive.piston_valve.bleed_area_m2=2.4e-6'
+    scn, _ = load_scenario('bump_30kmh', overrides=[override,
+                                                    'damper.hydraulic.gas_precharge_Pa=4e5'])
+    p = scn.damper
+    forces = {m: make_damper(p, m).steady_force(0.05) for m in ('passive', 'hard', 'dssa')}
+    plain, _ = load_scenario('bump_30kmh', overrides=['damper.hydraulic.gas_precharge_Pa=4e5'])
+    assert forces['hard'] == make_damper(plain.damper, 'hard').steady_force(0.05)
+    assert forces['passive'] != pytest.approx(forces['hard'], rel=0.05)   # a bigger bleed
+    assert make_damper(p, 'passive').params.piston_valve.bleed_area_m2 == 2.4e-6
+    # the [damper.hydraulic] values not overridden still apply to the passive mode
+    assert make_damper(p, 'passive').params.gas_precharge_Pa == 4e5
+    assert describe_passive(p) == ("the DSSA's twin-tube damper with the orifice closed and "
+                                   "the overrides piston_valve.bleed_area_m2 = 2.4e-06")
+    assert 'orifice closed' in describe_passive(plain.damper)
+    assert make_damper(plain.damper, 'passive').steady_force(0.3) == make_damper(
+        plain.damper, 'hard').steady_force(0.3)
+    # the resolved scenario shows the overrides, and reads back to the same damper
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--damper', 'passive', '--out', str(out), '--quiet',
+                 '--set', override, '--set', 'scenario.duration_s=0.3']) == 0
+    text = (out / 'scenario.resolved.toml').read_text()
+    assert '[damper.passive.piston_valve]\nbleed_area_m2 = 2.4e-06' in text
+    again, _ = load_scenario(str(out / 'scenario.resolved.toml'))
+    assert again.damper.passive == {'piston_valve': {'bleed_area_m2': 2.4e-6}}
+
+
+def test_a_bad_passive_override_names_its_key():
+    with pytest.raises(InputError, match=r'damper\.passive\.piston_valve\.bleed_aera_m2'):
+        load(DamperParams, {'passive': {'piston_valve': {'bleed_aera_m2': 1e-6}}},
+             where='damper', source='s.toml')
+    with pytest.raises(InputError, match=r'damper\.passive\.rod_diameter_m'):
+        load(DamperParams, {'passive': {'rod_diameter_m': 0.05}}, where='damper',
+             source='s.toml')
