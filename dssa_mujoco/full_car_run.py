@@ -52,7 +52,8 @@ def corner_view(rec, scn, corner: str):
                 'damper_N': rec.static['damper_N'][corner]})
     s = SimpleNamespace(scenario=SimpleNamespace(name=scn.scenario.name, kind='road',
                                                  seed=scn.scenario.seed),
-                        damper=scn.axle_dampers[AXLE_OF[corner]], road=scn.road)
+                        damper=scn.axle_dampers[AXLE_OF[corner]], road=scn.road,
+                        base_dir=scn.base_dir)
     return view, s
 
 

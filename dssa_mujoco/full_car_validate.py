@@ -4,7 +4,9 @@ convergence   the run at the scenario's step against a 10x finer step: rms of
               the heave and seat accelerations, pitch and roll, each corner's
               dynamic tire load and damper force;
 conservation  each corner's hydraulic damper through its stroke history
-              (``validate.check_conservation``);
+              (``validate.check_conservation``), the worst corner;
+dissipation   each corner's damper opposes the motion and took energy out
+              (``validate.check_dissipation``), the worst corner;
 energy        work in through the four tires = change of kinetic, elastic
               (springs, mounts, bushes, anti-roll bars) and gravitational
               energy + dissipation in the mounts and bushes + work taken by
@@ -28,7 +30,8 @@ from .full_car_model import build
 from .full_car_params import AXLE_OF, CORNERS
 from .full_car_run import corner_view
 from .validate import (CONVERGENCE_FLOOR, Check, _rms, _with, check_bench, check_conservation,
-                       check_road, check_weighting, equivalent_linear)
+                       check_dissipation, check_road, check_weighting, equivalent_linear,
+                       skipped)
 
 G = 9.81
 SIGNALS = (('heave acceleration', 'body_acc_mps2', 'body acceleration'),
@@ -42,7 +45,7 @@ def check_convergence(scn, tol=0.01):
     dt = scn.scenario.timestep_s
     coarse = full_car.simulate(scn)
     if not coarse.complete:
-        return coarse, Check('timestep convergence', float('inf'), 1.0, False, '',
+        return coarse, Check('timestep convergence', float('inf'), tol, False, 'relative',
                              "the run at the scenario's step did not complete",
                              'use a smaller scenario.timestep_s', {'error': coarse.error})
     fine = full_car.simulate(dataclasses.replace(
@@ -55,11 +58,11 @@ def check_convergence(scn, tol=0.01):
         out[name] = abs(_rms(a) - _rms(b)) / max(_rms(b), CONVERGENCE_FLOOR[floor])
     for name, col in (('pitch', 'body_pitch_rad'), ('roll', 'body_roll_rad')):
         out[name] = abs(_rms(coarse[col]) - _rms(fine[col])) / max(_rms(fine[col]), 1e-9)
-    worst = max(out.values()) / tol
+    worst = max(out, key=out.get)
     return coarse, Check(
-        'timestep convergence', worst, 1.0, bool(worst <= 1.0), '',
-        f'largest relative change of an rms value between a {1000 * dt:g} ms step and '
-        f'{100 * dt:g} ms, as a fraction of its 1 % tolerance',
+        'timestep convergence', out[worst], tol, bool(out[worst] <= tol), 'relative',
+        f'largest relative change of an rms value (here the {worst}) between a '
+        f'{1000 * dt:g} ms step and {100 * dt:g} ms',
         'use a smaller scenario.timestep_s', {k: round(v, 6) for k, v in out.items()})
 
 
@@ -120,7 +123,7 @@ def check_energy(scn, rec, tol=0.005):
                                  + e['damper_work_J'])
     scale = max(abs(e['work_in_J']), e['mount_dissipation_J'] + abs(e['damper_work_J']), 1e-9)
     value = abs(residual) / scale
-    return Check('energy balance', value, tol, bool(value <= tol), '',
+    return Check('energy balance', value, tol, bool(value <= tol), 'relative',
                  'work in through the four tires minus stored change, mount and bush '
                  'dissipation and the dampers\' work, relative to the work in',
                  'use a smaller timestep', e)
@@ -148,30 +151,45 @@ def check_linear_limit(scn, tol=0.02):
         details[f'{name}_simulated'] = np.abs(sim).tolist()
         details[f'{name}_theory'] = np.abs(theory).tolist()
     worst = float(np.max(errors))
+    dense = np.geomspace(0.5, 15.0, 200)
     details.update({'f_hz': f.tolist(), 'simulated': details['heave_simulated'],
-                    'theory': details['heave_theory'], 'c_Ns_per_m': c})
-    return Check('linear limit', worst, tol, bool(worst <= tol), '',
+                    'reference': details['heave_theory'], 'dense_f_hz': dense.tolist(),
+                    'theory': np.abs(response(scn.vehicle, c_corner, dense, HEAVE_INPUT)[
+                        :, Q['heave']]).tolist(), 'c_Ns_per_m': c})
+    return Check('linear limit', worst, tol, bool(worst <= tol), 'relative',
                  'largest relative error of the heave and pitch responses to road sines '
                  '(all wheels together; front against rear) against the exact linear theory '
                  'of the same 15-DOF M, C, K, dampers linear',
                  'report it: the model and its linear theory disagree', details)
 
 
+def _worst_corner(per: dict) -> Check:
+    """One check from the four corners' checks of the same name: the worst."""
+    ran = {c: k for c, k in per.items() if not k.skipped}
+    if not ran:
+        return next(iter(per.values()))
+    worst = max(ran.values(), key=lambda k: k.value / k.tolerance)
+    return dataclasses.replace(
+        worst, passed=all(k.passed for k in per.values()),
+        meaning=worst.meaning + ' (the worst of the four corners)',
+        details={c: {'value': k.value, **k.details} for c, k in per.items()})
+
+
 def validate(scn) -> list[Check]:
+    """Every check, in order (``validate.validate`` for a full car)."""
     scn = dataclasses.replace(scn, output=dataclasses.replace(
         scn.output, sample_hz=1.0 / scn.scenario.timestep_s))
     rec, conv = check_convergence(scn)
     checks = [conv]
+    views = {c: corner_view(rec, scn, c) for c in CORNERS}
     if rec.complete:
-        per = {c: check_conservation(*reversed(corner_view(rec, scn, c))) for c in CORNERS}
-        worst = max(per.values(), key=lambda c: c.value / c.tolerance)
-        checks.append(dataclasses.replace(
-            worst, passed=all(c.passed for c in per.values()),
-            meaning=worst.meaning + ' (the worst of the four corners)',
-            details={c: {'value': k.value, **k.details} for c, k in per.items()}))
+        checks.append(_worst_corner({c: check_conservation(s, r) for c, (r, s) in
+                                     views.items()}))
         checks.append(check_energy(scn, rec))
+    else:
+        checks += [skipped(n, "the run at the scenario's step did not complete")
+                   for n in ('fluid conservation', 'energy balance')]
+    checks.append(_worst_corner({c: check_dissipation(s, r) for c, (r, s) in views.items()}))
     checks.append(check_linear_limit(scn))
-    checks += [check_bench(scn), check_weighting()]
-    if scn.road.type == 'iso8608':
-        checks.append(check_road(scn))
+    checks += [check_bench(scn), check_weighting(), check_road(scn)]
     return checks

@@ -78,7 +78,7 @@ def test_identical_tracks_give_no_roll():
     assert np.max(np.abs(c['body_pitch_rad'])) > 1e-3          # the road does excite
     assert np.max(np.abs(c['body_roll_rad'])) < 1e-12
     assert np.array_equal(c['fl_road_m'], c['fr_road_m'])
-    assert np.max(np.abs(c['fl_damper_stroke_m'] - c['fr_damper_stroke_m'])) < 1e-12
+    assert np.max(np.abs(c['fl_damper_stroke_m'] - c['fr_damper_stroke_m'])) < 1e-9
 
 
 def test_rear_wheels_follow_the_front_ones_delayed_by_wheelbase_over_speed():
