@@ -21,3 +21,14 @@ class SimulationError(Exception):
         self.time_s = time_s
         self.reason = reason
 
+
+
+class Interrupted(SimulationError):
+    """A run stopped on request (SIGINT or SIGTERM) at simulated time ``time_s``."""
+
+    def __init__(self, time_s: float):
+        super().__init__(time_s, 'interrupted')
+        self.args = (f'interrupted at t = {time_s:.3f} s',)
+
+    def __str__(self) -> str:
+        return self.args[0]

@@ -40,7 +40,7 @@ from . import hydraulics as hy
 from ._jit import jit
 from ._mjc import mj_step
 from .dampers import HYDRAULIC, damper_step, make_damper
-from .errors import SimulationError
+from .errors import Interrupted, SimulationError
 from .models import PARTS, Vehicle, build
 from .progress import Progress
 
@@ -83,12 +83,20 @@ def sample_every(timestep_s: float, sample_hz: float) -> int:
     return max(1, int(round(1.0 / (timestep_s * sample_hz))))
 
 
-def simulate(scn, *, progress: bool = False) -> Record:
+def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None) -> Record:
     """Run a road or rig scenario.
 
     Args:
       scn: a validated ``Scenario`` (kind ``road`` or ``rig``).
       progress: show a progress bar for long runs.
+      on_chunk: if given, called after every chunk of steps (each well under
+        half a second of wall time) with ``{column: 1-D array}`` of that
+        chunk's samples (views, valid during the call) for every name of
+        ``COLUMNS``; the returned ``Record``'s columns are then empty, and
+        memory does not grow with the run (the road is evaluated chunk by
+        chunk).
+      should_stop: if given, asked after every chunk; True stops the run with
+        ``Record.failure = Interrupted(t)``.
 
     Returns:
       the ``Record``; if the run diverged, ``complete`` is False, ``error``
@@ -98,10 +106,13 @@ def simulate(scn, *, progress: bool = False) -> Record:
     damper = make_damper(scn.damper, base_dir=scn.base_dir)
     vehicle = build(scn.model_name, scn.vehicle, damper.static_force(), dt)
     n_steps = int(round(scn.scenario.duration_s / dt))
-    t = np.arange(n_steps) * dt
-    zr, vr = scn.road_profile(n_steps * dt).evaluate(t)
+    road = scn.road_profile(n_steps * dt)
+    zr, vr = np.empty(n_steps), np.empty(n_steps)
+
+    def fill(n0, n1):   # the road under the chunk of steps n0 .. n1-1
+        zr[n0:n1], vr[n0:n1] = road.evaluate(np.arange(n0, n1) * dt)
     return run_loop(vehicle, damper, zr, vr, dt, sample_every(dt, scn.output.sample_hz),
-                    progress=progress)
+                    progress=progress, fill=fill, on_chunk=on_chunk, should_stop=should_stop)
 
 
 # Status codes of the compiled loop.
@@ -307,17 +318,30 @@ def simulate_many(scenarios, *, threads: int = 0) -> list[Record]:
         return list(pool.map(simulate, scenarios))
 
 
+def _columns(rows: np.ndarray) -> dict[str, np.ndarray]:
+    columns = {name: rows[:, i] for i, name in enumerate(COLUMNS)}
+    columns['cavitating'] = columns['cavitating'] > 0.5
+    return columns
+
+
 def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float,
-             every: int = 1, *, progress: bool = False) -> Record:
-    """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step)."""
+             every: int = 1, *, progress: bool = False, fill=None, on_chunk=None,
+             should_stop=None) -> Record:
+    """Step the vehicle over the road heights ``zr`` and rates ``vr`` (one per step).
+
+    ``fill(n0, n1)``, if given, writes ``zr``, ``vr`` of steps n0 .. n1-1 just
+    before they are stepped; ``on_chunk`` and ``should_stop`` as in ``simulate``.
+    """
     m, explicit = trapezoidal_model(vehicle.model)
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
     p = vehicle.params
     loads = vehicle.loads
     n_steps = len(zr)
-    n_samples = (n_steps + every - 1) // every
-    rec = np.full((n_samples, len(COLUMNS)), np.nan)
+    chunk = 10000 if on_chunk else max(1000, n_steps // 100)
+    chunk = max(every, chunk // every * every)   # every chunk starts on a sample
+    n_samples = (min(chunk, n_steps) if on_chunk else n_steps) + every - 1
+    rec = np.full((n_samples // every, len(COLUMNS)), np.nan)
     idx = np.array([vehicle.q_wheel, vehicle.q_stroke, vehicle.act_damper, vehicle.act_input,
                     vehicle.has_tire], dtype=np.int64)
     c = np.zeros(13)
@@ -344,25 +368,34 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     _loop(m._address, d2._address, 0, 0, every, idx, c, d2.qpos, d2.qvel, d2.qfrc_applied,
           d2.ctrl, m.actuator_biasprm.copy(), zr, vr, kind, carr, w.copy(), a, tv, tf,
           vehicle.heights, explicit, scratch.copy(), rec[:0], state.copy())
-    chunk = max(1000, n_steps // 100)
     failure = None
     n = 0
     wall0 = time.perf_counter()
+    aside = 0.0     # wall time of the callbacks, not the loop's
     with Progress(n_steps, 'simulating', enabled=progress) as bar:
         while n < n_steps:
+            t0 = time.perf_counter()
+            if fill is not None:
+                fill(n, min(n + chunk, n_steps))
+            aside += time.perf_counter() - t0
             status, n = _loop(m._address, d._address, n, min(n + chunk, n_steps), *args)
             if status == OK and d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
                 status = WARNED     # a backstop: reported at the end of the chunk
+            if on_chunk is not None:
+                t0 = time.perf_counter()
+                on_chunk(_columns(rec[:int(state[2])]))
+                state[2] = 0
+                aside += time.perf_counter() - t0
             if status != OK:
                 failure = SimulationError(n * dt, REASONS[status].format(
                     x=state[3], lo=c[C_LO], hi=c[C_HI]))
                 break
+            if should_stop is not None and n < n_steps and should_stop():
+                failure = Interrupted(n * dt)
+                break
             bar.update(n)
-    wall = time.perf_counter() - wall0
-    k = int(state[2])
-    rec = rec[:k]
-    columns = {name: rec[:, i] for i, name in enumerate(COLUMNS)}
-    columns['cavitating'] = columns['cavitating'] > 0.5
+    wall = time.perf_counter() - wall0 - aside
+    columns = _columns(rec[:int(state[2])])
     return Record(columns, dt, dt * every, n_steps if failure is None else n, wall, failure,
                   static={'tire_N': loads.tire_N, 'damper_N': damper.static_force(),
                           'spring_N': loads.spring_N, 'washers_N': loads.washers_N},
