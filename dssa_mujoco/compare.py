@@ -39,7 +39,7 @@ PLOT_COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'susp
 def _run_one(scn, mode: str, out: Path):
     from .runner import write_run
     rec, m = write_run(scn.with_damper_mode(mode), out, progress=False)
-    cols = {c: rec.columns[c] for c in PLOT_COLUMNS}
+    cols = outputs.read_run_table(out, PLOT_COLUMNS)     # the run streamed to its folder
     return m, cols, rec.static
 
 

@@ -38,86 +38,180 @@ def _finite_or_none(x):
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 
+HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
+# Columns whose count, sums and extremes the metrics need.
+MOMENTS = ('road_m', 'body_acc_mps2', 'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps',
+           'damper_force_N', 'tire_force_N', 'p_comp_Pa', 'p_reb_Pa')
+
+
+class RunMetrics:
+    """The metrics of a road or rig run, accumulated chunk by chunk.
+
+    ``add(columns)`` takes consecutive chunks of the run's columns (all of
+    ``simulation.COLUMNS``, or a whole record at once); ``finalize(rec)``
+    gives ``metrics.json``.  Memory does not grow with the run: sums,
+    extremes, the Wk filter's state (``accumulators.WkFilter``) and the
+    Welch spectra of the resonance estimates
+    (``accumulators.WelchSpectra``).
+    """
+
+    def __init__(self, scn, sample_dt_s: float):
+        from .accumulators import Moments, WelchSpectra, WkFilter
+        self.scn = scn
+        self.dt = sample_dt_s
+        self.fs = 1.0 / sample_dt_s
+        self.moments = {k: Moments() for k in MOMENTS}
+        self.wk = WkFilter(self.fs)
+        self.a_w = Moments()
+        self.a_w4 = 0.0                 # sum of a_w^4
+        self.zones = np.zeros(3, dtype=np.int64)
+        self.liftoff = 0
+        self.cavitating = 0
+        self.wheel = 'wheel_z_m' if scn.scenario.kind == 'road' else 'tube_z_m'
+        self.spectra = WelchSpectra([('road_m', 'road_m'), ('body_z_m', 'body_z_m'),
+                                     ('road_m', 'body_z_m'), (self.wheel, self.wheel),
+                                     ('road_m', self.wheel)], self.fs)
+
+    @property
+    def n(self) -> int:
+        return self.moments['road_m'].n
+
+    def add(self, c: dict) -> None:
+        for k, acc in self.moments.items():
+            acc.add(c[k])
+        a_w = self.wk(c['body_acc_mps2'])
+        self.a_w.add(a_w)
+        self.a_w4 += float(np.sum(a_w ** 4))
+        zones = orifice_zones(c['damper_stroke_m'], self.scn.damper.hydraulic.orifice)
+        self.zones += np.bincount(zones.ravel(), minlength=3)[:3]
+        self.liftoff += int(np.count_nonzero(np.asarray(c['tire_force_N']) <= 0.0))
+        self.cavitating += int(np.count_nonzero(c['cavitating']))
+        self.spectra.add(c)
+
+    def finalize(self, rec) -> dict:
+        """Every scalar of the interface; null where the run has no samples."""
+        scn, dt, mo = self.scn, self.dt, self.moments
+        n = self.n
+        wk_rms = self.a_w.rms()
+        acc, stroke, force = mo['body_acc_mps2'], mo['damper_stroke_m'], mo['damper_force_N']
+        m = {
+            'scenario': scn.scenario.name,
+            'kind': scn.scenario.kind,
+            'damper_mode': scn.damper.mode,
+            'road': scn.road.type,
+            'speed_mps': scn.road.speed_mps,
+            'body_acc_rms_mps2': acc.rms(),
+            'body_acc_wk_rms_mps2': wk_rms,
+            'body_acc_vdv_mps1_75': (self.a_w4 / self.fs) ** 0.25 if n else None,
+            'body_acc_crest_factor': self.a_w.abs_max / wk_rms if wk_rms > 0 else None,
+            'body_acc_max_mps2': acc.abs_max,
+            'comfort_iso2631': iso2631.comfort(wk_rms) if n else None,
+            'susp_defl_rms_m': mo['susp_defl_m'].rms(),
+            'susp_defl_max_m': mo['susp_defl_m'].abs_max,
+            'damper_stroke_max_m': stroke.hi,      # the largest extension
+            'damper_stroke_min_m': stroke.lo,      # the deepest compression (negative)
+            'damper_stroke_rms_m': stroke.rms(),
+            'damper_vel_rms_mps': mo['damper_vel_mps'].rms(),
+            'orifice_zone_crossed': bool(self.zones[2] > 0) if n else None,
+            'time_soft_s': float(self.zones[0] * dt) if n else None,
+            'time_transient_s': float(self.zones[1] * dt) if n else None,
+            'time_hard_s': float(self.zones[2] * dt) if n else None,
+            'damper_force_max_N': force.abs_max,
+            'damper_force_rms_N': force.rms(about=rec.static['damper_N']),
+            'damper_energy_J': rec.damper_energy_J,
+            'damper_static_force_N': rec.static['damper_N'],
+        }
+        if scn.scenario.kind == 'road':
+            tire = mo['tire_force_N']
+            static = rec.static['tire_N']
+            dyn = tire.rms(about=static)
+            m.update({
+                'tire_force_static_N': static,
+                'tire_force_dyn_rms_N': dyn,
+                'tire_force_dyn_ratio': dyn / static,
+                'tire_force_min_N': tire.lo,
+                'tire_liftoff_s': float(self.liftoff * dt) if n else None,
+            })
+        else:
+            for key in ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
+                        'tire_force_min_N', 'tire_liftoff_s'):
+                m[key] = None
+        if scn.damper.mode in HYDRAULIC_MODES and n:
+            m.update({
+                'p_comp_max_Pa': mo['p_comp_Pa'].hi,
+                'p_comp_min_Pa': mo['p_comp_Pa'].lo,
+                'p_reb_max_Pa': mo['p_reb_Pa'].hi,
+                'p_reb_min_Pa': mo['p_reb_Pa'].lo,
+                'cavitation_s': float(self.cavitating * dt),
+            })
+        else:
+            for key in ('p_comp_max_Pa', 'p_comp_min_Pa', 'p_reb_max_Pa', 'p_reb_min_Pa',
+                        'cavitation_s'):
+                m[key] = None
+        m.update(self._resonances(rec))
+        m.update({
+            'complete': rec.complete,
+            'error': rec.error,
+            'sim_duration_s': rec.steps * rec.timestep_s,
+            'timestep_s': rec.timestep_s,
+            'sample_hz': self.fs,
+            'steps': rec.steps,
+            'wall_s': rec.wall_s,
+            'realtime_factor': (rec.steps * rec.timestep_s / rec.wall_s
+                                if rec.wall_s > 0 and rec.steps else None),
+            'seed': scn.scenario.seed,
+            'versions': versions(),
+        })
+        return {k: _finite_or_none(v) for k, v in m.items()}
+
+    def _resonances(self, rec) -> dict:
+        """From the accumulated spectra through ``spectra.resonance_peak``
+        where it exists; otherwise as ``resonances`` finds them."""
+        if not hasattr(spectra, 'resonance_peak'):
+            if len(rec.columns.get('road_m', ())) == self.n:     # the whole run at hand
+                return resonances(rec)
+            return _resonances_from_spectra(self)
+        out = {}
+        result = self.spectra.result()
+        for name, y, band in (('sprung', 'body_z_m', SPRUNG_BAND_HZ),
+                              ('unsprung', self.wheel, UNSPRUNG_BAND_HZ)):
+            if result is None:
+                value, reason = None, f'{self.n} samples: too few for a spectrum'
+            else:
+                f, s, segments = result
+                value, reason = spectra.resonance_peak(
+                    f, s['road_m', 'road_m'].real, s[y, y].real, s['road_m', y], segments,
+                    band)
+            out[f'{name}_resonance_hz'] = value
+            out[f'{name}_resonance_reason'] = reason
+        return out
+
+
 def road_metrics(rec, scn) -> dict:
-    """Every scalar of the interface for a finished (or stopped) run."""
-    c = rec.columns
-    fs = 1.0 / rec.sample_dt_s
-    dt = rec.sample_dt_s
-    acc = c['body_acc_mps2']
-    a_w = iso2631.weight(acc, fs)
-    wk_rms = rms(a_w)
-    hydraulic = scn.damper.mode in ('dssa', 'passive', 'soft', 'hard')
-    orifice = scn.damper.hydraulic.orifice
-    zones = orifice_zones(c['damper_stroke_m'], orifice)
-    n = max(len(acc), 1)
-    m = {
-        'scenario': scn.scenario.name,
-        'kind': scn.scenario.kind,
-        'damper_mode': scn.damper.mode,
-        'road': scn.road.type,
-        'speed_mps': scn.road.speed_mps,
-        'body_acc_rms_mps2': rms(acc),
-        'body_acc_wk_rms_mps2': wk_rms,
-        'body_acc_vdv_mps1_75': iso2631.vdv(a_w, fs),
-        'body_acc_crest_factor': float(np.max(np.abs(a_w)) / wk_rms) if wk_rms > 0 else None,
-        'body_acc_max_mps2': float(np.max(np.abs(acc))) if acc.size else None,
-        'comfort_iso2631': iso2631.comfort(wk_rms),
-        'susp_defl_rms_m': rms(c['susp_defl_m']),
-        'susp_defl_max_m': float(np.max(np.abs(c['susp_defl_m']))) if n else None,
-        'damper_stroke_max_m': float(np.max(np.abs(c['damper_stroke_m']))),
-        'damper_stroke_min_m': float(np.min(c['damper_stroke_m'])),
-        'damper_stroke_rms_m': rms(c['damper_stroke_m']),
-        'damper_vel_rms_mps': rms(c['damper_vel_mps']),
-        'orifice_zone_crossed': bool(np.any(zones == 2)),
-        'time_soft_s': float(np.sum(zones == 0) * dt),
-        'time_transient_s': float(np.sum(zones == 1) * dt),
-        'time_hard_s': float(np.sum(zones == 2) * dt),
-        'damper_force_max_N': float(np.max(np.abs(c['damper_force_N']))),
-        'damper_force_rms_N': rms(c['damper_force_N'] - rec.static['damper_N']),
-        'damper_energy_J': rec.damper_energy_J,
-        'damper_static_force_N': rec.static['damper_N'],
-    }
-    if scn.scenario.kind == 'road':
-        tire = c['tire_force_N']
-        static = rec.static['tire_N']
-        dyn = rms(tire - static)
-        m.update({
-            'tire_force_static_N': static,
-            'tire_force_dyn_rms_N': dyn,
-            'tire_force_dyn_ratio': dyn / static,
-            'tire_force_min_N': float(np.min(tire)),
-            'tire_liftoff_s': float(np.sum(tire <= 0.0) * dt),
-        })
-    else:
-        for key in ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
-                    'tire_force_min_N', 'tire_liftoff_s'):
-            m[key] = None
-    if hydraulic:
-        m.update({
-            'p_comp_max_Pa': float(np.max(c['p_comp_Pa'])),
-            'p_comp_min_Pa': float(np.min(c['p_comp_Pa'])),
-            'p_reb_max_Pa': float(np.max(c['p_reb_Pa'])),
-            'p_reb_min_Pa': float(np.min(c['p_reb_Pa'])),
-            'cavitation_s': float(np.sum(c['cavitating']) * dt),
-        })
-    else:
-        for key in ('p_comp_max_Pa', 'p_comp_min_Pa', 'p_reb_max_Pa', 'p_reb_min_Pa',
-                    'cavitation_s'):
-            m[key] = None
-    m.update(resonances(rec))
-    m.update({
-        'complete': rec.complete,
-        'error': rec.error,
-        'sim_duration_s': rec.steps * rec.timestep_s,
-        'timestep_s': rec.timestep_s,
-        'sample_hz': fs,
-        'steps': rec.steps,
-        'wall_s': rec.wall_s,
-        'realtime_factor': rec.steps * rec.timestep_s / rec.wall_s if rec.wall_s > 0 else None,
-        'seed': scn.scenario.seed,
-        'versions': versions(),
-    })
-    return {k: _finite_or_none(v) for k, v in m.items()}
+    """Every scalar of the interface for a finished (or stopped) run held in
+    memory: ``RunMetrics`` fed the whole record at once."""
+    acc = RunMetrics(scn, rec.sample_dt_s)
+    acc.add(rec.columns)
+    return acc.finalize(rec)
+
+
+def _resonances_from_spectra(acc: RunMetrics) -> dict:
+    """``resonances``' estimate from accumulated spectra (a streamed run)."""
+    out = {'sprung_resonance_hz': None, 'unsprung_resonance_hz': None}
+    result = acc.spectra.result()
+    road = acc.moments['road_m']
+    if result is None or acc.n * acc.dt < 8.0 or road.rms(about=road.mean) == 0:
+        return out
+    f, s, _ = result
+    for key, y, band in (('sprung_resonance_hz', 'body_z_m', SPRUNG_BAND_HZ),
+                         ('unsprung_resonance_hz', acc.wheel, UNSPRUNG_BAND_HZ)):
+        sxx, syy, sxy = s['road_m', 'road_m'].real, s[y, y].real, s['road_m', y]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            h, coh = sxy / sxx, np.abs(sxy) ** 2 / (sxx * syy)
+        ok = coh > 0.5
+        if ok.any():
+            out[key] = spectra.peak_frequency(f, np.where(ok, np.abs(h), np.nan), band)
+    return out
 
 
 def resonances(rec) -> dict:

@@ -1,8 +1,10 @@
-"""Run folders and the files in them: CSV, JSON, resolved TOML.
+"""Run folders and the files in them: CSV, Parquet, JSON, resolved TOML.
 
-Nothing here overwrites a user's results without ``force``; files are
+Nothing here overwrites a user's results without ``force``.  Small files are
 written whole (to a temporary name, then renamed) so that a crash never
-leaves a half-written file behind.
+leaves a half-written file behind; a run's time series is written chunk by
+chunk as it is simulated (``TableWriter``), so that a long run never holds
+its rows in memory and a stopped one keeps what it simulated.
 """
 
 from __future__ import annotations
@@ -73,12 +75,129 @@ def write_csv(path: Path, columns: dict[str, np.ndarray], order=None) -> None:
     write_text(path, csv_text(columns, order))
 
 
+TABLE_FORMATS = ('csv', 'parquet')
+TABLE_NAMES = {'csv': 'timeseries.csv', 'parquet': 'timeseries.parquet'}
+PARQUET_ROW_GROUP = 65536
+
+
+def _pyarrow(what: str):
+    try:
+        import pyarrow
+        import pyarrow.parquet
+    except ImportError:
+        raise InputError(f'{what}: the Parquet format needs pyarrow '
+                         '(pip install "dssa_mujoco[parquet]")') from None
+    return pyarrow
+
+
+def check_format(fmt: str, where: str = 'output.format') -> None:
+    """Raise an InputError now if ``fmt`` cannot be written here."""
+    if fmt not in TABLE_FORMATS:
+        raise InputError(f'{where} = {fmt!r} must be one of {", ".join(TABLE_FORMATS)}')
+    if fmt == 'parquet':
+        _pyarrow(f'{where} = "parquet"')
+
+
+class TableWriter:
+    """A run's time series, appended chunk by chunk (``write``) to
+    ``DIR/timeseries.csv`` or ``DIR/timeseries.parquet``.
+
+    Every column is written as float64 (booleans as 0/1); in CSV a NaN is an
+    empty field, in Parquet it stays NaN.  Use as a context manager: the file
+    is complete and closed on exit, whatever stopped the run.
+    """
+
+    def __init__(self, folder: Path, names, fmt: str = 'csv'):
+        check_format(fmt)
+        self.names = list(names)
+        self.fmt = fmt
+        self.path = Path(folder) / TABLE_NAMES[fmt]
+        self.rows = 0
+        self._pending: list[dict] = []
+        self._pending_rows = 0
+        if fmt == 'csv':
+            self._file = open(self.path, 'w')
+            self._file.write(','.join(self.names) + '\n')
+        else:
+            pa = _pyarrow(str(self.path))
+            self._schema = pa.schema([(n, pa.float64()) for n in self.names])
+            self._file = pa.parquet.ParquetWriter(self.path, self._schema)
+
+    def write(self, columns: dict) -> None:
+        cols = {n: np.asarray(columns[n], dtype=float) for n in self.names}
+        n = len(cols[self.names[0]])
+        if n == 0:
+            return
+        self.rows += n
+        if self.fmt == 'csv':
+            self._file.write(csv_text(cols, self.names).split('\n', 1)[1])
+            self._file.flush()
+            return
+        self._pending.append(cols)
+        self._pending_rows += n
+        if self._pending_rows >= PARQUET_ROW_GROUP:
+            self._flush_parquet()
+
+    def _flush_parquet(self) -> None:
+        if not self._pending:
+            return
+        import pyarrow as pa
+        arrays = [pa.array(np.concatenate([p[n] for p in self._pending])) for n in self.names]
+        self._file.write_table(pa.Table.from_arrays(arrays, schema=self._schema))
+        self._pending, self._pending_rows = [], 0
+
+    def close(self) -> None:
+        if self.fmt == 'parquet':
+            self._flush_parquet()
+        self._file.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def read_run_table(folder: str | Path, columns=None) -> dict[str, np.ndarray]:
+    """The time series of a run folder, whichever format it was written in.
+
+    ``columns``: only these (all when None).  Raises ``InputError`` when the
+    folder holds no time series, or a Parquet one without pyarrow installed.
+    """
+    folder = Path(folder)
+    parquet, csv = folder / TABLE_NAMES['parquet'], folder / TABLE_NAMES['csv']
+    if parquet.is_file():
+        pa = _pyarrow(str(parquet))
+        try:
+            table = pa.parquet.read_table(parquet, columns=None if columns is None
+                                          else list(columns))
+        except (OSError, pa.ArrowException) as e:
+            raise InputError(f'{parquet}: cannot read it ({e})') from None
+        return {n: table.column(n).to_numpy() for n in table.column_names}
+    if csv.is_file():
+        data = read_csv(csv)
+        if columns is None:
+            return data
+        missing = [c for c in columns if c not in data]
+        if missing:
+            raise InputError(f'{csv}: no column {", ".join(missing)}')
+        return {c: data[c] for c in columns}
+    raise InputError(f'{folder}: not a run folder (no timeseries.csv or timeseries.parquet)')
+
+
+def has_run_table(folder: str | Path) -> bool:
+    """Whether ``folder`` holds a run's time series (either format)."""
+    return any((Path(folder) / n).is_file() for n in TABLE_NAMES.values())
+
+
 def read_csv(path: Path) -> dict[str, np.ndarray]:
     """Read a numeric CSV with a header row (empty fields become NaN)."""
     import io
     with open(path) as f:
         header = f.readline().strip().split(',')
         body = '\n' + f.read()
+    if not body.strip():
+        return {name: np.empty(0) for name in header}
     # empty fields -> nan, so that NumPy's fast parser takes the file (twice:
     # each pass leaves every other one of a run of empty fields)
     for _ in range(2):
