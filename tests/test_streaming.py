@@ -1,0 +1,170 @@
+"""Streamed runs: chunked accumulators equal the whole-array results, a
+streamed folder equals the in-memory run, and what the metrics state."""
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+from dssa_mujoco import iso2631, metrics as M, outputs, spectra
+from dssa_mujoco.accumulators import Moments, PlotSamples, WelchSpectra, WkFilter, wk_sos
+from dssa_mujoco.errors import SimulationError
+from dssa_mujoco.runner import write_run
+from dssa_mujoco.scenario import load_scenario
+from dssa_mujoco.simulation import COLUMNS, Record, simulate
+
+
+def chunks(n, rng):
+    """Random cut points of range(n), including empty chunks."""
+    cuts = np.sort(rng.integers(0, n + 1, size=7))
+    return [slice(a, b) for a, b in zip(np.r_[0, cuts], np.r_[cuts, n])]
+
+
+def test_moments_match_numpy_whatever_the_chunking():
+    rng = np.random.default_rng(1)
+    x = 3000.0 + 40.0 * rng.normal(size=5000)       # a large static part, as a tire force
+    m = Moments()
+    for s in chunks(len(x), rng):
+        m.add(x[s])
+    assert m.n == len(x)
+    assert m.rms() == pytest.approx(np.sqrt(np.mean(x ** 2)), rel=1e-12)
+    assert m.rms(about=3000.0) == pytest.approx(np.sqrt(np.mean((x - 3000.0) ** 2)), rel=1e-9)
+    assert (m.lo, m.hi, m.abs_max) == (x.min(), x.max(), np.abs(x).max())
+    assert np.isnan(Moments().rms())
+
+
+def test_wk_filter_carries_its_state_across_chunks_and_matches_the_analog_weighting():
+    fs = 1000.0
+    rng = np.random.default_rng(2)
+    a = rng.normal(size=60000)
+    whole = WkFilter(fs)(a)
+    f = WkFilter(fs)
+    parts = np.concatenate([f(a[s]) for s in chunks(len(a), rng)])
+    assert np.array_equal(parts, whole)
+    # the same rms as the exact analog weighting (FFT), on broadband input
+    # band-limited to what a body feels (below 30 Hz)
+    spec = np.fft.rfft(a)
+    spec[np.fft.rfftfreq(len(a), 1 / fs) > 30] = 0
+    a = np.fft.irfft(spec, len(a))
+    assert M.rms(WkFilter(fs)(a)) == pytest.approx(M.rms(iso2631.weight(a, fs)), rel=2e-3)
+    # its response: the analog one at the bilinear transform's warped frequency
+    from scipy import signal
+    fq = np.array([0.5, 1.0, 4.0, 8.0, 12.5, 20.0])
+    _, h = signal.sosfreqz(wk_sos(fs), worN=fq, fs=fs)
+    warped = fs / np.pi * np.tan(np.pi * fq / fs)
+    assert np.allclose(h, iso2631.wk_response(warped), rtol=1e-9)
+
+
+@pytest.mark.parametrize('n', [5000, 20000, 50001])
+def test_welch_accumulator_is_the_whole_array_estimate(n):
+    fs = 1000.0        # one segment is 8192 samples: 5000 is shorter than one
+    rng = np.random.default_rng(n)
+    x = rng.normal(size=n)
+    y = np.convolve(x, [0.5, 0.3, 0.2], mode='same') + 0.1 * rng.normal(size=n)
+    acc = WelchSpectra([('x', 'x'), ('y', 'y'), ('x', 'y')], fs)
+    for s in chunks(n, rng):
+        acc.add({'x': x[s], 'y': y[s]})
+    f, s, segments = acc.result()
+    w = spectra.welch_settings(n, fs)
+    assert segments == w.segments
+    for (a, b), got in s.items():
+        fw, want = spectra.cross_spectrum({'x': x, 'y': y}[a], {'x': x, 'y': y}[b], fs,
+                                          w.nperseg, w.noverlap)
+        assert np.array_equal(f, fw)
+        assert np.allclose(got, want, rtol=1e-10, atol=1e-14 * np.abs(want).max())
+
+
+def test_plot_samples_keep_every_peak_in_bounded_memory():
+    n = 1_000_000
+    t = np.arange(n) * 1e-3
+    rng = np.random.default_rng(3)
+    y = rng.normal(size=n)
+    y[123457] = 50.0                         # one spike
+    p = PlotSamples(n, points=4000)
+    for s in chunks(n, rng):
+        p.add({'t_s': t[s], 'y': y[s], 'flag': y[s] > 0})
+    env, rows = p.envelope(), p.rows()
+    assert len(env['t_s']) <= 2 * 4000 + 2 and len(rows['t_s']) <= 1.01 * 4 * 4000
+    assert env['y'].max() == 50.0 and env['y'].min() == y.min()
+    assert np.all(np.diff(env['t_s']) >= 0) and env['t_s'][0] == 0 and env['t_s'][-1] == t[-1]
+    # the rows are real rows, a fixed stride apart
+    assert np.array_equal(rows['y'], y[np.searchsorted(t, rows['t_s'])])
+    assert len(set(np.round(np.diff(rows['t_s']), 9))) == 1
+    short = PlotSamples(5000)
+    short.add({'t_s': t[:5000], 'y': y[:5000]})
+    assert np.array_equal(short.envelope()['y'], y[:5000])
+
+
+def assert_same_metrics(a, b):
+    """Equal but for the run facts, and for floats to rounding (sums in
+    another order)."""
+    facts = ('wall_s', 'realtime_factor', 'versions')
+    assert a.keys() == b.keys()
+    for k in a.keys() - set(facts):
+        if isinstance(a[k], float):
+            assert b[k] == pytest.approx(a[k], rel=1e-12, abs=1e-300), k
+        else:
+            assert a[k] == b[k], k
+
+
+@pytest.mark.parametrize('name, duration_s', [('iso8608_C_60kmh', 12.0), ('rig_sine', 3.0)])
+def test_streamed_folder_equals_the_run_in_memory(tmp_path, name, duration_s):
+    scn, _ = load_scenario(name, overrides=[f'scenario.duration_s={duration_s}'])
+    rec, m = write_run(scn, tmp_path, plots=False)
+    assert all(len(v) == 0 for v in rec.columns.values())       # nothing held
+    whole = simulate(scn)
+    assert_same_metrics(m, M.road_metrics(whole, scn))
+    cols = dict(whole.columns)
+    if scn.damper.mode not in M.HYDRAULIC_MODES:
+        for c in ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2'):
+            cols[c] = cols[c] * np.nan
+    assert (tmp_path / 'timeseries.csv').read_text() == outputs.csv_text(cols, COLUMNS)
+    stroke = whole['damper_stroke_m']    # signed: extension positive
+    assert m['damper_stroke_max_m'] == stroke.max() > 0
+    assert m['damper_stroke_min_m'] == stroke.min() < 0
+
+
+def test_resonances_of_a_streamed_run_are_those_of_the_run_in_memory(tmp_path, monkeypatch):
+    """Until ``spectra.resonance_peak`` exists, a streamed run estimates the
+    resonances from its accumulated spectra as ``resonances`` does."""
+    monkeypatch.delattr(spectra, 'resonance_peak', raising=False)
+    scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=20.0',
+                                                         'damper.mode="linear"'])
+    _, m = write_run(scn, tmp_path, plots=False)
+    want = M.resonances(simulate(scn))
+    assert want['sprung_resonance_hz'] is not None
+    for key, value in want.items():
+        assert m[key] == pytest.approx(value, rel=1e-9)
+
+
+def test_resolved_scenario_states_the_sample_rate_used(tmp_path):
+    scn, _ = load_scenario('bump_30kmh', overrides=['scenario.duration_s=0.5',
+                                                    'output.sample_hz=2000.0'])
+    _, m = write_run(scn, tmp_path, plots=False)
+    resolved = tomllib.loads((tmp_path / 'scenario.resolved.toml').read_text())
+    assert m['sample_hz'] == resolved['output']['sample_hz'] == 1000.0   # 1 ms steps
+    again, _ = load_scenario(str(tmp_path / 'scenario.resolved.toml'))
+    assert again.output.sample_hz == 1000.0
+    scn, _ = load_scenario('bump_30kmh', overrides=['scenario.duration_s=0.5',
+                                                    'output.sample_hz=300.0'])
+    (tmp_path / 'b').mkdir()
+    _, m = write_run(scn, tmp_path / 'b', plots=False)
+    resolved = tomllib.loads((tmp_path / 'b' / 'scenario.resolved.toml').read_text())
+    assert m['sample_hz'] == resolved['output']['sample_hz'] == pytest.approx(1000.0 / 3)
+    assert len(outputs.read_run_table(tmp_path / 'b')['t_s']) == 167
+
+
+def test_a_run_stopped_at_step_zero_gives_null_metrics():
+    scn, _ = load_scenario('bump_30kmh')
+    empty = {c: np.empty(0) for c in COLUMNS}
+    rec = Record(empty, 1e-3, 1e-3, 0, 0.0, SimulationError(0.0, 'the state diverged'),
+                 static={'tire_N': 3000.0, 'damper_N': 100.0})
+    m = M.road_metrics(rec, scn)
+    assert m['complete'] is False and m['error'].startswith('simulation stopped at t = 0')
+    for key in ('body_acc_rms_mps2', 'body_acc_wk_rms_mps2', 'body_acc_vdv_mps1_75',
+                'damper_stroke_max_m', 'damper_stroke_min_m', 'tire_force_min_N',
+                'tire_liftoff_s', 'time_soft_s', 'p_comp_max_Pa', 'sprung_resonance_hz',
+                'realtime_factor'):
+        assert m[key] is None, key
+    json.dumps(m, allow_nan=False)       # writable as metrics.json
