@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .errors import InputError, SimulationError
+from .errors import InputError, Interrupted, SimulationError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -96,7 +96,7 @@ def cmd_run(args) -> int:
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'{scn.scenario.name}_{scn.damper.mode}')
     video = args.video or scn.output.video
-    _, m = write_run(scn, out, progress=not args.quiet)
+    _, m = write_run(scn, out, progress=not args.quiet, should_stop=args.should_stop)
     tire = m['tire_force_dyn_rms_N']
     _say(args, f'{scn.scenario.name} ({scn.damper.mode}): weighted body acceleration '
                f'{m["body_acc_wk_rms_mps2"]:.3f} m/s²'
@@ -198,7 +198,7 @@ def cmd_sweep(args) -> int:
     if args.workers < 0:
         raise InputError(f'--workers {args.workers}: must be positive')
     rows = SW.run_sweep(sw, out, workers=args.workers, scheduler=args.scheduler,
-                        quiet=args.quiet)
+                        quiet=args.quiet, should_stop=args.should_stop)
     SW.plot(sw, rows, out)
     failed = sum(1 for r in rows.values() if r['status'] != 'ok')
     _say(args, f'{len(rows)} variants in {out / "results.csv"}'
@@ -260,13 +260,25 @@ COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno'
             'scenarios': cmd_scenarios}
 
 
+# Commands whose long loops poll a stop request (SIGINT / SIGTERM, interrupts.py).
+STOPPABLE = ('run', 'sweep')
+
+
 def main(argv=None) -> int:
+    from contextlib import nullcontext
+
+    from .interrupts import StopRequest
     try:
         args = parser().parse_args(argv)
-        return COMMANDS[args.command](args)
+        args.should_stop = StopRequest()
+        with (args.should_stop.installed() if args.command in STOPPABLE else nullcontext()):
+            return COMMANDS[args.command](args)
     except InputError as e:
         print(f'error: {e}', file=sys.stderr)
         return 2
+    except Interrupted as e:     # stopped on request; what it did is written
+        print(f'error: {e}', file=sys.stderr)
+        return 130
     except SimulationError as e:
         print(f'error: {e}', file=sys.stderr)
         return 1

@@ -20,11 +20,16 @@ from .accumulators import PlotSamples
 from .simulation import COLUMNS, HYDRAULIC_COLUMNS, sample_every, simulate
 
 
+def sample_dt_s(scn) -> float:
+    """The output sampling interval: a whole number of physics steps."""
+    dt = scn.scenario.timestep_s
+    return dt * sample_every(dt, scn.output.sample_hz)
+
+
 def sample_hz(scn) -> float:
     """The output sampling rate actually used: ``output.sample_hz`` rounded to
     a whole number of physics steps per sample (at most one sample a step)."""
-    dt = scn.scenario.timestep_s
-    return 1.0 / (dt * sample_every(dt, scn.output.sample_hz))
+    return 1.0 / sample_dt_s(scn)
 
 
 def expected_rows(scn) -> int:
@@ -71,8 +76,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     outputs.check_format(fmt)
     outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
-    dt = scn.scenario.timestep_s
-    metrics = M.RunMetrics(scn, dt * sample_every(dt, scn.output.sample_hz))
+    metrics = M.RunMetrics(scn, sample_dt_s(scn))
     samples = PlotSamples(expected_rows(scn)) if plots else None
     hydraulic = scn.damper.mode in M.HYDRAULIC_MODES
 

@@ -28,8 +28,17 @@ Every variant is validated before anything runs.  Variants run on local
 processes (``--workers``, default all cores) or on a Dask cluster
 (``--scheduler ADDRESS``) through the same ``concurrent.futures`` executor
 interface; results do not depend on which.  ``results.csv`` is rewritten as
-variants finish; a re-run into the same folder runs only the variants that
-are missing or failed.
+each variant finishes; a re-run into the same folder runs only the variants
+that are missing or failed.
+
+Faults: a variant that raises is a failed row with the error.  A local worker
+process that dies (killed, out of memory, a crash in compiled code) breaks
+the process pool without saying which variant killed it; the variants it
+left unfinished then run again, each in a pool of its own, so that the one
+that kills its worker again is recorded as failed with that reason and the
+others finish.  On a Dask cluster the scheduler re-runs the tasks of a lost
+worker itself (and fails them after repeated losses).  SIGINT or SIGTERM
+(``should_stop``) cancels what has not finished and keeps every finished row.
 """
 
 from __future__ import annotations
@@ -40,14 +49,15 @@ import itertools
 import json
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import outputs
-from .errors import InputError
+from .errors import InputError, Interrupted
 from .scenario import load_scenario, read_toml
 
 METRIC_KEYS = ('body_acc_rms_mps2', 'body_acc_wk_rms_mps2', 'body_acc_vdv_mps1_75',
@@ -169,15 +179,31 @@ def variant_overrides(sweep: Sweep, v: Variant) -> list[str]:
     return Variant(-1, sweep.fixed).set_args() + v.set_args()
 
 
+class SweepInterrupted(Interrupted):
+    """A sweep stopped on request; its finished rows are in results.csv."""
+
+    def __init__(self, done: int, total: int):
+        Exception.__init__(self, f'interrupted: {done} of {total} variants done; run the '
+                                 'same command again to run the rest')
+        self.time_s, self.reason = None, 'interrupted'
+
+
+class WorkerDied(RuntimeError):
+    """The process running a variant died without a result."""
+
+
 def run_variant(base: str, overrides: list[str]) -> dict:
-    """Simulate one variant and return its metrics (runs in a worker)."""
-    from .metrics import road_metrics
+    """Simulate one variant and return its metrics (runs in a worker; the
+    metrics are accumulated as it runs, no rows are held)."""
+    from .metrics import RunMetrics
+    from .runner import sample_dt_s
     from .simulation import simulate
     scn, _ = load_scenario(base, overrides=overrides)
-    rec = simulate(scn)
+    acc = RunMetrics(scn, sample_dt_s(scn))
+    rec = simulate(scn, on_chunk=acc.add)
     if not rec.complete:
         raise RuntimeError(rec.error)
-    m = road_metrics(rec, scn)
+    m = acc.finalize(rec)
     return {k: m.get(k) for k in METRIC_KEYS}
 
 
@@ -227,37 +253,109 @@ def executor(workers: int, scheduler: str | None):
 
 
 def run_sweep(sweep: Sweep, out: Path, *, workers: int = 0, scheduler: str | None = None,
-              quiet: bool = False) -> dict[str, dict]:
-    """Run the missing or failed variants; returns every row by variant key."""
+              quiet: bool = False, should_stop=None, task=run_variant) -> dict[str, dict]:
+    """Run the missing or failed variants; returns every row by variant key.
+
+    ``task(base, overrides) -> metrics`` runs one variant (``run_variant``);
+    ``should_stop()`` true ends the sweep with ``SweepInterrupted`` once the
+    finished rows are written.
+    """
     from .progress import Progress
     results = out / 'results.csv'
     rows = {k: r for k, r in _read_results(results).items() if r.get('status') == 'ok'}
     todo = [v for v in sweep.variants if v.key not in rows]
+    stop = should_stop or (lambda: False)
     if not quiet:
         print(f'{len(sweep.variants)} variants, {len(sweep.variants) - len(todo)} already done, '
               f'running {len(todo)}', flush=True)
     workers = workers or os.cpu_count() or 1
-    pool, client = executor(workers, scheduler)
-    try:
-        with pool, Progress(len(todo), 'sweeping', enabled=not quiet, unit='variants',
-                            delay_s=0.0) as bar:
-            futures = {pool.submit(run_variant, sweep.base, variant_overrides(sweep, v)): v
-                       for v in todo}
-            for i, f in enumerate(as_completed(futures), 1):
-                v = futures[f]
-                row = {'variant': v.id, 'variant_key': v.key, **dict(v.overrides)}
-                try:
-                    row.update(f.result(), status='ok', error='')
-                except Exception as e:  # noqa: BLE001 - one variant never stops the others
-                    row.update(status='failed', error=f'{type(e).__name__}: {e}')
-                rows[v.key] = row
-                _write_results(results, sweep, rows)
-                bar.update(i)
-    finally:
-        if client is not None:
-            client.close()
     _write_results(results, sweep, rows)
+    with Progress(len(todo), 'sweeping', enabled=not quiet, unit='variants',
+                  delay_s=0.0) as bar:
+        finished = 0
+
+        def record(v: Variant, metrics: dict | None, error: BaseException | None) -> None:
+            nonlocal finished
+            row = {'variant': v.id, 'variant_key': v.key, **dict(v.overrides)}
+            if error is None:
+                row.update(metrics, status='ok', error='')
+            else:
+                row.update(status='failed', error=f'{type(error).__name__}: {error}')
+            rows[v.key] = row
+            _write_results(results, sweep, rows)     # row by row: nothing finished is lost
+            finished += 1
+            bar.update(finished)
+
+        if scheduler:
+            pool, client = executor(workers, scheduler)
+            try:
+                _drain({pool.submit(task, sweep.base, variant_overrides(sweep, v)): v
+                              for v in todo}, record, stop)
+            finally:
+                pool.shutdown(wait=not stop())
+                client.close()
+        else:
+            _run_local(sweep, todo, workers, task, record, stop)
+    _write_results(results, sweep, rows)
+    if stop():
+        done = sum(1 for r in rows.values() if r['status'] == 'ok')
+        raise SweepInterrupted(done, len(sweep.variants))
     return rows
+
+
+def _drain(futures: dict, record, stop) -> list[Variant]:
+    """Record each future's variant as it finishes, until all are done or
+    ``stop()``; returns the variants lost to a broken process pool."""
+    broken = []
+    pending = set(futures)
+    while pending and not stop():
+        done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+        for f in done:
+            v = futures[f]
+            try:
+                metrics = f.result()
+            except BrokenProcessPool:
+                broken.append(v)
+            except BaseException as e:  # noqa: BLE001 - one variant never stops the others
+                if not stop():          # not a worker's share of the interrupt
+                    record(v, None, e)
+            else:
+                record(v, metrics, None)
+    for f in pending:
+        f.cancel()
+    return broken
+
+
+def _close(pool: ProcessPoolExecutor, kill: bool) -> None:
+    if kill:    # stop now: nothing unfinished is kept, so end the running workers
+        for p in list((getattr(pool, '_processes', None) or {}).values()):
+            p.terminate()
+    pool.shutdown(wait=not kill, cancel_futures=kill)
+
+
+def _run_local(sweep: Sweep, todo: list, workers: int, task, record, stop) -> None:
+    def submit(pool, v):
+        return pool.submit(task, sweep.base, variant_overrides(sweep, v))
+    pool = ProcessPoolExecutor(max_workers=workers)
+    try:
+        lost = _drain({submit(pool, v): v for v in todo}, record, stop)
+    finally:
+        _close(pool, stop())
+    # A worker died: any of the variants in flight may have killed it.  Each
+    # runs again in a pool of its own (``workers`` at a time), so a second
+    # death names its variant.
+    for i in range(0, len(lost), workers):
+        if stop():
+            return
+        pools = {v: ProcessPoolExecutor(max_workers=1) for v in lost[i:i + workers]}
+        try:
+            dead = _drain({submit(p, v): v for v, p in pools.items()}, record, stop)
+        finally:
+            for p in pools.values():
+                _close(p, stop())
+        for v in dead:
+            record(v, None, WorkerDied('the worker process running this variant died '
+                                       '(killed, out of memory or crashed)'))
 
 
 def plot(sweep: Sweep, rows: dict, out: Path) -> list:

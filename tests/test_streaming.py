@@ -168,3 +168,33 @@ def test_a_run_stopped_at_step_zero_gives_null_metrics():
                 'realtime_factor'):
         assert m[key] is None, key
     json.dumps(m, allow_nan=False)       # writable as metrics.json
+
+
+@pytest.mark.parametrize('signum', ['SIGINT', 'SIGTERM'])
+def test_an_interrupted_run_writes_what_it_simulated_and_exits_130(tmp_path, signum):
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / 'run'
+    proc = subprocess.Popen([sys.executable, '-m', 'dssa_mujoco', 'run', 'bump_30kmh',
+                             '--set', 'scenario.duration_s=3000', '--out', str(out), '--quiet'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    table = out / 'timeseries.csv'
+    while time.monotonic() < deadline and not (table.is_file() and table.stat().st_size > 1e6):
+        time.sleep(0.05)
+    proc.send_signal(getattr(signal, signum))
+    t0 = time.monotonic()
+    stdout, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert time.monotonic() - t0 < 10          # the loop within a second, then the plots
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('error: interrupted at t = '), err
+    m = json.loads((out / 'metrics.json').read_text())
+    assert m['complete'] is False and m['error'] == lines[0][len('error: '):]
+    t_stop = float(m['error'].split('= ')[1].split(' s')[0])
+    assert 0 < t_stop < 3000 and m['sim_duration_s'] == pytest.approx(t_stop)
+    rows = outputs.read_run_table(out)
+    assert len(rows['t_s']) == m['steps'] and rows['t_s'][-1] < t_stop
+    assert m['body_acc_wk_rms_mps2'] > 0 and (out / 'plots' / 'time_histories.png').is_file()

@@ -98,3 +98,106 @@ def test_pareto_front():
     x = np.array([1.0, 2.0, 3.0, 1.5, 2.5])
     y = np.array([5.0, 3.0, 1.0, 6.0, 3.5])
     assert pareto_front(x, y).tolist() == [0, 1, 2]
+
+
+def dies_on_light_bodies(base, overrides):
+    """A variant task whose worker process dies (as if killed or crashed in
+    compiled code) for the 350 kg variants."""
+    import os
+    if 'vehicle.body_mass_kg=350.0' in overrides:
+        os._exit(3)
+    return SW.run_variant(base, overrides)
+
+
+def test_a_variant_whose_worker_dies_fails_and_the_sweep_goes_on(tmp_path):
+    (tmp_path / 'g.toml').write_text(GRID)
+    sw = SW.load_sweep(tmp_path / 'g.toml')
+    (tmp_path / 'out').mkdir()
+    rows = SW.run_sweep(sw, tmp_path / 'out', workers=2, quiet=True, task=dies_on_light_bodies)
+    by_mass = {}
+    for r in _rows(tmp_path / 'out' / 'results.csv'):
+        by_mass.setdefault(float(r['vehicle.body_mass_kg']), []).append(r)
+    assert len(rows) == 4
+    assert [r['status'] for r in by_mass[350.0]] == ['failed', 'failed']
+    assert all('WorkerDied' in r['error'] and 'died' in r['error'] for r in by_mass[350.0])
+    assert [r['status'] for r in by_mass[450.0]] == ['ok', 'ok']
+    assert all(float(r['body_acc_rms_mps2']) > 0 for r in by_mass[450.0])
+
+
+def test_a_dask_worker_killed_mid_sweep_loses_no_finished_rows(tmp_path):
+    import os
+    import signal
+    import threading
+    import time
+
+    import distributed
+    text = GRID.replace('[350.0, 450.0]', '[350.0, 400.0, 450.0]').replace(
+        '[1e-3, 2e-3]', '[1e-3, 1.5e-3, 2e-3]')
+    (tmp_path / 'g.toml').write_text(text)
+    sw = SW.load_sweep(tmp_path / 'g.toml')
+    out = tmp_path / 'out'
+    out.mkdir()
+    seen = {}
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host='127.0.0.1', dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            pids = list(client.run(os.getpid).values())
+        result = {}
+        thread = threading.Thread(target=lambda: result.update(rows=SW.run_sweep(
+            sw, out, scheduler=cluster.scheduler_address, quiet=True)))
+        thread.start()
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not seen:
+            time.sleep(0.05)
+            if (out / 'results.csv').is_file():
+                seen = {r['variant_key']: r for r in _rows(out / 'results.csv')}
+        os.kill(pids[0], signal.SIGKILL)        # a worker lost mid-sweep
+        thread.join(300)
+    assert 0 < len(seen) < 9 and not thread.is_alive()
+    final = {r['variant_key']: r for r in _rows(out / 'results.csv')}
+    assert len(final) == 9 and len(result['rows']) == 9
+    for key, row in seen.items():               # what had finished is still there, unchanged
+        assert final[key] == row
+    assert all(r['status'] == 'ok' for r in final.values())
+
+
+SLOW = '''
+[sweep]
+base = "iso8608_C_60kmh"
+kind = "grid"
+[sweep.set]
+"scenario.duration_s" = 4.0
+[sweep.grid]
+"vehicle.body_mass_kg" = [300.0, 320.0, 340.0, 360.0, 380.0, 400.0, 420.0, 440.0]
+'''
+
+
+def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+    (tmp_path / 's.toml').write_text(SLOW)
+    out = tmp_path / 'out'
+    cmd = [sys.executable, '-m', 'dssa_mujoco', 'sweep', str(tmp_path / 's.toml'), '--out',
+           str(out), '--quiet', '--workers', '1']
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+        if (out / 'results.csv').is_file() and len(_rows(out / 'results.csv')) >= 1:
+            break
+    proc.send_signal(signal.SIGINT)
+    t0 = time.monotonic()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert time.monotonic() - t0 < 5
+    assert err.strip().count('\n') == 0 and 'variants done' in err, err
+    kept = _rows(out / 'results.csv')
+    assert 1 <= len(kept) < 8 and all(r['status'] == 'ok' for r in kept)
+    done = subprocess.run(cmd[:-2] + ['--workers', '2'], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    final = _rows(out / 'results.csv')
+    assert len(final) == 8 and all(r['status'] == 'ok' for r in final)
+    for r in kept:
+        assert r in final
