@@ -193,8 +193,8 @@ def cmd_sweep(args) -> int:
     sw = SW.load_sweep(args.sweep)
     out = Path(args.out) if args.out else None
     resume = out is not None and (out / 'results.csv').is_file()
-    out = out if resume else outputs.prepare_dir(out, force=args.force,
-                                                 default_name=f'sweep_{sw.path.stem}')
+    out = outputs.prepare_dir(out, force=args.force and not resume, reuse=resume,
+                              default_name=f'sweep_{sw.path.stem}')
     if args.workers < 0:
         raise InputError(f'--workers {args.workers}: must be positive')
     rows = SW.run_sweep(sw, out, workers=args.workers, scheduler=args.scheduler,
@@ -267,11 +267,13 @@ STOPPABLE = ('run', 'sweep')
 def main(argv=None) -> int:
     from contextlib import nullcontext
 
+    from . import outputs
     from .interrupts import StopRequest
     try:
         args = parser().parse_args(argv)
         args.should_stop = StopRequest()
-        with (args.should_stop.installed() if args.command in STOPPABLE else nullcontext()):
+        with (args.should_stop.installed() if args.command in STOPPABLE else nullcontext()), \
+                outputs.command_folders():    # locked; cleaned up after an input error
             return COMMANDS[args.command](args)
     except InputError as e:
         print(f'error: {e}', file=sys.stderr)

@@ -1,0 +1,138 @@
+"""Output folders and files: --force, input errors, the folder lock, the
+Parquet format, and runs refused up front when their outputs would not fit."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from dssa_mujoco import outputs
+from dssa_mujoco.cli import main
+from dssa_mujoco.errors import InputError
+
+SHORT = ['--quiet', '--set', 'scenario.duration_s=0.3']
+
+
+def test_force_replaces_the_folder_contents(tmp_path, capsys):
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--out', str(out)] + SHORT) == 0
+    (out / 'notes_of_the_old_run.txt').write_text('stale')
+    (out / 'plots' / 'old_plot.png').write_bytes(b'png')
+    first = json.loads((out / 'metrics.json').read_text())
+    assert main(['run', 'bump_30kmh', '--out', str(out)] + SHORT) == 2      # no --force
+    assert main(['run', 'bump_30kmh', '--out', str(out), '--force', '--damper', 'linear']
+                + SHORT) == 0
+    names = sorted(p.relative_to(out).as_posix() for p in out.rglob('*'))
+    assert names == ['metrics.json', 'plots', 'plots/force_velocity.png',
+                     'plots/time_histories.png', 'scenario.resolved.toml', 'timeseries.csv']
+    m = json.loads((out / 'metrics.json').read_text())
+    assert m['damper_mode'] == 'linear' != first['damper_mode']
+
+
+def test_force_replaces_only_output_folders(tmp_path, capsys):
+    mine = tmp_path / 'mine'
+    mine.mkdir()
+    (mine / 'thesis.tex').write_text('precious')
+    assert main(['run', 'bump_30kmh', '--out', str(mine), '--force'] + SHORT) == 2
+    assert 'replaces only folders this tool wrote' in capsys.readouterr().err
+    assert [p.name for p in mine.iterdir()] == ['thesis.tex']
+
+
+# Input errors found only once the run starts (reading the road or the table).
+LATE_ERRORS = {
+    'missing road file': '[road]\ntype = "csv"\npath = "no_such_road.csv"\nspeed_mps = 10.0\n',
+    'wrong road column': '[road]\ntype = "csv"\npath = "road.csv"\nspeed_mps = 10.0\n',
+    'missing table': '[damper]\nmode = "table"\n[damper.table]\npath = "no_such.csv"\n',
+}
+
+
+def late_error(folder, what):
+    (folder / 'road.csv').write_text('x_m,z\n0,0\n100,0\n')
+    path = folder / 'bad.toml'
+    path.write_text('[scenario]\nduration_s = 0.3\n' + LATE_ERRORS[what])
+    return str(path)
+
+
+@pytest.mark.parametrize('what', LATE_ERRORS)
+def test_an_input_error_leaves_no_folder_behind(tmp_path, capsys, what):
+    out = tmp_path / 'new' / 'run'
+    assert main(['run', late_error(tmp_path, what), '--out', str(out), '--quiet']) == 2
+    err = capsys.readouterr().err
+    assert err.startswith('error:') and err.count('\n') == 1
+    assert not (tmp_path / 'new').exists()
+    # a corrected re-run is not refused
+    assert main(['run', 'bump_30kmh', '--out', str(out)] + SHORT) == 0
+
+
+def test_an_input_error_with_force_keeps_the_old_run(tmp_path, capsys):
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--out', str(out)] + SHORT) == 0
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob('*') if p.is_file()}
+    assert main(['run', late_error(tmp_path, 'missing road file'), '--out', str(out),
+                 '--force', '--quiet']) == 2
+    after = {p.relative_to(out): p.read_bytes() for p in out.rglob('*') if p.is_file()}
+    assert after == before
+
+
+def test_an_empty_folder_of_the_user_stays(tmp_path, capsys):
+    out = tmp_path / 'given'
+    out.mkdir()
+    assert main(['run', late_error(tmp_path, 'missing table'), '--out', str(out),
+                 '--quiet']) == 2
+    assert out.is_dir() and not any(out.iterdir())
+
+
+def _dead_pid():
+    p = subprocess.Popen([sys.executable, '-c', 'pass'])
+    p.wait()
+    return p.pid
+
+
+def test_a_folder_locked_by_a_live_process_is_refused_a_stale_lock_taken(tmp_path, capsys):
+    out = tmp_path / 'run'
+    out.mkdir()
+    sleeper = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'])
+    try:
+        (out / outputs.LOCK_NAME).write_text(f'{sleeper.pid}\n')
+        assert main(['run', 'bump_30kmh', '--out', str(out), '--force'] + SHORT) == 2
+        err = capsys.readouterr().err
+        assert f'another dssa process (pid {sleeper.pid})' in err and err.count('\n') == 1
+        assert [p.name for p in out.iterdir()] == [outputs.LOCK_NAME]
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    (out / outputs.LOCK_NAME).write_text(f'{_dead_pid()}\n')
+    assert main(['run', 'bump_30kmh', '--out', str(out), '--force'] + SHORT) == 0
+    assert not (out / outputs.LOCK_NAME).exists()        # released at the end
+    assert (out / 'metrics.json').is_file()
+
+
+def test_two_runs_into_one_folder_the_second_refuses(tmp_path):
+    out = tmp_path / 'run'
+    first = subprocess.Popen([sys.executable, '-m', 'dssa_mujoco', 'run', 'bump_30kmh', '--out',
+                              str(out), '--quiet', '--set', 'scenario.duration_s=3000'],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (out / 'timeseries.csv').is_file():
+            time.sleep(0.05)
+        second = subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'run', 'bump_30kmh',
+                                 '--out', str(out), '--force'] + SHORT,
+                                capture_output=True, text=True)
+        assert second.returncode == 2
+        assert second.stderr.startswith('error:') and 'another dssa process' in second.stderr
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=60)
+    assert first.returncode == 130
+    m = json.loads((out / 'metrics.json').read_text())
+    assert m['scenario'] == 'bump_30kmh' and m['complete'] is False
+    rows = outputs.read_run_table(out)
+    assert len(rows['t_s']) == m['steps']               # one run's rows, nothing interleaved
+    assert np.all(np.diff(rows['t_s']) > 0)
+    assert not (out / outputs.LOCK_NAME).exists()
