@@ -304,31 +304,57 @@ class TableWriter:
         self.close()
 
 
-def read_run_table(folder: str | Path, columns=None) -> dict[str, np.ndarray]:
-    """The time series of a run folder, whichever format it was written in.
+def read_table(path: str | Path, columns=None) -> dict[str, np.ndarray]:
+    """A numeric table from a ``.parquet`` or a CSV file (by its suffix):
+    ``{column: float array}``, NaN where a CSV field is empty.
 
-    ``columns``: only these (all when None).  Raises ``InputError`` when the
-    folder holds no time series, or a Parquet one without pyarrow installed.
+    ``columns``: only these (all when None).
+
+    Raises:
+      InputError: a missing file or column, an unreadable file, or Parquet
+      without pyarrow installed.
     """
-    folder = Path(folder)
-    parquet, csv = folder / TABLE_NAMES['parquet'], folder / TABLE_NAMES['csv']
-    if parquet.is_file():
-        pa = _pyarrow(str(parquet))
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f'{path}: no such file')
+    if path.suffix == '.parquet':
+        pa = _pyarrow(str(path))
         try:
-            table = pa.parquet.read_table(parquet, columns=None if columns is None
+            names = pa.parquet.read_schema(path).names
+            missing = [c for c in columns or () if c not in names]
+            if missing:
+                raise InputError(f'{path}: no column {", ".join(missing)}')
+            table = pa.parquet.read_table(path, columns=None if columns is None
                                           else list(columns))
         except (OSError, pa.ArrowException) as e:
-            raise InputError(f'{parquet}: cannot read it ({e})') from None
-        return {n: table.column(n).to_numpy() for n in table.column_names}
-    if csv.is_file():
-        data = read_csv(csv)
-        if columns is None:
-            return data
-        missing = [c for c in columns if c not in data]
-        if missing:
-            raise InputError(f'{csv}: no column {", ".join(missing)}')
-        return {c: data[c] for c in columns}
+            raise InputError(f'{path}: cannot read it ({e})') from None
+        return {n: table.column(n).to_numpy().astype(float) for n in table.column_names}
+    data = read_csv(path)
+    if columns is None:
+        return data
+    missing = [c for c in columns if c not in data]
+    if missing:
+        raise InputError(f'{path}: no column {", ".join(missing)}')
+    return {c: data[c] for c in columns}
+
+
+def run_table_path(folder: str | Path) -> Path:
+    """The time-series file of a run folder, whichever format.
+
+    Raises:
+      InputError: the folder holds none.
+    """
+    folder = Path(folder)
+    for name in TABLE_NAMES.values():
+        if (folder / name).is_file():
+            return folder / name
     raise InputError(f'{folder}: not a run folder (no timeseries.csv or timeseries.parquet)')
+
+
+def read_run_table(folder: str | Path, columns=None) -> dict[str, np.ndarray]:
+    """The time series of a run folder, whichever format it was written in
+    (``read_table`` of ``run_table_path``)."""
+    return read_table(run_table_path(folder), columns)
 
 
 def has_run_table(folder: str | Path) -> bool:

@@ -136,3 +136,54 @@ def test_two_runs_into_one_folder_the_second_refuses(tmp_path):
     assert len(rows['t_s']) == m['steps']               # one run's rows, nothing interleaved
     assert np.all(np.diff(rows['t_s']) > 0)
     assert not (out / outputs.LOCK_NAME).exists()
+
+
+def test_parquet_holds_the_same_rows_as_the_run(tmp_path):
+    pytest.importorskip('pyarrow')     # the optional extra; CI's test extra installs it
+    from dssa_mujoco.runner import write_run
+    from dssa_mujoco.scenario import load_scenario
+    from dssa_mujoco.simulation import COLUMNS, simulate
+    scn, _ = load_scenario('rig_sine', overrides=['scenario.duration_s=3.0',
+                                                  'damper.mode="linear"'])
+    (tmp_path / 'pq').mkdir()
+    (tmp_path / 'csv').mkdir()
+    _, m = write_run(scn, tmp_path / 'pq', fmt='parquet', plots=False)
+    _, m_csv = write_run(scn, tmp_path / 'csv', fmt='csv', plots=False)
+    assert not (tmp_path / 'pq' / 'timeseries.csv').exists()
+    back = outputs.read_run_table(tmp_path / 'pq')
+    assert list(back) == list(COLUMNS)
+    whole = simulate(scn)
+    for c in COLUMNS:
+        want = np.asarray(whole[c], dtype=float)
+        if c in ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2', 'wheel_z_m',
+                 'tire_force_N'):     # no hydraulics in linear mode; no tire on the rig
+            assert np.isnan(back[c]).all(), c
+        else:
+            assert np.array_equal(back[c], want, equal_nan=True), c
+    csv = outputs.read_run_table(tmp_path / 'csv', ['t_s', 'damper_force_N'])
+    assert np.allclose(csv['damper_force_N'], back['damper_force_N'], rtol=1e-9)
+    assert m['body_acc_wk_rms_mps2'] == m_csv['body_acc_wk_rms_mps2']
+    with pytest.raises(InputError, match='no column nope'):
+        outputs.read_run_table(tmp_path / 'pq', ['t_s', 'nope'])
+
+
+def test_compare_reads_parquet_runs(tmp_path, monkeypatch):
+    pytest.importorskip('pyarrow')
+    from dssa_mujoco import runner
+    from dssa_mujoco.compare import compare
+    from dssa_mujoco.scenario import load_scenario
+    monkeypatch.setattr(runner, 'table_format', lambda scn: 'parquet')
+    scn, _ = load_scenario('bump_30kmh', overrides=['scenario.duration_s=1.0'])
+    out = compare(scn, ['passive', 'dssa'], out=tmp_path / 'cmp', quiet=True, workers=1)
+    assert (out / 'dssa' / 'timeseries.parquet').is_file()
+    assert not list(out.rglob('timeseries.csv'))
+    assert (out / 'report.html').stat().st_size > 10000
+    assert 'dssa' in (out / 'comparison.csv').read_text()
+
+
+def test_parquet_without_pyarrow_is_an_input_error(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, 'pyarrow', None)      # as if not installed
+    with pytest.raises(InputError, match=r'output.format = "parquet".*dssa_mujoco\[parquet\]'):
+        outputs.check_format('parquet')
+    with pytest.raises(InputError, match='must be one of csv, parquet'):
+        outputs.check_format('xlsx')
