@@ -10,6 +10,8 @@ dropped, so that memory does not grow with the length of the run.
 from __future__ import annotations
 
 import math
+import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +19,7 @@ import numpy as np
 from . import metrics as M
 from . import outputs
 from .accumulators import PlotSamples
+from .errors import InputError
 from .simulation import COLUMNS, HYDRAULIC_COLUMNS, sample_every, simulate
 
 
@@ -37,6 +40,70 @@ def expected_rows(scn) -> int:
     dt = scn.scenario.timestep_s
     n_steps = int(round(scn.scenario.duration_s / dt))
     return math.ceil(n_steps / sample_every(dt, scn.output.sample_hz))
+
+
+# Bytes per value of the time series: %.10g text and a comma (measured: 299
+# bytes a row of 23 columns on a road run); float64 in Parquet.
+BYTES_PER_VALUE = {'csv': 13.0, 'parquet': 8.0}
+# Bytes per physics step the simulation holds for the whole run (the road's
+# height and rate under the tire, float64 each).
+BYTES_PER_STEP = 16.0
+
+
+def _size(n: float) -> str:
+    for unit in ('bytes', 'kB', 'MB', 'GB', 'TB', 'PB'):
+        if abs(n) < 1000 or unit == 'PB':
+            return f'{n:.0f} {unit}' if unit == 'bytes' else f'{n:.3g} {unit}'
+        n /= 1000.0
+
+
+def _available_memory() -> float | None:
+    try:
+        with open('/proc/meminfo') as f:
+            for line in f:
+                if line.startswith('MemAvailable:'):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf('SC_AVPHYS_PAGES') * os.sysconf('SC_PAGE_SIZE'))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_fits(scn, out: Path | None = None, fmt: str = 'csv') -> None:
+    """Refuse, before anything runs, a run whose time series would not fit
+    on the disk of ``out`` (None: nothing written) or whose steps would not
+    fit in memory.
+
+    Raises:
+      InputError: with the estimate, what it is made of and what is free.
+    """
+    where = f'scenario.duration_s = {scn.scenario.duration_s!r}'
+    dt = scn.scenario.timestep_s
+    steps = scn.scenario.duration_s / dt
+    if not math.isfinite(steps):
+        raise InputError(f'{where}: must be a finite number of seconds')
+    if out is not None:
+        rows = math.ceil(round(steps) / sample_every(dt, scn.output.sample_hz))
+        size = rows * len(COLUMNS) * BYTES_PER_VALUE[fmt]
+        probe = Path(out).resolve()
+        while not probe.exists():
+            probe = probe.parent
+        free = shutil.disk_usage(probe).free
+        if size > free:
+            raise InputError(f'{where}: the time series would take about {_size(size)} '
+                             f'({rows:.3g} rows at output.sample_hz = {sample_hz(scn):g} Hz, '
+                             f'about {len(COLUMNS) * BYTES_PER_VALUE[fmt]:.0f} bytes a row in '
+                             f'{fmt}) and {probe} has {_size(free)} free; shorten the run, lower '
+                             'output.sample_hz or free some space')
+    memory = steps * BYTES_PER_STEP
+    free_memory = _available_memory()
+    if free_memory is not None and memory > 0.5 * free_memory:
+        raise InputError(f'{where}: the run would hold about {_size(memory)} in memory '
+                         f'({steps:.3g} steps of {dt:g} s at {BYTES_PER_STEP:.0f} bytes each) '
+                         f'and {_size(free_memory)} are available; shorten the run or '
+                         'lengthen scenario.timestep_s')
 
 
 def table_format(scn) -> str:
@@ -74,6 +141,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     from .params import dumps_toml
     fmt = fmt or table_format(scn)
     outputs.check_format(fmt)
+    check_fits(scn, out, fmt)
     outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
     metrics = M.RunMetrics(scn, sample_dt_s(scn))

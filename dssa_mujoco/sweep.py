@@ -167,9 +167,11 @@ def load_sweep(path: str | Path) -> Sweep:
         raise InputError(f'{path}: sweep.travel_limit_m = {limit!r} must be a positive number')
     sweep = Sweep(path, base, tuple(fixed.items()),
                   [Variant(i, c) for i, c in enumerate(combos)], keys, limit)
+    from .runner import check_fits
     for v in sweep.variants:     # validate everything before running anything
         try:
-            load_scenario(base, overrides=variant_overrides(sweep, v))
+            scn, _ = load_scenario(base, overrides=variant_overrides(sweep, v))
+            check_fits(scn)
         except InputError as e:
             raise InputError(f'{path}: variant {v.id}: {e}') from None
     return sweep

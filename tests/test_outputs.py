@@ -187,3 +187,34 @@ def test_parquet_without_pyarrow_is_an_input_error(tmp_path, monkeypatch):
         outputs.check_format('parquet')
     with pytest.raises(InputError, match='must be one of csv, parquet'):
         outputs.check_format('xlsx')
+
+
+def test_an_absurd_duration_is_refused_up_front_with_the_estimate(tmp_path):
+    out = tmp_path / 'huge'
+    r = subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'run', 'iso8608_C_60kmh', '--set',
+                        'scenario.duration_s=1e9', '--out', str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert r.stderr.startswith('error: scenario.duration_s = 1000000000.0: the time series '
+                               'would take about 299 TB (1e+12 rows') and r.stderr.count('\n') == 1
+    assert 'Traceback' not in r.stderr and not out.exists()
+
+
+def test_the_size_estimate_is_the_size_written_and_refuses_a_full_disk(tmp_path, monkeypatch):
+    import shutil
+    from collections import namedtuple
+
+    from dssa_mujoco import runner
+    from dssa_mujoco.scenario import load_scenario
+    scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=5.0'])
+    runner.write_run(scn, tmp_path, plots=False)
+    estimate = runner.expected_rows(scn) * len(runner.COLUMNS) * runner.BYTES_PER_VALUE['csv']
+    assert (tmp_path / 'timeseries.csv').stat().st_size == pytest.approx(estimate, rel=0.1)
+    usage = namedtuple('usage', 'total used free')
+    monkeypatch.setattr(shutil, 'disk_usage', lambda p: usage(10 ** 9, 10 ** 9 - 10 ** 5, 10 ** 5))
+    with pytest.raises(InputError, match=r'would take about 1.5 MB \(5e\+03 rows at '
+                                         r'output.sample_hz = 1000 Hz.* has 100 kB free'):
+        runner.check_fits(scn, tmp_path / 'not' / 'yet')
+    monkeypatch.setattr(runner, '_available_memory', lambda: 1e5)
+    with pytest.raises(InputError, match=r'hold about 80 kB in memory \(5e\+03 steps'):
+        runner.check_fits(scn)
