@@ -78,9 +78,9 @@ class _Folder:
     ``--force`` its old contents set aside until the command ends."""
 
     def __init__(self, path: Path, created: list[Path], aside: Path | None, lock: Path,
-                 keep: bool):
+                 kept: set[str]):
         self.path, self.created, self.aside, self.lock = path, created, aside, lock
-        self.keep = keep        # reused (a resumed sweep): never remove its contents
+        self.kept = kept        # names that were there and stay (never removed)
 
     def commit(self) -> None:
         """The command ran: drop the old contents, release the lock."""
@@ -93,8 +93,8 @@ class _Folder:
         """An input error stopped the command: remove what it wrote, put the
         old contents back, remove the folders it created."""
         import shutil
-        for p in [] if self.keep else self.path.iterdir():
-            if p not in (self.lock, self.aside):
+        for p in list(self.path.iterdir()):
+            if p not in (self.lock, self.aside) and p.name not in self.kept:
                 shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
         if self.aside is not None:
             for p in self.aside.iterdir():
@@ -137,15 +137,16 @@ def prepare_dir(out: str | Path | None, *, force: bool, default_name: str,
                 root: Path = Path('runs'), reuse: bool = False) -> Path:
     """The output folder: ``out`` or a new ``runs/<name>_<time>``.
 
-    ``force`` replaces the contents of an existing output folder (nothing of
-    an older run stays); ``reuse`` keeps them (a sweep resuming).  Inside
+    ``force`` replaces the contents of an existing output folder (one holding
+    results of this tool: nothing of an older run stays), and writes into any
+    other non-empty folder without removing what is there; ``reuse`` keeps
+    the contents (a sweep resuming).  Inside
     ``command_folders`` the folder is locked against a second process and
     cleaned up after an input error (see there).
 
     Raises:
       InputError: if ``out`` is a file, exists non-empty without ``force`` or
-      ``reuse``, holds files this tool did not write (``force`` replaces only
-      output folders), or another process is writing to it.
+      ``reuse``, or another process is writing to it.
     """
     if out is None:
         stamp = time.strftime('%Y%m%d-%H%M%S')
@@ -162,10 +163,10 @@ def prepare_dir(out: str | Path | None, *, force: bool, default_name: str,
     if old and not (force or reuse):
         raise InputError(f'--out {out}: folder exists and is not empty '
                          '(use --force to overwrite it)')
-    if old and force and not reuse and not any(
-            (path / m).exists() or list(path.glob(f'*/{m}')) for m in OUTPUT_MARKERS):
-        raise InputError(f'--out {out}: --force replaces only folders this tool wrote, and '
-                         'this one holds none of its results; choose another --out')
+    # --force replaces an output folder's contents; in any other folder it
+    # writes next to what is there and removes none of it.
+    replace = bool(old) and force and not reuse and any(
+        (path / m).exists() or any(path.glob(f'*/{m}')) for m in OUTPUT_MARKERS)
     created = []
     p = path
     while not p.exists():
@@ -175,7 +176,7 @@ def prepare_dir(out: str | Path | None, *, force: bool, default_name: str,
     held = _COMMAND.get()
     lock = lock_folder(path) if held is not None else None
     aside = None
-    if old and force and not reuse:
+    if replace:
         import shutil
         if held is None:        # no command scope: replace at once
             for q in old:
@@ -186,7 +187,8 @@ def prepare_dir(out: str | Path | None, *, force: bool, default_name: str,
             for q in old:
                 os.replace(q, aside / q.name)
     if held is not None:
-        held.append(_Folder(path, created, aside, lock, keep=bool(old) and reuse))
+        held.append(_Folder(path, created, aside, lock,
+                            kept=set() if replace else {q.name for q in old}))
     return path
 
 

@@ -18,6 +18,21 @@ from dssa_mujoco.errors import InputError
 SHORT = ['--quiet', '--set', 'scenario.duration_s=0.3']
 
 
+# Input errors found only once the run starts (reading the road or the table).
+LATE_ERRORS = {
+    'missing road file': '[road]\ntype = "csv"\npath = "no_such_road.csv"\nspeed_mps = 10.0\n',
+    'wrong road column': '[road]\ntype = "csv"\npath = "road.csv"\nspeed_mps = 10.0\n',
+    'missing table': '[damper]\nmode = "table"\n[damper.table]\npath = "no_such.csv"\n',
+}
+
+
+def late_error(folder, what):
+    (folder / 'road.csv').write_text('x_m,z\n0,0\n100,0\n')
+    path = folder / 'bad.toml'
+    path.write_text('[scenario]\nduration_s = 0.3\n' + LATE_ERRORS[what])
+    return str(path)
+
+
 def test_force_replaces_the_folder_contents(tmp_path, capsys):
     out = tmp_path / 'run'
     assert main(['run', 'bump_30kmh', '--out', str(out)] + SHORT) == 0
@@ -34,28 +49,15 @@ def test_force_replaces_the_folder_contents(tmp_path, capsys):
     assert m['damper_mode'] == 'linear' != first['damper_mode']
 
 
-def test_force_replaces_only_output_folders(tmp_path, capsys):
+def test_force_into_a_folder_of_the_user_removes_none_of_its_files(tmp_path, capsys):
     mine = tmp_path / 'mine'
     mine.mkdir()
     (mine / 'thesis.tex').write_text('precious')
-    assert main(['run', 'bump_30kmh', '--out', str(mine), '--force'] + SHORT) == 2
-    assert 'replaces only folders this tool wrote' in capsys.readouterr().err
-    assert [p.name for p in mine.iterdir()] == ['thesis.tex']
-
-
-# Input errors found only once the run starts (reading the road or the table).
-LATE_ERRORS = {
-    'missing road file': '[road]\ntype = "csv"\npath = "no_such_road.csv"\nspeed_mps = 10.0\n',
-    'wrong road column': '[road]\ntype = "csv"\npath = "road.csv"\nspeed_mps = 10.0\n',
-    'missing table': '[damper]\nmode = "table"\n[damper.table]\npath = "no_such.csv"\n',
-}
-
-
-def late_error(folder, what):
-    (folder / 'road.csv').write_text('x_m,z\n0,0\n100,0\n')
-    path = folder / 'bad.toml'
-    path.write_text('[scenario]\nduration_s = 0.3\n' + LATE_ERRORS[what])
-    return str(path)
+    assert main(['run', late_error(tmp_path, 'missing table'), '--out', str(mine), '--force',
+                 '--quiet']) == 2
+    assert [p.name for p in mine.iterdir()] == ['thesis.tex']     # what it wrote is gone
+    assert main(['run', 'bump_30kmh', '--out', str(mine), '--force'] + SHORT) == 0
+    assert (mine / 'thesis.tex').read_text() == 'precious' and (mine / 'metrics.json').is_file()
 
 
 @pytest.mark.parametrize('what', LATE_ERRORS)
