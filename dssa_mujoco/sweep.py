@@ -61,7 +61,7 @@ from .errors import InputError, Interrupted
 from .scenario import load_scenario, read_toml
 
 METRIC_KEYS = ('body_acc_rms_mps2', 'body_acc_wk_rms_mps2', 'body_acc_vdv_mps1_75',
-               'susp_defl_rms_m', 'susp_defl_max_m', 'damper_stroke_max_m',
+               'susp_defl_rms_m', 'susp_defl_max_m', 'damper_stroke_max_m', 'damper_stroke_min_m',
                'tire_force_dyn_rms_N', 'tire_force_min_N', 'tire_liftoff_s',
                'damper_force_max_N', 'damper_energy_J', 'time_soft_s', 'time_hard_s',
                'cavitation_s', 'complete', 'wall_s')
