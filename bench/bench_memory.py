@@ -36,7 +36,10 @@ def run(tree: Path, duration_s: float, scenario: str, fmt: str | None, folder: P
         cmd += ['--set', f'output.format="{fmt}"']
     env = dict(os.environ, PYTHONPATH=str(tree))
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # from the scratch folder: `python -m` puts the working directory first on
+    # sys.path, which would shadow PYTHONPATH's tree
+    proc = subprocess.Popen(cmd, env=env, cwd=folder, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     err = proc.stderr.read().decode()
@@ -62,6 +65,7 @@ def main() -> None:
           f'{"wall s":>7s} {"s per sim-min":>13s} {"output MiB":>10s}')
     with tempfile.TemporaryDirectory() as tmp:
         for name, tree in trees.items():
+            run(tree, 1.0, a.scenario, a.format, Path(tmp))   # compile / load caches
             first = None
             for d in a.durations:
                 peak, wall, size = run(tree, d, a.scenario, a.format, Path(tmp))
