@@ -224,14 +224,16 @@ class PlotSamples:
             cols = {k: np.concatenate([self.pending[k], v]) for k, v in cols.items()}
         m = len(cols['t_s']) // self.block * self.block
         if m:
-            self.env.append(self._blocks({k: v[:m] for k, v in cols.items()}))
+            self.env.append(self._blocks({k: v[:m] for k, v in cols.items()}, self.block))
         self.pending = {k: v[m:] for k, v in cols.items()}
 
-    def _blocks(self, cols: dict) -> dict:
-        """Two rows per block: (first time, minima), (last time, maxima)."""
+    @staticmethod
+    def _blocks(cols: dict, block: int) -> dict:
+        """Two rows per block of ``block`` rows: (first time, minima), (last
+        time, maxima)."""
         out = {}
         for k, v in cols.items():
-            b = v.reshape(-1, self.block)
+            b = v.reshape(-1, block)
             pair = (b[:, 0], b[:, -1]) if k == 't_s' else (b.min(axis=1), b.max(axis=1))
             out[k] = np.column_stack(pair).ravel()
         return out
@@ -249,8 +251,6 @@ class PlotSamples:
         if self.block == 1:
             return self.rows()
         parts = list(self.env)
-        if self.pending is not None and len(self.pending['t_s']):
-            block, self.block = self.block, len(self.pending['t_s'])
-            parts.append(self._blocks(self.pending))
-            self.block = block
+        if self.pending is not None and len(self.pending['t_s']):     # the last, short block
+            parts.append(self._blocks(self.pending, len(self.pending['t_s'])))
         return self._join(parts)

@@ -99,7 +99,7 @@ def check_fits(scn, out: Path | None = None, fmt: str = 'csv') -> None:
                              'output.sample_hz or free some space')
     memory = steps * BYTES_PER_STEP
     free_memory = _available_memory()
-    if free_memory is not None and memory > 0.5 * free_memory:
+    if free_memory is not None and memory > free_memory:
         raise InputError(f'{where}: the run would hold about {_size(memory)} in memory '
                          f'({steps:.3g} steps of {dt:g} s at {BYTES_PER_STEP:.0f} bytes each) '
                          f'and {_size(free_memory)} are available; shorten the run or '

@@ -201,3 +201,11 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path):
     assert len(final) == 8 and all(r['status'] == 'ok' for r in final)
     for r in kept:
         assert r in final
+
+
+def test_a_variant_too_long_to_fit_is_refused_before_anything_runs(tmp_path):
+    (tmp_path / 'g.toml').write_text(GRID.replace('"scenario.duration_s" = 0.8',
+                                                  '"scenario.duration_s" = 1e9'))
+    with pytest.raises(InputError, match=r'variant 0: scenario.duration_s = 1000000000.0: '
+                                         r'the run would hold about 16 TB in memory'):
+        SW.load_sweep(tmp_path / 'g.toml')
