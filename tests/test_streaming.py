@@ -198,3 +198,27 @@ def test_an_interrupted_run_writes_what_it_simulated_and_exits_130(tmp_path, sig
     rows = outputs.read_run_table(out)
     assert len(rows['t_s']) == m['steps'] and rows['t_s'][-1] < t_stop
     assert m['body_acc_wk_rms_mps2'] > 0 and (out / 'plots' / 'time_histories.png').is_file()
+
+
+def test_resonance_peak_is_fed_the_accumulated_welch_spectra(tmp_path, monkeypatch):
+    """Where ``spectra.resonance_peak`` exists, both in-memory and streamed
+    runs hand it the Welch auto and cross spectra of the whole run."""
+    calls = []
+
+    def resonance_peak(f, p_in, p_out, p_cross, n_segments, band_hz):
+        calls.append((f, p_in, p_out, p_cross, n_segments, band_hz))
+        return 1.25, 'a test peak'
+    monkeypatch.setattr(spectra, 'resonance_peak', resonance_peak, raising=False)
+    scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=20.0'])
+    _, m = write_run(scn, tmp_path, plots=False)
+    whole = simulate(scn)
+    assert (m['sprung_resonance_hz'], m['sprung_resonance_reason']) == (1.25, 'a test peak')
+    assert m['unsprung_resonance_reason'] == 'a test peak'
+    assert M.road_metrics(whole, scn)['unsprung_resonance_hz'] == 1.25
+    fs = 1.0 / whole.sample_dt_s
+    for (f, p_in, p_out, p_cross, segments, band), y, want_band in zip(
+            calls[:2], ('body_z_m', 'wheel_z_m'), (M.SPRUNG_BAND_HZ, M.UNSPRUNG_BAND_HZ)):
+        fh, h, coh, w = spectra.h1(whole['road_m'], whole[y], fs)
+        assert np.array_equal(f, fh) and segments == w.segments and band == want_band
+        assert np.allclose(p_cross / p_in, h, rtol=1e-9, atol=0)
+        assert np.allclose(np.abs(p_cross) ** 2 / (p_in * p_out), coh, rtol=1e-9)
