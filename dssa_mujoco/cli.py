@@ -16,67 +16,131 @@ class _Parser(argparse.ArgumentParser):
 def _common(p: argparse.ArgumentParser, *, out: bool = True, scenario: bool = True) -> None:
     if scenario:
         p.add_argument('--params', action='append', default=[], metavar='FILE',
-                       help='TOML fragment merged over the scenario (repeatable)')
+                       help='TOML fragment merged over the scenario, before any --set '
+                            '(repeatable; e.g. the fitted.toml of `dssa fit`)')
         p.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
-                       dest='overrides', help='override one dotted key (repeatable)')
+                       dest='overrides',
+                       help='override one dotted key, value as TOML, e.g. '
+                            'road.speed_mps=15 (repeatable; all are applied, then checked)')
     if out:
-        p.add_argument('--out', metavar='DIR', help='output folder (default: under runs/)')
-        p.add_argument('--force', action='store_true', help='overwrite a non-empty --out')
-    p.add_argument('--quiet', action='store_true', help='no progress bars or chatter')
+        p.add_argument('--out', metavar='DIR', help='output folder (default: a new one '
+                                                    'under runs/)')
+        p.add_argument('--force', action='store_true',
+                       help='write into a non-empty --out folder')
+    p.add_argument('--quiet', action='store_true',
+                   help='no progress bars or chatter (errors and notes still go to stderr)')
 
 
 def parser() -> argparse.ArgumentParser:
+    from .damper_params import MODES
+    modes = ', '.join(MODES)
     top = _Parser(prog='dssa', description='Displacement-sensitive shock absorber in a '
-                                          'MuJoCo quarter car.')
-    sub = top.add_subparsers(dest='command', required=True, parser_class=_Parser)
+                                          'MuJoCo quarter car.',
+                  epilog=f'Damper modes: {modes}. `dssa COMMAND --help` for the options of '
+                         'a command.')
+    sub = top.add_subparsers(dest='command', required=True, parser_class=_Parser,
+                             metavar='COMMAND')
 
-    p = sub.add_parser('run', help='run one scenario with one damper')
+    p = sub.add_parser('run', help='run one scenario with one damper',
+                       description='Run one road or rig scenario with one damper.')
     p.add_argument('scenario', help='bundled scenario name or TOML file')
-    p.add_argument('--damper', metavar='MODE', help='damper mode (overrides damper.mode)')
+    p.add_argument('--damper', metavar='MODE',
+                   help=f'damper mode, overrides damper.mode ({modes})')
     p.add_argument('--video', action='store_true', help='render video.mp4 after the run')
     _common(p)
 
-    p = sub.add_parser('compare', help='run a scenario with several dampers and report')
-    p.add_argument('scenario')
-    p.add_argument('--dampers', default='passive,dssa', metavar='MODE,MODE,...')
+    p = sub.add_parser('compare', help='run a scenario with several dampers and report',
+                       description='Run a scenario once per damper mode and write '
+                                   'comparison.csv and report.html.')
+    p.add_argument('scenario', help='bundled scenario name or TOML file')
+    p.add_argument('--dampers', default='passive,soft,hard,dssa', metavar='MODE,MODE,...',
+                   help=f'damper modes to compare, comma-separated (default: '
+                        f'passive,soft,hard,dssa; modes: {modes})')
     p.add_argument('--video', action='store_true', help='render a side-by-side video')
-    p.add_argument('--workers', type=int, default=0, help='parallel runs (default: cores)')
+    p.add_argument('--workers', type=int, default=0,
+                   help='parallel runs (default: one per core)')
     _common(p)
 
-    p = sub.add_parser('render', help='render video.mp4 of a run or comparison folder')
-    p.add_argument('run_dir')
-    p.add_argument('--fps', type=int)
-    p.add_argument('--size', metavar='WxH')
-    p.add_argument('--start', type=float, metavar='S', help='first second to show')
-    p.add_argument('--end', type=float, metavar='S', help='last second to show')
-    p.add_argument('--no-strip', action='store_true', help='no strip chart under the scene')
+    p = sub.add_parser('render', help='render video.mp4 of a run or comparison folder',
+                       description='Render video.mp4 of a run folder or, side by side, of '
+                                   'a comparison folder.')
+    p.add_argument('run_dir', help='a run or comparison folder')
+    p.add_argument('--fps', type=int, metavar='N',
+                   help='frames per second of the video (default: output.fps of the run)')
+    p.add_argument('--size', metavar='WxH',
+                   help='frame size in pixels, e.g. 1280x720 (default: output.size)')
+    p.add_argument('--start', type=float, metavar='S',
+                   help='first second of the run to show (default: 0)')
+    p.add_argument('--end', type=float, metavar='S',
+                   help='last second of the run to show (default: the end)')
+    p.add_argument('--no-strip', action='store_true',
+                   help='no strip chart of the time histories under the scene')
     p.add_argument('--force', action='store_true', help='overwrite an existing video.mp4')
-    p.add_argument('--quiet', action='store_true')
+    p.add_argument('--quiet', action='store_true', help='no progress bar or chatter')
 
-    p = sub.add_parser('dyno', help='run the damper test bench')
-    p.add_argument('scenario', nargs='?', default='dyno_sine_series')
+    p = sub.add_parser('dyno', help='run the damper test bench',
+                       description='Run a dyno scenario on the damper test bench.')
+    p.add_argument('scenario', nargs='?', default='dyno_sine_series',
+                   help='bundled dyno scenario or TOML file (default: dyno_sine_series)')
     p.add_argument('--damper', metavar='MODE[,MODE...]',
-                   help='damper mode; several (comma-separated) overlay their results')
+                   help=f'damper mode; several (comma-separated) overlay their results '
+                        f'({modes})')
     _common(p)
 
-    p = sub.add_parser('sweep', help='run a parameter sweep on all cores or a Dask cluster')
-    p.add_argument('sweep', metavar='SWEEP.toml')
-    p.add_argument('--workers', type=int, default=0, help='local processes (default: cores)')
-    p.add_argument('--scheduler', metavar='ADDRESS', help='Dask scheduler, e.g. tcp://host:8786')
+    p = sub.add_parser('sweep', help='run a parameter sweep on all cores or a Dask cluster',
+                       description='Run a sweep file: a base scenario and a grid, list or '
+                                   'Latin hypercube of overrides (see the README).')
+    p.add_argument('sweep', metavar='SWEEP.toml', help='the sweep file')
+    p.add_argument('--workers', type=int, default=0,
+                   help='local processes (default: one per core)')
+    p.add_argument('--scheduler', metavar='ADDRESS',
+                   help='Dask scheduler to run on instead, e.g. tcp://host:8786')
     _common(p, scenario=False)
 
-    p = sub.add_parser('fit', help='fit a damper model to measured dyno data')
-    p.add_argument('data', metavar='DATA.csv')
-    p.add_argument('--model', default='piecewise', help='linear, piecewise or hydraulic')
+    p = sub.add_parser('fit', help='fit a damper model to measured dyno data',
+                       description='Fit a damper model to a measured time series or '
+                                   'characteristic; writes fitted.toml for --params.')
+    p.add_argument('data', metavar='DATA.csv',
+                   help='columns t_s, stroke_m, force_N or vel_mps, force_N')
+    p.add_argument('--model', default='piecewise',
+                   help='linear, piecewise or hydraulic (default: piecewise)')
     _common(p, scenario=False)
 
-    p = sub.add_parser('validate', help='verification checks on your own parameters')
-    p.add_argument('scenario', nargs='?', default='iso8608_C_60kmh')
+    p = sub.add_parser('validate', help='verification checks on your own parameters',
+                       description='Verification checks of the model on a scenario and '
+                                   'parameters; exit 1 if one fails.')
+    p.add_argument('scenario', nargs='?', default='iso8608_C_60kmh',
+                   help='bundled scenario name or TOML file (default: iso8608_C_60kmh)')
     _common(p)
 
-    p = sub.add_parser('scenarios', help='list the bundled scenarios')
-    p.add_argument('--quiet', action='store_true')
+    p = sub.add_parser('scenarios', help='list the bundled scenarios',
+                       description='List the bundled scenarios: name, kind, description.')
+    p.add_argument('--quiet', action='store_true', help='no chatter (the list is the output)')
     return top
+
+
+def _load(args, **kw):
+    """``load_scenario`` with the command's --params and --set; its notes go
+    to stderr, one line each."""
+    from .scenario import load_scenario
+    notes: list[str] = []
+    scn, table = load_scenario(args.scenario, params_files=args.params,
+                               overrides=args.overrides, notes=notes, **kw)
+    for note in notes:
+        print(f'note: {note}', file=sys.stderr)
+    return scn, table
+
+
+class _ReaderGone(Exception):
+    """Whoever read our standard output went away (``dssa scenarios | head``)."""
+
+
+def _emit(text) -> None:
+    """One line of a command's output (paths, lists) on stdout."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        raise _ReaderGone from None
 
 
 def _say(args, text: str) -> None:
@@ -87,9 +151,7 @@ def _say(args, text: str) -> None:
 def cmd_run(args) -> int:
     from . import outputs
     from .runner import write_run
-    from .scenario import load_scenario
-    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides,
-                           damper_mode=args.damper)
+    scn, _ = _load(args, damper_mode=args.damper)
     if scn.scenario.kind not in ('road', 'rig'):
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
                          '`dssa run` runs road and rig scenarios')
@@ -106,7 +168,7 @@ def cmd_run(args) -> int:
                f'({m["realtime_factor"]:.0f}x real time)')
     if video:
         _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
-    print(out)
+    _emit(out)
     return 0
 
 
@@ -121,9 +183,8 @@ def _video(out, quiet, **kw) -> None:
 
 def cmd_compare(args) -> int:
     from .compare import compare
-    from .scenario import load_scenario
     modes = _modes(args.dampers, '--dampers')
-    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
+    scn, _ = _load(args)
     if scn.scenario.kind not in ('road', 'rig'):
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
                          '`dssa compare` compares road and rig scenarios')
@@ -131,7 +192,7 @@ def cmd_compare(args) -> int:
                   workers=args.workers)
     if args.video or scn.output.video:
         _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
-    print(out / 'report.html')
+    _emit(out / 'report.html')
     return 0
 
 
@@ -154,7 +215,7 @@ def cmd_render(args) -> int:
                           end=args.end, strip=not args.no_strip, quiet=args.quiet)
     except NoBackend as e:
         raise SimulationError(None, str(e)) from None
-    print(path)
+    _emit(path)
     return 0
 
 
@@ -173,8 +234,7 @@ def _modes(text: str, option: str) -> list[str]:
 def cmd_dyno(args) -> int:
     from . import outputs
     from .dyno_run import dyno
-    from .scenario import load_scenario
-    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
+    scn, _ = _load(args)
     if scn.scenario.kind != 'dyno':
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
                          '`dssa dyno` runs dyno scenarios (e.g. dyno_sine_series)')
@@ -182,7 +242,7 @@ def cmd_dyno(args) -> int:
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'{scn.scenario.name}_{"-".join(modes)}')
     dyno(scn, modes, out, quiet=args.quiet)
-    print(out)
+    _emit(out)
     return 0
 
 
@@ -203,7 +263,7 @@ def cmd_sweep(args) -> int:
     failed = sum(1 for r in rows.values() if r['status'] != 'ok')
     _say(args, f'{len(rows)} variants in {out / "results.csv"}'
                + (f', {failed} failed (re-run to retry them)' if failed else ''))
-    print(out / 'results.csv')
+    _emit(out / 'results.csv')
     return 1 if failed else 0
 
 
@@ -220,14 +280,13 @@ def cmd_fit(args) -> int:
     _say(args, f'{args.model} fit to {len(data.force_N)} points: rms residual '
                f'{result.rms_residual_N:.1f} N ({100 * result.rel_rms_residual:.1f} % of the '
                f'rms force)')
-    print(out / 'fitted.toml')
+    _emit(out / 'fitted.toml')
     return 0
 
 
 def cmd_validate(args) -> int:
     from . import outputs, validate as V
-    from .scenario import load_scenario
-    scn, _ = load_scenario(args.scenario, params_files=args.params, overrides=args.overrides)
+    scn, _ = _load(args)
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'validate_{scn.scenario.name}')
     checks = V.validate(scn)
@@ -236,7 +295,7 @@ def cmd_validate(args) -> int:
     for c in checks:
         _say(args, f'  {"pass" if c.passed else "FAIL"}  {c.name:24s} {c.value:.3g} '
                    f'(tolerance {c.tolerance:.3g})')
-    print(out / 'validation.html')
+    _emit(out / 'validation.html')
     if failed:
         print(f'error: {len(failed)} of {len(checks)} checks failed: '
               + '; '.join(f'{c.name} {c.value:.3g} > {c.tolerance:.3g}' for c in failed),
@@ -251,7 +310,7 @@ def cmd_scenarios(args) -> int:
         t = read_toml(path)
         desc = t.get('scenario', {}).get('description', '')
         kind = t.get('scenario', {}).get('kind', 'road')
-        print(f'{name:28s} {kind:5s} {desc}')
+        _emit(f'{name:28s} {kind:5s} {desc}')
     return 0
 
 
@@ -264,17 +323,25 @@ COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno'
 STOPPABLE = ('run', 'sweep')
 
 
-def main(argv=None) -> int:
+def execute(command, args) -> int:
+    """Run one command; map its failures to exit statuses and one stderr line.
+
+    2: bad input (a run too big for memory included); 1: a run that could
+    not go on; 130: interrupted; 141: the reader of our output went away
+    (``dssa scenarios | head``), quietly.  The folders it writes are locked
+    while it runs and removed after an input error (``outputs.command_folders``).
+    """
     from contextlib import nullcontext
 
     from . import outputs
     from .interrupts import StopRequest
+    stop = StopRequest()
+    if args is not None:
+        args.should_stop = stop
+    stoppable = getattr(args, 'command', None) in STOPPABLE
     try:
-        args = parser().parse_args(argv)
-        args.should_stop = StopRequest()
-        with (args.should_stop.installed() if args.command in STOPPABLE else nullcontext()), \
-                outputs.command_folders():    # locked; cleaned up after an input error
-            return COMMANDS[args.command](args)
+        with (stop.installed() if stoppable else nullcontext()), outputs.command_folders():
+            return command(args)
     except InputError as e:
         print(f'error: {e}', file=sys.stderr)
         return 2
@@ -287,6 +354,36 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print('error: interrupted', file=sys.stderr)
         return 130
+    except MemoryError as e:    # asked for more than the machine has: the input's size
+        print(f'error: the run does not fit in memory ({e or "MemoryError"}); shorten '
+              'scenario.duration_s or lower output.sample_hz', file=sys.stderr)
+        return 2
+    except _ReaderGone:
+        _silence_stdout()
+        return 141
+
+
+def _silence_stdout() -> None:
+    """Point stdout at the null device so that the interpreter's final flush
+    of what is still buffered does not fail again."""
+    import os
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):   # no file descriptor (stdout replaced)
+        pass
+
+
+def main(argv=None) -> int:
+    try:
+        args = parser().parse_args(argv)
+    except InputError as e:
+        print(f'error: {e}', file=sys.stderr)
+        return 2
+    except BrokenPipeError:     # `dssa --help | head`
+        _silence_stdout()
+        return 141
+    return execute(COMMANDS[args.command], args)
 
 
 if __name__ == '__main__':

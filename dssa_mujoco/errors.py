@@ -24,11 +24,10 @@ class SimulationError(Exception):
 
 
 class Interrupted(SimulationError):
-    """A run stopped on request (SIGINT or SIGTERM) at simulated time ``time_s``."""
+    """A run stopped on request (``should_stop``) at simulated time ``time_s``."""
 
     def __init__(self, time_s: float):
         super().__init__(time_s, 'interrupted')
-        self.args = (f'interrupted at t = {time_s:.3f} s',)
 
     def __str__(self) -> str:
-        return self.args[0]
+        return f'interrupted at t = {self.time_s:.3f} s'

@@ -67,10 +67,10 @@ class RunMetrics:
         self.zones = np.zeros(3, dtype=np.int64)
         self.liftoff = 0
         self.cavitating = 0
-        self.wheel = 'wheel_z_m' if scn.scenario.kind == 'road' else 'tube_z_m'
-        self.spectra = WelchSpectra([('road_m', 'road_m'), ('body_z_m', 'body_z_m'),
-                                     ('road_m', 'body_z_m'), (self.wheel, self.wheel),
-                                     ('road_m', self.wheel)], self.fs)
+        self.parts = ('body_z_m', 'tube_z_m') + (('wheel_z_m',) if scn.scenario.kind == 'road'
+                                                 else ())
+        self.spectra = WelchSpectra([('road_m', 'road_m')] + [
+            p for y in self.parts for p in ((y, y), ('road_m', y))], self.fs)
 
     @property
     def n(self) -> int:
@@ -165,25 +165,39 @@ class RunMetrics:
         return {k: _finite_or_none(v) for k, v in m.items()}
 
     def _resonances(self, rec) -> dict:
-        """From the accumulated spectra through ``spectra.resonance_peak``
-        where it exists; otherwise as ``resonances`` finds them."""
-        if not hasattr(spectra, 'resonance_peak'):
-            if len(rec.columns.get('road_m', ())) == self.n:     # the whole run at hand
-                return resonances(rec)
-            return _resonances_from_spectra(self)
+        """``resonances`` of the run: of the record where it holds the whole
+        run, else the same targets and tests (``spectra.resonance_peak``) on
+        the accumulated spectra (Welch segments at half overlap; a run's last
+        part shorter than half a segment is left out)."""
+        if len(rec.columns.get('road_m', ())) == self.n:     # the whole run at hand
+            return resonances(rec)
+        rig = 'wheel_z_m' not in self.parts
+        source = 'base' if rig else 'road'
+        targets = {'sprung': ('body_z_m', SPRUNG_BAND_HZ, 'body'),
+                   'unsprung': (None if rig else 'wheel_z_m', UNSPRUNG_BAND_HZ, 'wheel'),
+                   'tube': ('tube_z_m', (30.0, 0.4 * self.fs), 'tube')}
+        road = self.moments['road_m']
+        result = self.spectra.result() if self.spectra.segments else None
+        moving = self.n and road.rms(about=road.mean) > 0
         out = {}
-        result = self.spectra.result()
-        for name, y, band in (('sprung', 'body_z_m', SPRUNG_BAND_HZ),
-                              ('unsprung', self.wheel, UNSPRUNG_BAND_HZ)):
-            if result is None:
-                value, reason = None, f'{self.n} samples: too few for a spectrum'
+        for name, (col, band, part) in targets.items():
+            value, note = None, ''
+            if col is None:
+                note = 'a rig has no wheel: no unsprung-mass mode (see tube_resonance_hz)'
+            elif result is None or not moving:
+                note = f'the {source} does not move' if self.n else 'no samples'
             else:
-                f, s, segments = result
-                value, reason = spectra.resonance_peak(
-                    f, s['road_m', 'road_m'].real, s[y, y].real, s['road_m', y], segments,
-                    band)
+                f, sp, segments = result
+                value, why = spectra.resonance_peak(
+                    f, sp['road_m', 'road_m'].real, sp[col, col].real, sp['road_m', col],
+                    segments, band)
+                nperseg = self.spectra.nperseg
+                note = why or (f'peak of |H1| {source} -> {part} displacement in '
+                               f'{band[0]:g}-{band[1]:.3g} Hz ({segments} Welch segments of '
+                               f'{nperseg / self.fs:.3g} s, resolution '
+                               f'{self.fs / nperseg:.3g} Hz)')
             out[f'{name}_resonance_hz'] = value
-            out[f'{name}_resonance_reason'] = reason
+            out[f'{name}_resonance_note'] = note
         return out
 
 
@@ -195,47 +209,46 @@ def road_metrics(rec, scn) -> dict:
     return acc.finalize(rec)
 
 
-def _resonances_from_spectra(acc: RunMetrics) -> dict:
-    """``resonances``' estimate from accumulated spectra (a streamed run)."""
-    out = {'sprung_resonance_hz': None, 'unsprung_resonance_hz': None}
-    result = acc.spectra.result()
-    road = acc.moments['road_m']
-    if result is None or acc.n * acc.dt < 8.0 or road.rms(about=road.mean) == 0:
-        return out
-    f, s, _ = result
-    for key, y, band in (('sprung_resonance_hz', 'body_z_m', SPRUNG_BAND_HZ),
-                         ('unsprung_resonance_hz', acc.wheel, UNSPRUNG_BAND_HZ)):
-        sxx, syy, sxy = s['road_m', 'road_m'].real, s[y, y].real, s['road_m', y]
-        with np.errstate(divide='ignore', invalid='ignore'):
-            h, coh = sxy / sxx, np.abs(sxy) ** 2 / (sxx * syy)
-        ok = coh > 0.5
-        if ok.any():
-            out[key] = spectra.peak_frequency(f, np.where(ok, np.abs(h), np.nan), band)
-    return out
-
-
 def resonances(rec) -> dict:
-    """Sprung- and unsprung-mass resonances from the body and wheel response.
+    """The vehicle's resonances from its response, where the run can show them.
 
-    The peak of |H1| from road to body displacement in the sprung band, and
-    from road to wheel displacement in the unsprung band; only when the road
-    excites a broad band (random or chirp) and the run is long enough.
+    Each is the interior peak of |H1| from the road (rig: the base) to a
+    part's displacement (``spectra.resonance_peak``), with a one-line note:
+    what was measured, or why there is no value (null).  Road runs: the
+    sprung-mass mode (body) in ``SPRUNG_BAND_HZ``, the wheel hop (wheel) in
+    ``UNSPRUNG_BAND_HZ``, and the tube on its bush (tube) from 30 Hz to 0.4 x
+    the sampling rate.  Rig runs have no wheel: the body on the spring, the
+    tube on the bush, and no unsprung mode.
     """
     c = rec.columns
     fs = 1.0 / rec.sample_dt_s
-    out = {'sprung_resonance_hz': None, 'unsprung_resonance_hz': None}
-    road = c['road_m']
-    if len(road) * rec.sample_dt_s < 8.0 or np.std(road) == 0:
-        return out
-    f, h, coh, _ = spectra.h1(road, c['body_z_m'], fs)
-    ok = coh > 0.5
-    if ok.any():
-        out['sprung_resonance_hz'] = spectra.peak_frequency(f, np.where(ok, np.abs(h), np.nan),
-                                                            SPRUNG_BAND_HZ)
-    wheel = c['wheel_z_m'] if np.isfinite(c['wheel_z_m']).all() else c['tube_z_m']
-    f, h, coh, _ = spectra.h1(road, wheel, fs)
-    ok = coh > 0.5
-    if ok.any():
-        out['unsprung_resonance_hz'] = spectra.peak_frequency(
-            f, np.where(ok, np.abs(h), np.nan), UNSPRUNG_BAND_HZ)
+    road = np.asarray(c['road_m'], dtype=float)
+    rig = not np.isfinite(c['wheel_z_m']).all()
+    targets = {'sprung': ('body_z_m', SPRUNG_BAND_HZ, 'body'),
+               'unsprung': (None, UNSPRUNG_BAND_HZ, 'wheel') if rig else
+               ('wheel_z_m', UNSPRUNG_BAND_HZ, 'wheel'),
+               'tube': ('tube_z_m', (30.0, 0.4 * fs), 'tube')}
+    source = 'base' if rig else 'road'
+    out = {}
+    w = spectra.welch_settings(len(road), fs)
+    have = len(road) >= w.nperseg and np.std(road) > 0
+    if have:
+        f, p_in = spectra.cross_spectrum(road, road, fs, w.nperseg, w.noverlap)
+    for name, (col, band, part) in targets.items():
+        value, note = None, ''
+        if col is None:
+            note = 'a rig has no wheel: no unsprung-mass mode (see tube_resonance_hz)'
+        elif not have:
+            note = f'the {source} does not move' if len(road) else 'no samples'
+        else:
+            y = np.asarray(c[col], dtype=float)
+            _, p_out = spectra.cross_spectrum(y, y, fs, w.nperseg, w.noverlap)
+            _, p_cross = spectra.cross_spectrum(road, y, fs, w.nperseg, w.noverlap)
+            value, why = spectra.resonance_peak(f, p_in.real, p_out.real, p_cross,
+                                                w.segments, band)
+            note = why or (f'peak of |H1| {source} -> {part} displacement in '
+                           f'{band[0]:g}-{band[1]:.3g} Hz ({w.segments} Welch segments of '
+                           f'{w.nperseg / fs:.3g} s, resolution {w.resolution_hz:.3g} Hz)')
+        out[f'{name}_resonance_hz'] = value
+        out[f'{name}_resonance_note'] = note
     return out

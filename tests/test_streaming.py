@@ -58,6 +58,8 @@ def test_wk_filter_carries_its_state_across_chunks_and_matches_the_analog_weight
 
 @pytest.mark.parametrize('n', [5000, 20000, 50001])
 def test_welch_accumulator_is_the_whole_array_estimate(n):
+    """At half overlap, whatever the chunking; a run shorter than one segment
+    is one segment of its own length."""
     fs = 1000.0        # one segment is 8192 samples: 5000 is shorter than one
     rng = np.random.default_rng(n)
     x = rng.normal(size=n)
@@ -66,11 +68,11 @@ def test_welch_accumulator_is_the_whole_array_estimate(n):
     for s in chunks(n, rng):
         acc.add({'x': x[s], 'y': y[s]})
     f, s, segments = acc.result()
-    w = spectra.welch_settings(n, fs)
-    assert segments == w.segments
+    nperseg = min(n, 8192)
+    assert segments == 1 + (n - nperseg) // (nperseg // 2)
     for (a, b), got in s.items():
         fw, want = spectra.cross_spectrum({'x': x, 'y': y}[a], {'x': x, 'y': y}[b], fs,
-                                          w.nperseg, w.noverlap)
+                                          nperseg, nperseg // 2)
         assert np.array_equal(f, fw)
         assert np.allclose(got, want, rtol=1e-10, atol=1e-14 * np.abs(want).max())
 
@@ -102,6 +104,8 @@ def assert_same_metrics(a, b):
     facts = ('wall_s', 'realtime_factor', 'versions')
     assert a.keys() == b.keys()
     for k in a.keys() - set(facts):
+        if '_resonance_' in k:      # Welch segments placed differently: tested below
+            continue
         if isinstance(a[k], float):
             assert b[k] == pytest.approx(a[k], rel=1e-12, abs=1e-300), k
         else:
@@ -125,17 +129,21 @@ def test_streamed_folder_equals_the_run_in_memory(tmp_path, name, duration_s):
     assert m['damper_stroke_min_m'] == stroke.min() < 0
 
 
-def test_resonances_of_a_streamed_run_are_those_of_the_run_in_memory(tmp_path, monkeypatch):
-    """Until ``spectra.resonance_peak`` exists, a streamed run estimates the
-    resonances from its accumulated spectra as ``resonances`` does."""
-    monkeypatch.delattr(spectra, 'resonance_peak', raising=False)
-    scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=20.0',
-                                                         'damper.mode="linear"'])
+def test_resonances_of_a_streamed_run_are_those_of_the_run_in_memory(tmp_path):
+    """The same modes, within the 0.122 Hz resolution, from the accumulated
+    spectra (segments at half overlap) as from the record (segments spread
+    to its end)."""
+    scn, _ = load_scenario('iso8608_C_60kmh')
     _, m = write_run(scn, tmp_path, plots=False)
     want = M.resonances(simulate(scn))
-    assert want['sprung_resonance_hz'] is not None
+    assert want['sprung_resonance_hz'] is not None and want['unsprung_resonance_hz'] is not None
     for key, value in want.items():
-        assert m[key] == pytest.approx(value, rel=1e-9)
+        if key.endswith('_hz'):
+            assert (m[key] is None) == (value is None), key
+            if value is not None:
+                assert m[key] == pytest.approx(value, abs=1000.0 / 8192), key
+        else:
+            assert m[key].split(' (')[0] == value.split(' (')[0], key
 
 
 def test_resolved_scenario_states_the_sample_rate_used(tmp_path):
@@ -201,24 +209,30 @@ def test_an_interrupted_run_writes_what_it_simulated_and_exits_130(tmp_path, sig
 
 
 def test_resonance_peak_is_fed_the_accumulated_welch_spectra(tmp_path, monkeypatch):
-    """Where ``spectra.resonance_peak`` exists, both in-memory and streamed
-    runs hand it the Welch auto and cross spectra of the whole run."""
+    """A streamed run hands ``spectra.resonance_peak`` the Welch auto and
+    cross spectra of the whole run, for the body, the wheel and the tube."""
     calls = []
 
     def resonance_peak(f, p_in, p_out, p_cross, n_segments, band_hz):
         calls.append((f, p_in, p_out, p_cross, n_segments, band_hz))
-        return 1.25, 'a test peak'
-    monkeypatch.setattr(spectra, 'resonance_peak', resonance_peak, raising=False)
+        return 1.25, ''
+    monkeypatch.setattr(spectra, 'resonance_peak', resonance_peak)
     scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=20.0'])
     _, m = write_run(scn, tmp_path, plots=False)
+    assert m['sprung_resonance_hz'] == m['unsprung_resonance_hz'] == 1.25
+    assert m['sprung_resonance_note'].startswith('peak of |H1| road -> body displacement')
     whole = simulate(scn)
-    assert (m['sprung_resonance_hz'], m['sprung_resonance_reason']) == (1.25, 'a test peak')
-    assert m['unsprung_resonance_reason'] == 'a test peak'
-    assert M.road_metrics(whole, scn)['unsprung_resonance_hz'] == 1.25
     fs = 1.0 / whole.sample_dt_s
+    nperseg = 8192
+    assert len(calls) == 3
     for (f, p_in, p_out, p_cross, segments, band), y, want_band in zip(
-            calls[:2], ('body_z_m', 'wheel_z_m'), (M.SPRUNG_BAND_HZ, M.UNSPRUNG_BAND_HZ)):
-        fh, h, coh, w = spectra.h1(whole['road_m'], whole[y], fs)
-        assert np.array_equal(f, fh) and segments == w.segments and band == want_band
-        assert np.allclose(p_cross / p_in, h, rtol=1e-9, atol=0)
-        assert np.allclose(np.abs(p_cross) ** 2 / (p_in * p_out), coh, rtol=1e-9)
+            calls, ('body_z_m', 'wheel_z_m', 'tube_z_m'),
+            (M.SPRUNG_BAND_HZ, M.UNSPRUNG_BAND_HZ, (30.0, 0.4 * fs))):
+        road = whole['road_m']
+        _, sxx = spectra.cross_spectrum(road, road, fs, nperseg, nperseg // 2)
+        _, syy = spectra.cross_spectrum(whole[y], whole[y], fs, nperseg, nperseg // 2)
+        fw, sxy = spectra.cross_spectrum(road, whole[y], fs, nperseg, nperseg // 2)
+        assert np.array_equal(f, fw) and segments == 1 + (20000 - nperseg) // (nperseg // 2)
+        assert band == want_band
+        for got, want in ((p_in, sxx.real), (p_out, syy.real), (p_cross, sxy)):
+            assert np.allclose(got, want, rtol=1e-9, atol=1e-12 * np.abs(want).max())
