@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -106,6 +107,24 @@ def check_fits(scn, out: Path | None = None, fmt: str = 'csv') -> None:
                          'lengthen scenario.timestep_s')
 
 
+class LoopTime:
+    """Wraps a chunk callback and keeps its wall time, so that a run's
+    ``wall_s`` can be the loop's alone (``loop_wall_s``): what the callback
+    spends writing and accumulating is not simulation."""
+
+    def __init__(self, callback):
+        self.callback = callback
+        self.spent_s = 0.0
+
+    def __call__(self, columns) -> None:
+        t0 = time.perf_counter()
+        self.callback(columns)
+        self.spent_s += time.perf_counter() - t0
+
+    def loop_wall_s(self, rec) -> float:
+        return max(rec.wall_s - self.spent_s, 0.0)
+
+
 def table_format(scn) -> str:
     return getattr(scn.output, 'format', 'csv')
 
@@ -158,7 +177,9 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
             metrics.add(columns)
             if samples is not None:
                 samples.add(columns)
-        rec = simulate(scn, progress=progress, on_chunk=on_chunk, should_stop=should_stop)
+        timed = LoopTime(on_chunk)
+        rec = simulate(scn, progress=progress, on_chunk=timed, should_stop=should_stop)
+    rec.wall_s = timed.loop_wall_s(rec)
     m = metrics.finalize(rec)
     outputs.write_json(out / 'metrics.json', m)
     if samples is not None and metrics.n > 1:

@@ -198,11 +198,13 @@ def run_variant(base: str, overrides: list[str]) -> dict:
     """Simulate one variant and return its metrics (runs in a worker; the
     metrics are accumulated as it runs, no rows are held)."""
     from .metrics import RunMetrics
-    from .runner import sample_dt_s
+    from .runner import LoopTime, sample_dt_s
     from .simulation import simulate
     scn, _ = load_scenario(base, overrides=overrides)
     acc = RunMetrics(scn, sample_dt_s(scn))
-    rec = simulate(scn, on_chunk=acc.add)
+    timed = LoopTime(acc.add)
+    rec = simulate(scn, on_chunk=timed)
+    rec.wall_s = timed.loop_wall_s(rec)
     if not rec.complete:
         raise RuntimeError(rec.error)
     m = acc.finalize(rec)

@@ -194,11 +194,11 @@ def test_parquet_without_pyarrow_is_an_input_error(tmp_path, monkeypatch):
 def test_an_absurd_duration_is_refused_up_front_with_the_estimate(tmp_path):
     out = tmp_path / 'huge'
     r = subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'run', 'iso8608_C_60kmh', '--set',
-                        'scenario.duration_s=1e9', '--out', str(out)],
+                        'scenario.duration_s=3e7', '--out', str(out)],   # a year
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2
-    assert r.stderr.startswith('error: scenario.duration_s = 1000000000.0: the time series '
-                               'would take about 299 TB (1e+12 rows') and r.stderr.count('\n') == 1
+    assert r.stderr.startswith('error: scenario.duration_s = 30000000.0: the time series '
+                               'would take about 8.97 TB (3e+10 rows') and r.stderr.count('\n') == 1
     assert 'Traceback' not in r.stderr and not out.exists()
 
 

@@ -236,3 +236,17 @@ def test_resonance_peak_is_fed_the_accumulated_welch_spectra(tmp_path, monkeypat
         assert band == want_band
         for got, want in ((p_in, sxx.real), (p_out, syy.real), (p_cross, sxy)):
             assert np.allclose(got, want, rtol=1e-9, atol=1e-12 * np.abs(want).max())
+
+
+def test_wall_s_leaves_out_what_the_chunk_callback_spends():
+    import time
+
+    from dssa_mujoco.runner import LoopTime
+    scn, _ = load_scenario('bump_30kmh', overrides=['scenario.duration_s=25.0'])
+    chunks_seen = []
+    slow = LoopTime(lambda c: (chunks_seen.append(len(c['t_s'])), time.sleep(0.05)))
+    rec = simulate(scn, on_chunk=slow)
+    assert sum(chunks_seen) == 25000 and len(chunks_seen) >= 2
+    assert slow.spent_s >= 0.05 * len(chunks_seen)
+    assert rec.wall_s >= slow.spent_s          # the hook's clock includes the callback
+    assert slow.loop_wall_s(rec) == pytest.approx(rec.wall_s - slow.spent_s)
