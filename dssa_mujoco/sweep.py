@@ -189,6 +189,9 @@ class SweepInterrupted(Interrupted):
                                  'same command again to run the rest')
         self.time_s, self.reason = None, 'interrupted'
 
+    def __str__(self) -> str:
+        return self.args[0]
+
 
 class WorkerDied(RuntimeError):
     """The process running a variant died without a result."""

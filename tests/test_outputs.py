@@ -217,6 +217,6 @@ def test_the_size_estimate_is_the_size_written_and_refuses_a_full_disk(tmp_path,
     with pytest.raises(InputError, match=r'would take about 1.5 MB \(5e\+03 rows at '
                                          r'output.sample_hz = 1000 Hz.* has 100 kB free'):
         runner.check_fits(scn, tmp_path / 'not' / 'yet')
-    monkeypatch.setattr(runner, '_available_memory', lambda: 1e5)
+    monkeypatch.setattr(runner, '_available_memory', lambda: 5e4)
     with pytest.raises(InputError, match=r'hold about 80 kB in memory \(5e\+03 steps'):
         runner.check_fits(scn)

@@ -203,9 +203,11 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path):
         assert r in final
 
 
-def test_a_variant_too_long_to_fit_is_refused_before_anything_runs(tmp_path):
+def test_a_variant_too_long_to_fit_is_refused_before_anything_runs(tmp_path, monkeypatch):
+    from dssa_mujoco import runner
+    monkeypatch.setattr(runner, '_available_memory', lambda: 8e9)     # 8 GB free
     (tmp_path / 'g.toml').write_text(GRID.replace('"scenario.duration_s" = 0.8',
-                                                  '"scenario.duration_s" = 1e9'))
-    with pytest.raises(InputError, match=r'variant 0: scenario.duration_s = 1000000000.0: '
-                                         r'the run would hold about 16 TB in memory'):
+                                                  '"scenario.duration_s" = 1e6'))
+    with pytest.raises(InputError, match=r'variant 0: scenario.duration_s = 1000000.0: '
+                                         r'the run would hold about 16 GB in memory'):
         SW.load_sweep(tmp_path / 'g.toml')
