@@ -21,30 +21,38 @@ seed eq. 21).
 Continuity
 ----------
 Oil density follows ``rho(p) = rho0 exp((p - p_ref) / K)`` with an effective
-bulk modulus K (oil, entrained air and tube compliance together).  With flows
-counted as reference-density volume flows, the oil content ``V e(p)``
-(``e = rho / rho0``) of each chamber obeys::
+bulk modulus K (oil, entrained air and tube compliance together).  The valve
+laws give volume flows; the oil content they carry (mass over rho0) is the
+volume flow times the density ratio ``e = rho / rho0`` of the oil that flows,
+that of the chamber it leaves (``content_flow``)::
 
-    d/dt [V_c e(p_c)] = Q_p + Q_b          (seed eqs. 1-2)
-    d/dt [V_r e(p_r)] = -Q_p               (seed eqs. 3-4)
-    d/dt  V_g         = Q_b                (seed eq. 22)
+    F_p = e_up Q_p,   F_b = e_up Q_b
 
 where ``Q_p`` is the piston-valve flow from the rebound to the compression
-chamber and ``Q_b`` the body-valve flow from the reservoir to the compression
-chamber (both signed).  For small ``p / K`` this is the seed's
-``(V/K) dp/dt = Q_in - dV/dt``; written on the content it conserves oil
-exactly in discrete time.
+chamber and ``Q_b`` the body-valve flow from the reservoir to the
+compression chamber (both signed).  The oil content ``V e(p)`` of each
+chamber obeys::
+
+    d/dt [V_c e(p_c)] = F_p + F_b          (seed eqs. 1-2)
+    d/dt [V_r e(p_r)] = -F_p               (seed eqs. 3-4)
+    d/dt  V_g         = F_b                (seed eq. 22)
+
+For small ``p / K`` this is the seed's ``(V/K) dp/dt = Q_in - dV/dt``;
+written on the content it conserves oil exactly in discrete time, and with
+the upstream density the steady constant-velocity force does not depend on
+K (in rebound the piston passes exactly ``A_r v`` of rebound-chamber oil).
 
 Valves
 ------
-Both valve assemblies have the same structure (``valves`` module): a bleed
-orifice in series with its port restriction, in parallel with one
-spring-loaded valve per direction, each in series with its own port.  The
-piston assembly's rebound valve is the blow-off valve (seed eq. 15), its
-compression valve the intake valve (eq. 7); the body assembly's compression
-valve is the blow-off valve (eq. 12), its rebound valve the suction valve
-(eq. 19).  The displacement-sensitive orifice (eqs. 8, 9, 16) bypasses the
-piston in both directions.
+Both valve assemblies have the seed's structure (``valves`` module).  In its
+main direction (piston: rebound, eqs. 13-15; body: compression, eqs. 10-12)
+the flow passes the assembly's port restriction to the node in front of the
+valve disc, where it divides between the bleed orifice and the blow-off
+valve (``shared_port_flow``).  In the other direction the bleed flows back
+through the same port, in series, in parallel with the check valve
+(piston: intake, eq. 7; body: suction, eq. 19) and its own port.  The
+displacement-sensitive orifice (eqs. 8, 9, 16) bypasses the piston in both
+directions.
 
 Force
 -----
@@ -57,9 +65,10 @@ which at rest is the gas force ``-(p_a - p_atm) A_rod`` pushing the rod out.
 Integration
 -----------
 Backward Euler over the step, solved by Newton's method.  The Jacobian is a
-positive diagonal (compliances) plus ``dt`` times a graph Laplacian of the
-valve conductances, so it is symmetric positive definite and the step is
-unconditionally stable; the 3x3 system is solved in closed form.
+positive diagonal (compliances) plus ``dt`` times the upwinded valve
+conductances (a graph Laplacian up to the ``dp / K`` density factors), and
+has arrow structure (no rebound-reservoir coupling): the 3x3 system is
+solved in closed form.
 
 Implementation
 --------------
@@ -77,7 +86,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._jit import jit
-from .valves import ds_orifice_area, orifice_flow, valve_flow
+from .valves import ds_orifice_area, orifice_flow, shared_port_flow, valve_flow
 
 _VALVE = ('f8', 5)   # see valves.P_CR ... valves.R_FULL
 
@@ -97,9 +106,15 @@ CONSTANTS = np.dtype([
     ('n_gas', 'f8'),             # polytropic index
     ('cd_k', 'f8'),              # Cd sqrt(2 / rho), m/s per sqrt(Pa)
     ('piston_bleed', 'f8'),      # Cd A_eff sqrt(2/rho) of the piston bleed path
+    ('piston_bleed_orifice', 'f8'),  # Cd A_pb sqrt(2/rho) of the bleed orifice alone
+    ('piston_port', 'f8'),       # rho/(2 Cd^2 A_d1^2) of the shared rebound port
+    ('piston_open_dp', 'f8'),    # p_r - p_c at which the blow-off cracks, Pa
     ('piston_rebound', _VALVE),  # blow-off valve law (opens for p_r > p_c)
     ('piston_compression', _VALVE),  # intake valve law (opens for p_c > p_r)
     ('body_bleed', 'f8'),        # Cd A_eff sqrt(2/rho) of the body bleed path
+    ('body_bleed_orifice', 'f8'),    # Cd A_bb sqrt(2/rho) of the bleed orifice alone
+    ('body_port', 'f8'),         # rho/(2 Cd^2 A_d3^2) of the shared compression port
+    ('body_open_dp', 'f8'),      # p_c - p_a at which the body blow-off cracks, Pa
     ('body_rebound', _VALVE),    # suction valve law (opens for p_a > p_c)
     ('body_compression', _VALVE),    # body blow-off law (opens for p_c > p_a)
     ('ds_mode', 'i8'),           # DS_CLOSED, DS_STROKE or DS_OPEN
@@ -124,16 +139,6 @@ class State(NamedTuple):
 
 
 @jit
-def _assembly_flow(dp, k_bleed, rebound, compression, dp_t):
-    q, g = orifice_flow(dp, k_bleed, dp_t)
-    if dp > 0.0:
-        qv, gv = valve_flow(dp, rebound)
-        return q + qv, g + gv
-    qv, gv = valve_flow(-dp, compression)
-    return q - qv, g + gv
-
-
-@jit
 def ds_area(c, x):
     """Displacement-sensitive orifice area (m^2) and dA/dx at stroke x."""
     if c.ds_mode == DS_STROKE:
@@ -144,33 +149,47 @@ def ds_area(c, x):
 
 
 @jit
-def piston_flow(c, dp, x):
+def piston_flow(c, dp, x, s_guess=-1.0):
     """Piston valve plus orifice flow from the rebound to the compression chamber.
 
-    ``dp = p_r - p_c``.  Returns (Q, dQ/d(dp), dQ/dx).
+    ``dp = p_r - p_c``; ``s_guess``: a guess of the pressure drop across the
+    blow-off in rebound (``valves.shared_port_flow``).  Returns
+    (Q, dQ/d(dp), dQ/dx, that drop or -1).
     """
-    q, g = _assembly_flow(dp, c.piston_bleed, c.piston_rebound,
-                          c.piston_compression, c.dp_t)
+    if dp > 0.0:   # rebound: port, then bleed and blow-off (seed eqs. 13-15)
+        q, g, s = shared_port_flow(dp, c.piston_port, c.piston_bleed_orifice,
+                                   c.piston_rebound, c.dp_t, c.piston_open_dp, c.piston_bleed,
+                                   s_guess)
+    else:          # compression: bleed + port (eq. 6) and intake + its port (eq. 7)
+        q, g = orifice_flow(dp, c.piston_bleed, c.dp_t)
+        qv, gv = valve_flow(-dp, c.piston_compression)
+        q, g, s = q - qv, g + gv, -1.0
     area, darea = ds_area(c, x)
     if area > 0.0 or darea != 0.0:
         f, df = orifice_flow(dp, c.cd_k, c.dp_t)
-        return q + area * f, g + area * df, darea * f
-    return q, g, 0.0
+        return q + area * f, g + area * df, darea * f, s
+    return q, g, 0.0, s
 
 
 @jit
-def body_flow(c, dp):
+def body_flow(c, dp, s_guess=-1.0):
     """Body valve flow from the reservoir to the compression chamber.
 
-    ``dp = p_a - p_c``.  Returns (Q, dQ/d(dp)).
+    ``dp = p_a - p_c``.  Returns (Q, dQ/d(dp), the blow-off's drop or -1).
     """
-    return _assembly_flow(dp, c.body_bleed, c.body_rebound, c.body_compression, c.dp_t)
+    if dp < 0.0:   # compression: port, then bleed and blow-off (seed eqs. 10-12)
+        q, g, s = shared_port_flow(-dp, c.body_port, c.body_bleed_orifice, c.body_compression,
+                                   c.dp_t, c.body_open_dp, c.body_bleed, s_guess)
+        return -q, g, s
+    q, g = orifice_flow(dp, c.body_bleed, c.dp_t)   # rebound: eqs. 18 and 19
+    qv, gv = valve_flow(dp, c.body_rebound)
+    return q + qv, g + gv, -1.0
 
 
 # Below the vapour pressure a chamber holds vapour as well as oil: its
-# content falls with a compliance this many times the oil's, so a cavity of
-# 10 % of the chamber sits only ~1 kPa below the vapour pressure.
-CAVITY_COMPLIANCE = 1e5
+# content per chamber volume falls by this much per Pa, so a cavity of 10 %
+# of the chamber sits only 1 kPa below the vapour pressure, whatever K.
+CAVITY_COMPLIANCE_PER_PA = 1e-4
 
 
 @jit
@@ -184,7 +203,7 @@ def density_ratio(c, p):
         e = math.exp((p - c.p_ref) / c.bulk)
         return e, e / c.bulk
     e_v = math.exp((c.p_vap - c.p_ref) / c.bulk)
-    slope = e_v * CAVITY_COMPLIANCE / c.bulk
+    slope = e_v * CAVITY_COMPLIANCE_PER_PA
     return e_v + (p - c.p_vap) * slope, slope
 
 
@@ -222,27 +241,65 @@ def rod_force(c, p_c, p_r, v):
 
 
 @jit
-def _residual(c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0):
-    qp, gp, dqx = piston_flow(c, pr - pc, x1)
-    qb, gb = body_flow(c, pa - pc)
-    ec, dec = density_ratio(c, pc)
-    er, der = density_ratio(c, pr)
-    vg = gas_volume(c, pa)
-    r_c = v_c1 * ec - m_c0 - dt * (qp + qb)
-    r_r = v_r1 * er - m_r0 + dt * qp
-    r_a = vg_0 - vg + dt * qb
-    # Diagonal of the Jacobian; off-diagonals are -dt*gp (c-r), -dt*gb (c-a).
-    j11 = v_c1 * dec + dt * (gp + gb)
-    j22 = v_r1 * der + dt * gp
-    j33 = vg / (c.n_gas * pa) + dt * gb
-    return r_c, r_r, r_a, j11, j22, j33, dt * gp, dt * gb, dqx, ec, er
+def oil_density_ratio(c, p):
+    """e(p) of the liquid oil that leaves a chamber at pressure p, and de/dp.
+
+    The oil in a cavitating chamber is liquid at the vapour pressure.
+    """
+    if p >= c.p_vap:
+        e = math.exp((p - c.p_ref) / c.bulk)
+        return e, e / c.bulk
+    return math.exp((c.p_vap - c.p_ref) / c.bulk), 0.0
 
 
 @jit
-def _solve(j11, j22, j33, o12, o13, b1, b2, b3):
-    """Solve [[j11,-o12,-o13],[-o12,j22,0],[-o13,0,j33]] y = b in closed form."""
-    y1 = (b1 + o12 * b2 / j22 + o13 * b3 / j33) / (j11 - o12 * o12 / j22 - o13 * o13 / j33)
-    return y1, (b2 + o12 * y1) / j22, (b3 + o13 * y1) / j33
+def content_flow(q, g, e_from, de_from, e_to, de_to):
+    """Oil-content flow ``e_up Q`` of a volume flow Q from one chamber to another.
+
+    ``q, g``: the volume flow (positive from ``from`` to ``to``) and its
+    derivative with respect to ``p_from - p_to``; ``e, de``: each chamber's
+    ``oil_density_ratio``.  The flow carries the density of the chamber it
+    leaves.  Returns ``(F, dF/dp_from, dF/dp_to)``.
+    """
+    if q >= 0.0:
+        return e_from * q, de_from * q + e_from * g, -e_from * g
+    return e_to * q, e_to * g, de_to * q - e_to * g
+
+
+@jit
+def _residual(c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0, sp, sb):
+    qp, gp, dqx, sp = piston_flow(c, pr - pc, x1, sp)
+    qb, gb, sb = body_flow(c, pa - pc, sb)
+    ec, dec = density_ratio(c, pc)
+    er, der = density_ratio(c, pr)
+    # The oil leaving a chamber: its density, or at the vapour pressure in a cavity.
+    oc, doc = (ec, dec) if pc >= c.p_vap else oil_density_ratio(c, pc)
+    orr, dor = (er, der) if pr >= c.p_vap else oil_density_ratio(c, pr)
+    oa, doa = oil_density_ratio(c, pa) if qb > 0.0 else (1.0, 0.0)   # only if upstream
+    fp, fp_r, fp_c = content_flow(qp, gp, orr, dor, oc, doc)
+    fb, fb_a, fb_c = content_flow(qb, gb, oa, doa, oc, doc)
+    vg = gas_volume(c, pa)
+    r_c = v_c1 * ec - m_c0 - dt * (fp + fb)
+    r_r = v_r1 * er - m_r0 + dt * fp
+    r_a = vg_0 - vg + dt * fb
+    # The Jacobian is an arrow: rows/columns (c, r, a), no r-a coupling.
+    j11 = v_c1 * dec - dt * (fp_c + fb_c)
+    j12 = -dt * fp_r
+    j13 = -dt * fb_a
+    j21 = dt * fp_c
+    j22 = v_r1 * der + dt * fp_r
+    j31 = dt * fb_c
+    j33 = vg / (c.n_gas * pa) + dt * fb_a
+    # d(fp)/dx at fixed pressures: the upstream density times dQ/dx.
+    e_up = fp / qp if qp != 0.0 else ec
+    return (r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, e_up * dqx, ec, er, sp, sb)
+
+
+@jit
+def _solve(j11, j12, j13, j21, j22, j31, j33, b1, b2, b3):
+    """Solve [[j11, j12, j13], [j21, j22, 0], [j31, 0, j33]] y = b in closed form."""
+    y1 = (b1 - j12 * b2 / j22 - j13 * b3 / j33) / (j11 - j12 * j21 / j22 - j13 * j31 / j33)
+    return y1, (b2 - j21 * y1) / j22, (b3 - j31 * y1) / j33
 
 
 MAX_ITER = 60
@@ -251,14 +308,16 @@ _P_MIN = -1e6   # pressure floor of a Newton iterate (a deep cavity), Pa
 
 
 @jit
-def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
+def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga, sp=-1.0, sb=-1.0):
     """Advance the pressures over a step in which the stroke goes x0 -> x1.
 
     Backward Euler on the oil contents (module docstring), Newton's method
-    from the guess ``(gc, gr, ga)`` with backtracking on the residual norm.
+    from the guess ``(gc, gr, ga)`` with backtracking on the residual norm;
+    ``sp, sb`` guess the blow-off valves' pressure drops (-1: none).
 
     Returns:
-      ``(p_c, p_r, p_a, dpc_dx1, dpr_dx1, dpa_dx1, iterations, converged)``;
+      ``(p_c, p_r, p_a, dpc_dx1, dpr_dx1, dpa_dx1, iterations, converged,
+      sp, sb)``;
       the sensitivities of the new pressures to the end-of-step stroke couple
       the damper implicitly into the mechanical integrator.  A chamber
       pressure below the vapour pressure means a cavity (``density_ratio``);
@@ -271,14 +330,15 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
     m_r0 = v_r0 * density_ratio(c, pr0)[0]
     vg_0 = gas_volume(c, pa0)
     pc, pr, pa = gc, gr, ga
-    r_c, r_r, r_a, j11, j22, j33, o12, o13, dqx, ec, er = _residual(
-        c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0)
+    # The valves' node pressures of the last residual start the next one's.
+    r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, dfx, ec, er, sp, sb = _residual(
+        c, pc, pr, pa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0, sp, sb)
     norm = abs(r_c) + abs(r_r) + abs(r_a)
     converged = False
     it = 0
     while it < MAX_ITER:
         it += 1
-        dpc, dpr, dpa = _solve(j11, j22, j33, o12, o13, -r_c, -r_r, -r_a)
+        dpc, dpr, dpa = _solve(j11, j12, j13, j21, j22, j31, j33, -r_c, -r_r, -r_a)
         full = max(abs(dpc), abs(dpr), abs(dpa))
         if full < TOL_PA:
             # Converged: take the last (tiny) Newton step without another
@@ -292,23 +352,23 @@ def implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga):
             npc = max(pc + step * dpc, _P_MIN)
             npr = max(pr + step * dpr, _P_MIN)
             npa = max(pa + step * dpa, 1.0)
-            r_c, r_r, r_a, j11, j22, j33, o12, o13, dqx, ec, er = _residual(
-                c, npc, npr, npa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0)
+            r_c, r_r, r_a, j11, j12, j13, j21, j22, j31, j33, dfx, ec, er, sp, sb = _residual(
+                c, npc, npr, npa, x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0, sp, sb)
             new_norm = abs(r_c) + abs(r_r) + abs(r_a)
             if new_norm <= norm:
                 break
             step *= 0.5
         pc, pr, pa, norm = npc, npr, npa, new_norm
     # Sensitivity d(p)/d(x1) = -J^-1 dR/dx1 at the solution.
-    s_c, s_r, s_a = _solve(j11, j22, j33, o12, o13,
-                           -(c.a_p * ec - dt * dqx), -(-c.a_r * er + dt * dqx), 0.0)
-    return pc, pr, pa, s_c, s_r, s_a, it, converged
+    s_c, s_r, s_a = _solve(j11, j12, j13, j21, j22, j31, j33,
+                           -(c.a_p * ec - dt * dfx), -(-c.a_r * er + dt * dfx), 0.0)
+    return pc, pr, pa, s_c, s_r, s_a, it, converged, sp, sb
 
 
 # Layout of the workspace of ``coupled_step``.
 W_PC, W_PR, W_PA, W_FORCE, W_F_PRED, W_TANGENT, W_CAV = range(7)
-W_PRED, W_SENS, W_X_PRED, W_STATUS = 7, 10, 13, 14
-WORKSPACE = 15
+W_PRED, W_SENS, W_X_PRED, W_STATUS, W_NODE = 7, 10, 13, 14, 15
+WORKSPACE = 17
 
 
 @jit
@@ -316,7 +376,8 @@ def coupled_step(carr, w, x0, x1, v, dt):
     """Commit the step x0 -> x1 and predict the next one, in place on ``w``.
 
     The workspace ``w`` (``WORKSPACE`` floats, layout ``W_*``) holds the
-    committed pressures and the last prediction.  This call
+    committed pressures, the last prediction and the blow-off valves' last
+    pressure drops (the start of their next solve).  This call
 
     1. integrates the pressures over the step just taken, x0 -> x1 (Newton
        starting from the last prediction moved along its sensitivity);
@@ -333,10 +394,12 @@ def coupled_step(carr, w, x0, x1, v, dt):
         gc = max(w[W_PRED] + w[W_SENS] * dx, _P_MIN)
         gr = max(w[W_PRED + 1] + w[W_SENS + 1] * dx, _P_MIN)
         ga = max(w[W_PRED + 2] + w[W_SENS + 2] * dx, 1.0)
-    pc, pr, pa, _, _, _, _, ok1 = implicit_step(
-        c, w[W_PC], w[W_PR], w[W_PA], x0, x1, dt, gc, gr, ga)
+    pc, pr, pa, _, _, _, _, ok1, sp, sb = implicit_step(
+        c, w[W_PC], w[W_PR], w[W_PA], x0, x1, dt, gc, gr, ga, w[W_NODE], w[W_NODE + 1])
+    w[W_NODE], w[W_NODE + 1] = sp, sb
     x2 = x1 + v * dt
-    qc, qr, qa, s_c, s_r, s_a, _, ok2 = implicit_step(c, pc, pr, pa, x1, x2, dt, pc, pr, pa)
+    qc, qr, qa, s_c, s_r, s_a, _, ok2, _, _ = implicit_step(c, pc, pr, pa, x1, x2, dt,
+                                                           pc, pr, pa, sp, sb)
     w[W_PC], w[W_PR], w[W_PA] = pc, pr, pa
     w[W_FORCE] = rod_force(c, pc, pr, v)
     w[W_F_PRED] = rod_force(c, qc, qr, v)
@@ -348,6 +411,23 @@ def coupled_step(carr, w, x0, x1, v, dt):
     w[W_SENS], w[W_SENS + 1], w[W_SENS + 2] = s_c, s_r, s_a
     w[W_X_PRED] = x2
     w[W_STATUS] = 0.0 if (ok1 and ok2) else 1.0
+
+
+@jit
+def drive_stroke(carr, w, x, dt, force):
+    """Drive the damper through the stroke samples x (step dt), in place.
+
+    ``w``: a workspace at rest at ``x[0]`` (``new_workspace``); ``force``
+    receives the rod force at each sample, the velocity of each step being
+    its backward difference.  Returns False if a pressure solve failed.
+    """
+    ok = True
+    for k in range(len(x)):
+        x0 = x[k - 1] if k > 0 else x[0]
+        coupled_step(carr, w, x0, x[k], (x[k] - x0) / dt, dt)
+        force[k] = w[W_FORCE]
+        ok = ok and w[W_STATUS] == 0.0
+    return ok
 
 
 def static_pressure(carr, x: float = 0.0) -> float:
@@ -363,6 +443,7 @@ def new_workspace(carr, x: float = 0.0) -> np.ndarray:
     w[W_PC] = w[W_PR] = w[W_PA] = p0
     w[W_PRED:W_PRED + 3] = p0
     w[W_X_PRED] = np.nan
+    w[W_NODE:W_NODE + 2] = -1.0
     return w
 
 
@@ -383,7 +464,7 @@ def step(carr, s: State, x0: float, x1: float, dt: float) -> State:
     Raises:
       FloatingPointError: if Newton's method does not converge.
     """
-    pc, pr, pa, _, _, _, it, ok = implicit_step(carr[0], s[0], s[1], s[2], x0, x1, dt,
+    pc, pr, pa, _, _, _, it, ok, _, _ = implicit_step(carr[0], s[0], s[1], s[2], x0, x1, dt,
                                                 s[0], s[1], s[2])
     if not ok:
         raise FloatingPointError(f'hydraulic Newton solve did not converge in {it} '
@@ -413,19 +494,67 @@ def _invert(fun, q: float) -> float:
 def steady_state(carr, v: float, x: float = 0.0) -> State:
     """Quasi-static pressures at stroke velocity v and stroke x.
 
-    Incompressible steady flow: the rebound chamber delivers ``Q_p = A_r v``
-    through the piston, the reservoir delivers ``Q_b = A_rod v`` through the
-    body valve, and the gas has followed the rod volume,
-    ``V_g = V_g0 + A_rod x``.  Each valve law is inverted for its pressure
-    drop (a monotone one-dimensional root): the closed-form characteristic
-    against which the dynamic model is checked.
+    The pressures the time-domain model settles at under a constant stroke
+    velocity, with the chamber volumes taken as those at x.  The reservoir
+    gas has taken up the oil the cylinder gained since rest at x = 0,
+    ``V_g = V_g0 + [V_c e(p_c) + V_r e(p_r)](x) - [V_c e + V_r e](rest)``
+    (``V_g0 + A_rod x`` for incompressible oil); with the
+    content flows of the module docstring (each carrying the density of the
+    chamber it leaves, ``e_up``) and constant pressures, the balances are::
+
+        rebound chamber:      F_p = A_r v e(p_r)
+        compression chamber:  F_p + F_b = A_p v e(p_c)
+
+    with ``F_p = e_up Q_p(p_r - p_c, x)``, ``F_b = e_up Q_b(p_a - p_c)``.
+    A chamber cannot sit below the vapour pressure: if the balances put it
+    there, it cavitates, sits at ``p_vap``, and its own balance is dropped
+    (the vapour cavity takes the volume the valves do not deliver); the other
+    chamber's balance then fixes the remaining pressure.  (The reservoir
+    pressure then depends on how long the cavity has grown; it is given as
+    for full chambers, and the force does not depend on it.)  Each valve law is
+    inverted for its pressure drop (a monotone one-dimensional root); the
+    densities are found by fixed-point iteration (they differ from the
+    reference by ``dp / K``).
     """
     c = carr[0]
+    p_vap = float(c['p_vap'])
     p_a = static_pressure(carr, x)
-    dp_b = _invert(lambda dp: body_flow(c, dp)[0], c['a_rod'] * v)
-    p_c = p_a - dp_b
-    dp_p = _invert(lambda dp: piston_flow(c, dp, x)[0], c['a_r'] * v)
-    return State(p_c, p_c + dp_p, p_a)
+    a_p, a_r = float(c['a_p']), float(c['a_r'])
+    v_c, v_r = chamber_volumes(c, x)
+    p0 = float(c['p_g0'])
+    content0 = fluid_content(carr, State(p0, p0, p0), 0.0)
+    e = lambda p: float(oil_density_ratio(c, p)[0])  # noqa: E731
+    piston = lambda dp: piston_flow(c, dp, x)[0]  # noqa: E731
+    body = lambda dp: body_flow(c, dp)[0]  # noqa: E731
+    p_c = p_r = p_a
+    for _ in range(50):
+        e_c, e_r, e_a = e(p_c), e(p_r), e(p_a)
+        # Rebound chamber: content flow A_r v e_r through the piston.
+        q_p = a_r * v * e_r / (e_r if v > 0 else e_c)
+        f_b = v * (a_p * e_c - a_r * e_r)
+        q_b = f_b / (e_a if f_b > 0 else e_c)
+        new_c = p_a - _invert(body, q_b)
+        if new_c < p_vap:                 # the compression chamber cavitates
+            new_c = p_vap
+        new_r = new_c + _invert(piston, q_p)
+        if new_r < p_vap:                 # the rebound chamber cavitates
+            new_r = p_vap
+
+            def balance(pc):
+                qp, qb = piston(p_vap - pc), body(p_a - pc)
+                fp = qp * (e(p_vap) if qp > 0 else e(pc))
+                fb = qb * (e(p_a) if qb > 0 else e(pc))
+                return fp + fb - a_p * v * e(pc)
+            from scipy.optimize import brentq
+            new_c = brentq(balance, p_vap, 1e9, xtol=1e-9, rtol=1e-14, maxiter=500)
+        v_g = (v_c * density_ratio(c, max(new_c, p_vap))[0]
+               + v_r * density_ratio(c, max(new_r, p_vap))[0] - content0)
+        new_a = float(c['p_g0'] * (c['v_g0'] / v_g) ** c['n_gas'])
+        done = abs(new_c - p_c) + abs(new_r - p_r) + abs(new_a - p_a) < 1e-6
+        p_c, p_r, p_a = new_c, new_r, new_a
+        if done:
+            break
+    return State(p_c, p_r, p_a)
 
 
 def steady_force(carr, v: float, x: float = 0.0) -> float:
