@@ -90,7 +90,15 @@ class Data:
 
 
 def _read_rows(path: Path) -> tuple[list[dict], np.ndarray]:
-    """The data rows of a CSV (``#`` lines skipped) and their line numbers."""
+    """The data rows of a CSV (``#`` lines skipped) or a Parquet table, and
+    their line (row) numbers."""
+    if path.suffix == '.parquet':
+        from .outputs import read_table
+        table = read_table(path)
+        n = len(next(iter(table.values()), ()))
+        if not n:
+            raise InputError(f'{path}: no data rows')
+        return [dict(zip(table, r)) for r in zip(*table.values())], np.arange(1, n + 1)
     try:
         with open(path, newline='') as f:
             kept = [(i + 1, ln) for i, ln in enumerate(f)

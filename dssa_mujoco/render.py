@@ -79,11 +79,13 @@ class NoBackend(RuntimeError):
 
 
 def _runs(run_dir: Path) -> list[Path]:
-    if (run_dir / 'timeseries.csv').is_file():
+    from .outputs import has_run_table
+    if has_run_table(run_dir):
         return [run_dir]
-    runs = sorted(p.parent for p in run_dir.glob('*/timeseries.csv'))
+    runs = sorted(p for p in run_dir.iterdir() if p.is_dir() and has_run_table(p))
     if not runs:
-        raise InputError(f'{run_dir}: not a run folder (no timeseries.csv) nor a comparison')
+        raise InputError(f'{run_dir}: not a run folder (no timeseries.csv or .parquet) nor '
+                         'a comparison')
     order = ['passive', 'dssa', 'soft', 'hard', 'linear', 'piecewise', 'table']
     return sorted(runs, key=lambda p: order.index(p.name) if p.name in order else 99)
 
@@ -129,9 +131,9 @@ def render_dir(run_dir, *, fps=None, size=None, start=None, end=None, strip=True
 # The child process: MUJOCO_GL is set, mujoco may be imported.
 
 def _load(run: Path):
-    from .outputs import read_csv
+    from .outputs import read_run_table
     from .scenario import read_toml
-    return read_csv(run / 'timeseries.csv'), read_toml(run / 'scenario.resolved.toml')
+    return read_run_table(run), read_toml(run / 'scenario.resolved.toml')
 
 
 def _frames_for(cols, t_frames):

@@ -126,7 +126,7 @@ class LoopTime:
 
 
 def table_format(scn) -> str:
-    return getattr(scn.output, 'format', 'csv')
+    return scn.output.format
 
 
 def resolved_table(scn) -> dict:

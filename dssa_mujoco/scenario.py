@@ -54,6 +54,8 @@ class ScenarioInfo:
 class OutputParams:
     # Samples per second in timeseries.csv: every physics step up to this rate.
     sample_hz: float = field(default=2000.0, metadata=P.bounds(ge=1.0, le=1e6))
+    # timeseries.csv, or timeseries.parquet (needs the parquet extra: pyarrow).
+    format: str = field(default='csv', metadata={'choices': ('csv', 'parquet')})
     video: bool = False
     fps: int = field(default=30, metadata=P.bounds(gt=0, le=240))
     size: str = '960x540'
