@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .errors import InputError, SimulationError
+from .errors import InputError, Interrupted, SimulationError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -149,7 +149,7 @@ def cmd_run(args) -> int:
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'{scn.scenario.name}_{scn.damper.mode}')
     video = args.video or scn.output.video
-    _, m = write_run(scn, out, progress=not args.quiet)
+    _, m = write_run(scn, out, progress=not args.quiet, should_stop=args.should_stop)
     tire = m['tire_force_dyn_rms_N']
     _say(args, f'{scn.scenario.name} ({scn.damper.mode}): weighted body acceleration '
                f'{m["body_acc_wk_rms_mps2"]:.3f} m/s²'
@@ -244,12 +244,12 @@ def cmd_sweep(args) -> int:
     sw = SW.load_sweep(args.sweep)
     out = Path(args.out) if args.out else None
     resume = out is not None and (out / 'results.csv').is_file()
-    out = out if resume else outputs.prepare_dir(out, force=args.force,
-                                                 default_name=f'sweep_{sw.path.stem}')
+    out = outputs.prepare_dir(out, force=args.force and not resume, reuse=resume,
+                              default_name=f'sweep_{sw.path.stem}')
     if args.workers < 0:
         raise InputError(f'--workers {args.workers}: must be positive')
     rows = SW.run_sweep(sw, out, workers=args.workers, scheduler=args.scheduler,
-                        quiet=args.quiet)
+                        quiet=args.quiet, should_stop=args.should_stop)
     SW.plot(sw, rows, out)
     failed = sum(1 for r in rows.values() if r['status'] != 'ok')
     _say(args, f'{len(rows)} variants in {out / "results.csv"}'
@@ -307,18 +307,35 @@ COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno'
             'scenarios': cmd_scenarios}
 
 
+# Commands whose long loops poll a stop request (SIGINT / SIGTERM, interrupts.py).
+STOPPABLE = ('run', 'sweep')
+
+
 def execute(command, args) -> int:
     """Run one command; map its failures to exit statuses and one stderr line.
 
     2: bad input (a run too big for memory included); 1: a run that could
     not go on; 130: interrupted; 141: the reader of our output went away
-    (``dssa scenarios | head``), quietly.
+    (``dssa scenarios | head``), quietly.  The folders it writes are locked
+    while it runs and removed after an input error (``outputs.command_folders``).
     """
+    from contextlib import nullcontext
+
+    from . import outputs
+    from .interrupts import StopRequest
+    stop = StopRequest()
+    if args is not None:
+        args.should_stop = stop
+    stoppable = getattr(args, 'command', None) in STOPPABLE
     try:
-        return command(args)
+        with (stop.installed() if stoppable else nullcontext()), outputs.command_folders():
+            return command(args)
     except InputError as e:
         print(f'error: {e}', file=sys.stderr)
         return 2
+    except Interrupted as e:     # stopped on request; what it did is written
+        print(f'error: {e}', file=sys.stderr)
+        return 130
     except SimulationError as e:
         print(f'error: {e}', file=sys.stderr)
         return 1

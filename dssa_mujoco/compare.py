@@ -26,9 +26,10 @@ TABLE = (
     ('tire_force_min_N', 'minimum tire force', 'N', 1, False),
     ('tire_liftoff_s', 'time with the wheel off the road', 's', 1, True),
     ('susp_defl_rms_m', 'suspension deflection, rms', 'mm', 1000, True),
-    ('susp_defl_max_m', 'suspension deflection, max', 'mm', 1000, True),
-    ('damper_stroke_max_m', 'damper stroke, max', 'mm', 1000, True),
-    ('damper_force_max_N', 'damper force, max', 'N', 1, None),
+    ('susp_defl_max_m', 'suspension deflection, largest |value|', 'mm', 1000, True),
+    ('damper_stroke_max_m', 'damper stroke, largest extension', 'mm', 1000, True),
+    ('damper_stroke_min_m', 'damper stroke, deepest compression', 'mm', 1000, False),
+    ('damper_force_max_N', 'damper force, largest |value|', 'N', 1, None),
     ('damper_energy_J', 'energy dissipated by the damper', 'J', 1, None),
     ('time_soft_s', 'time in the soft zone', 's', 1, None),
     ('time_hard_s', 'time in the hard zone', 's', 1, None),
@@ -43,7 +44,7 @@ PLOT_COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'susp
 def _run_one(scn, mode: str, out: Path):
     from .runner import write_run
     rec, m = write_run(scn.with_damper_mode(mode), out, progress=False)
-    cols = {c: rec.columns[c] for c in PLOT_COLUMNS}
+    cols = outputs.read_run_table(out, PLOT_COLUMNS)     # the run streamed to its folder
     return m, cols, rec.static
 
 

@@ -99,9 +99,17 @@ def metrics(rec, scn) -> dict:
     return {k: M._finite_or_none(v) if not isinstance(v, dict) else v for k, v in out.items()}
 
 
-def output_columns(rec, scn) -> dict:
+def run_metrics(scn) -> dict:
+    """Simulate and return the metrics (a sweep's variant); a failed run raises."""
+    rec = simulate(scn)
+    if not rec.complete:
+        raise RuntimeError(rec.error)
+    return metrics(rec, scn)
+
+
+def output_columns(columns: dict, scn) -> dict:
     """The columns as written: hydraulic columns empty for corners without hydraulics."""
-    cols = dict(rec.columns)
+    cols = dict(columns)
     for c in CORNERS:
         if scn.axle_dampers[AXLE_OF[c]].mode not in HYDRAULIC_MODES:
             for k in HYDRAULIC_COLUMNS:
@@ -110,19 +118,29 @@ def output_columns(rec, scn) -> dict:
     return cols
 
 
-def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True,
+def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt=None,
               should_stop=None):
     """Simulate a full car and write its folder (as ``runner.write_run``).
 
-    ``should_stop`` as in ``full_car.simulate``: a stopped run still writes
-    what it recorded, with ``complete = false``.
+    The rows go to ``timeseries.csv`` (or ``.parquet``, ``output.format``)
+    as they are simulated; ``should_stop`` as in ``full_car.simulate``: a
+    stopped run still writes what it recorded, with ``complete = false``.
     """
     from .params import dumps_toml
     from .runner import resolved_table
+    fmt = fmt or getattr(scn.output, 'format', 'csv')
+    outputs.check_format(fmt)
     outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
-    rec = simulate(scn, progress=progress, should_stop=should_stop)
-    outputs.write_csv(out / 'timeseries.csv', output_columns(rec, scn), COLUMNS)
+    chunks = []
+    with outputs.TableWriter(out, COLUMNS, fmt) as table:
+        def on_chunk(columns):
+            columns = output_columns(columns, scn)
+            table.write(columns)
+            chunks.append(columns)
+        rec = simulate(scn, progress=progress, on_chunk=on_chunk, should_stop=should_stop)
+    rec.columns = {k: np.concatenate([c[k] for c in chunks]) if chunks else np.zeros(0)
+                   for k in COLUMNS}
     m = metrics(rec, scn) if len(rec['t_s']) > 1 else {'complete': False, 'error': rec.error}
     outputs.write_json(out / 'metrics.json', m)
     if plots and len(rec['t_s']) > 1:
