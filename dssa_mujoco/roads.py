@@ -391,15 +391,46 @@ def _iso8608_length(road: Iso8608Road, duration_s: float, source: str) -> float:
     return length
 
 
+def periodic_hermite(z: np.ndarray, length_m: float):
+    """``s -> (z(s), z'(s))`` of a periodic band-limited profile sampled at
+    ``len(z)`` equal steps over ``length_m``.
+
+    The slopes at the samples are exact (spectral: ``z' = irfft(2 pi i n Z)``),
+    and between samples a cubic Hermite joins values and slopes, a local
+    interpolation: two arrays the size of the grid, no global solve, so a long
+    road costs no more memory than its samples.
+    """
+    n_pts = len(z)
+    dx = length_m / n_pts
+    spectrum = np.fft.rfft(z) * (2j * np.pi * np.fft.rfftfreq(n_pts, d=dx))
+    if n_pts % 2 == 0:
+        spectrum[-1] = 0.0          # the Nyquist term has no defined slope
+    dz = np.fft.irfft(spectrum, n=n_pts)
+    del spectrum
+
+    def z_of_x(s):
+        u = np.mod(np.asarray(s, dtype=float), length_m) / dx
+        i = np.minimum(u.astype(np.int64), n_pts - 1)
+        t = u - i
+        j = (i + 1) % n_pts
+        t2 = t * t
+        z0, z1, d0, d1 = z[i], z[j], dx * dz[i], dx * dz[j]
+        height = ((2 * t - 3) * t2 + 1) * z0 + ((t - 2) * t + 1) * t * d0 \
+            + (3 - 2 * t) * t2 * z1 + (t - 1) * t2 * d1
+        slope = (6 * t * (t - 1) * (z0 - z1) + (3 * t - 4) * t * d0 + d0
+                 + (3 * t - 2) * t * d1) / dx
+        return height, slope
+    return z_of_x
+
+
 def _iso8608_track(road: Iso8608Road, x: np.ndarray, z: np.ndarray, length: float):
     """z(s), z'(s) of a periodic grid profile, faded in over ``road.fade_in_m``."""
-    from scipy.interpolate import CubicSpline
-    spline = CubicSpline(np.append(x, length), np.append(z, z[0]), bc_type='periodic')
+    track = periodic_hermite(z, length)
 
     def z_of_x(s):
         w, dw = _fade(s, road.fade_in_m)
-        zz = spline(s)
-        return w * zz, w * spline(s, 1) + dw * zz
+        zz, dzz = track(s)
+        return w * zz, w * dzz + dw * zz
     return z_of_x
 
 
