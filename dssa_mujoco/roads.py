@@ -166,9 +166,17 @@ class Profile:
         self._fun = fun     # t -> (height, rate)
         self.description = description
 
+    BLOCK = 1 << 16     # times evaluated at once: bounds the temporaries of a long run
+
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(height in m, rate in m/s) at times t."""
-        return self._fun(np.asarray(t, dtype=float))
+        """(height in m, rate in m/s) at times t (1-D), block by block."""
+        t = np.asarray(t, dtype=float)
+        if t.ndim != 1 or len(t) <= self.BLOCK:
+            return self._fun(t)
+        z, v = np.empty_like(t), np.empty_like(t)
+        for i in range(0, len(t), self.BLOCK):
+            z[i:i + self.BLOCK], v[i:i + self.BLOCK] = self._fun(t[i:i + self.BLOCK])
+        return z, v
 
 
 def _cosine_ramp(s: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
