@@ -28,10 +28,10 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from dssa_mujoco import full_car
-from dssa_mujoco.full_car_model import build
-from dssa_mujoco.full_car_params import CORNERS
 from dssa_mujoco.scenario import load_scenario
+from dssa_mujoco.vehicles import full_car
+from dssa_mujoco.vehicles.full_car_model import build
+from dssa_mujoco.vehicles.full_car_params import CORNERS
 
 C_LINEAR = 1500.0
 

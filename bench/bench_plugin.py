@@ -33,10 +33,10 @@ import numpy as np
 from mujoco import rollout
 
 from dssa_mujoco import DamperPlugin
-from dssa_mujoco.dampers import make_damper
-from dssa_mujoco.models import build
+from dssa_mujoco.damper.dampers import make_damper
+from dssa_mujoco.mj.models import build
+from dssa_mujoco.mj.simulation import simulate
 from dssa_mujoco.scenario import load_scenario
-from dssa_mujoco.simulation import simulate
 
 C_LINEAR = 1700.0
 

@@ -36,9 +36,9 @@ from mujoco import rollout
 sys.path.insert(0, str(Path(__file__).parent))
 from reference_ode import solve  # noqa: E402
 
-from dssa_mujoco.models import build  # noqa: E402
+from dssa_mujoco.mj.models import build  # noqa: E402
+from dssa_mujoco.mj.simulation import simulate, simulate_many  # noqa: E402
 from dssa_mujoco.scenario import load_scenario  # noqa: E402
-from dssa_mujoco.simulation import simulate, simulate_many  # noqa: E402
 
 C_LINEAR = 1700.0
 

@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from dssa_mujoco import hydraulics as hy
-from dssa_mujoco.dampers import make_damper
-from dssa_mujoco.vehicle import GRAVITY_MPS2, static_loads
+from dssa_mujoco.damper import hydraulics as hy
+from dssa_mujoco.damper.dampers import make_damper
+from dssa_mujoco.vehicles.vehicle import GRAVITY_MPS2, static_loads
 
 
 def quarter_car_ode(scn):

@@ -1,11 +1,21 @@
 """dssa_mujoco: a displacement-sensitive twin-tube shock absorber in a MuJoCo quarter car.
 
 The way through the package: scenario TOML (``scenario``) -> validated
-parameters (``damper_params``, ``vehicle``, ``roads``) -> model built from
-``models/*.xml`` (``models``) -> simulation (``simulation``: MuJoCo + damper
-model from ``dampers``/``hydraulics`` + road input) -> recorded series ->
-analysis (``metrics``, ``spectra``, ``iso2631``) -> outputs (``outputs``,
-``plots``, ``report``).
+parameters (``damper.damper_params``, ``vehicles.vehicle``, ``vehicles.roads``)
+-> model built from ``models/*.xml`` (``mj.models``) -> simulation
+(``mj.simulation``: MuJoCo + damper model from
+``damper.dampers``/``damper.hydraulics`` + road input) -> recorded series ->
+analysis (``analysis.metrics``, ``analysis.spectra``, ``analysis.iso2631``) ->
+outputs (``apps.outputs``, ``analysis.plots``, ``analysis.report``).
+
+Layers (sub-packages); ``errors``, ``params``, ``resources``, ``scenario``,
+``progress`` and ``_jit`` stay at the top level::
+
+    damper/       the damper: its physics, its bench and its fitting
+    mj/           the MuJoCo side: the damper plugin, the models and the coupled step
+    vehicles/     roads and vehicles: what the damper is fitted to and driven over
+    analysis/     what a run's records mean: metrics, spectra, checks, plots and reports
+    apps/         the commands: what ``dssa`` does with a scenario and where it writes
 """
 
 __version__ = '0.1.0'
@@ -14,7 +24,7 @@ __version__ = '0.1.0'
 def __getattr__(name):
     # DamperPlugin on first use: importing it loads MuJoCo and the compiled kernels.
     if name == 'DamperPlugin':
-        from .plugin import DamperPlugin
+        from .mj.plugin import DamperPlugin
         return DamperPlugin
     raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
 

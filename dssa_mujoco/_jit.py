@@ -8,7 +8,8 @@ numba checks a cached function only against its own source file, not
 against the constants and functions it inlined from other modules, so a
 changed ``hydraulics.py`` could leave ``simulation._loop``'s cache stale.
 The cache is therefore dropped whenever any source file of the package
-changes (a hash of them is kept next to it).
+changes (a hash of them, sub-packages included, is kept next to it; the
+numba files of every ``__pycache__`` of the package go).
 """
 
 import hashlib
@@ -19,8 +20,8 @@ from pathlib import Path
 def _drop_stale_cache() -> None:
     package = Path(__file__).resolve().parent
     digest = hashlib.sha1()
-    for path in sorted(package.glob('*.py')):
-        digest.update(path.name.encode())
+    for path in sorted(package.rglob('*.py')):
+        digest.update(path.relative_to(package).as_posix().encode())
         digest.update(path.read_bytes())
     cache = package / '__pycache__'
     stamp = cache / 'numba-sources.sha1'
@@ -28,7 +29,7 @@ def _drop_stale_cache() -> None:
         if stamp.is_file() and stamp.read_text() == digest.hexdigest():
             return
         cache.mkdir(exist_ok=True)
-        for old in list(cache.glob('*.nbi')) + list(cache.glob('*.nbc')):
+        for old in [*package.rglob('__pycache__/*.nbi'), *package.rglob('__pycache__/*.nbc')]:
             old.unlink()
         stamp.write_text(digest.hexdigest())
     except OSError:

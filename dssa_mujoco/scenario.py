@@ -19,12 +19,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import params as P
-from .damper_params import DamperParams
-from .dyno import DynoParams
+from .damper.damper_params import DamperParams
+from .damper.dyno import DynoParams
 from .errors import InputError
 from .resources import scenarios_dir
-from .roads import ROAD_TYPES, Profile, load_road, profile
-from .vehicle import VehicleParams
+from .vehicles.roads import ROAD_TYPES, Profile, load_road, profile
+from .vehicles.vehicle import VehicleParams
 
 KINDS = ('road', 'rig', 'dyno', 'full_car')
 SEED_MAX = 2 ** 63 - 1
@@ -132,7 +132,7 @@ def build(table: dict, source, base_dir: Path | None = None,
     giving it per dotted key (``Origins``).
     """
     if isinstance(table.get('scenario'), dict) and table['scenario'].get('kind') == 'full_car':
-        from .full_car_params import build_scenario
+        from .vehicles.full_car_params import build_scenario
         return build_scenario(table, source, base_dir, default_name)
     for key in table:
         if key not in SECTIONS:
@@ -335,8 +335,8 @@ def _check_override_key(table: dict, key: str, source: str) -> None:
     road_type = road.get('type', 'flat') if isinstance(road, dict) else 'flat'
     types = ROAD_TYPES
     if table.get('scenario', {}).get('kind') == 'full_car':
-        from .full_car_params import valid_keys
-        from .roads import TWO_TRACK_ROAD_TYPES as types
+        from .vehicles.full_car_params import valid_keys
+        from .vehicles.roads import TWO_TRACK_ROAD_TYPES as types
         valid = (valid - set(P.valid_keys(VehicleParams, 'vehicle'))) | set(valid_keys())
     valid |= set(P.valid_keys(types.get(road_type, types['flat']), 'road'))
     if key not in valid:

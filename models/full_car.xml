@@ -50,7 +50,7 @@
   from the position of the centre of mass, the dampers' gas forces included.
   Masses, inertias, corner positions, stiffnesses, damping and preloads below
   are placeholders equal to the package defaults; the scenario's [vehicle]
-  table replaces them when the model is built (dssa_mujoco/full_car_model.py).
+  table replaces them when the model is built (dssa_mujoco/vehicles/full_car_model.py).
 -->
 <mujoco model="full_car">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>

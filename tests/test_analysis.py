@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from dssa_mujoco import iso2631, linear, spectra
-from dssa_mujoco import transmissibility as T
-from dssa_mujoco.compare import compare, summary
+from dssa_mujoco.analysis import iso2631, linear, spectra
+from dssa_mujoco.analysis import transmissibility as T
+from dssa_mujoco.apps.compare import compare, summary
+from dssa_mujoco.mj.simulation import simulate
 from dssa_mujoco.scenario import load_scenario
-from dssa_mujoco.simulation import simulate
 
 # ISO 2631-1:1997 Table 3, Wk x 1000, at the nominal one-third-octave frequencies.
 WK_TABLE = {0.1: 31.2, 0.125: 48.6, 0.16: 79.0, 0.2: 121, 0.25: 182, 0.315: 263, 0.4: 352,
@@ -90,7 +90,7 @@ def test_h1_transmissibility_and_resonances_from_a_random_road(linear_car):
     Xf = spectra.linear_response(*mats, f)
     sprung = spectra.peak_frequency(f, np.abs(Xf[:, 3]), (0.5, 3))
     unsprung = spectra.peak_frequency(f, np.abs(Xf[:, 0]), (5, 25))
-    from dssa_mujoco.metrics import resonances
+    from dssa_mujoco.analysis.metrics import resonances
     found = resonances(rec)
     assert found['sprung_resonance_hz'] == pytest.approx(sprung, rel=0.05)
     assert found['unsprung_resonance_hz'] == pytest.approx(unsprung, rel=0.05)
@@ -120,7 +120,7 @@ def test_compare_writes_folders_table_and_report(iso_comparison):
 
 def test_seed_claims_on_a_random_road(iso_comparison):
     """What the seed claims, and what this model finds (docs and report say which)."""
-    from dssa_mujoco.outputs import read_csv
+    from dssa_mujoco.apps.outputs import read_csv
     cols = {m: read_csv(iso_comparison / m / 'timeseries.csv') for m in ('passive', 'dssa')}
     fs = 1.0 / (cols['passive']['t_s'][1] - cols['passive']['t_s'][0])
     f, pp, _ = spectra.psd(cols['passive']['susp_defl_m'], fs)
@@ -227,7 +227,7 @@ def test_resonance_peak_finds_a_known_mode_and_says_why_not_otherwise():
 
 def test_rig_sine_reports_no_resonance_and_says_why():
     scn, _ = load_scenario('rig_sine')
-    from dssa_mujoco.metrics import resonances
+    from dssa_mujoco.analysis.metrics import resonances
     r = resonances(simulate(scn))
     for key in ('sprung', 'unsprung', 'tube'):
         assert r[f'{key}_resonance_hz'] is None
@@ -240,7 +240,7 @@ def test_rig_chirp_finds_the_body_mode_and_invents_no_mode_in_5_25_hz():
         'scenario.kind="rig"', 'damper.mode="linear"', 'damper.linear.static_force_N=0',
         'damper.linear.c_rebound_Ns_per_m=1200', 'damper.linear.c_compression_Ns_per_m=1200'])
     rec = simulate(scn)
-    from dssa_mujoco.metrics import resonances
+    from dssa_mujoco.analysis.metrics import resonances
     r = resonances(rec)
     assert r['unsprung_resonance_hz'] is None
     fs = 1.0 / rec.sample_dt_s
@@ -266,7 +266,7 @@ def light_damper_runs():
     out = {}
     for hz in (500, 800, 2000):
         scn, _ = load_scenario('iso8608_C_60kmh', overrides=sets + [f'output.sample_hz={hz}'])
-        from dssa_mujoco.metrics import resonances
+        from dssa_mujoco.analysis.metrics import resonances
         out[hz] = resonances(simulate(scn))
     return scn, out
 
@@ -345,7 +345,7 @@ def test_rig_force_transmissibility_from_a_chirp_matches_linear_theory(linear_ri
 def test_resonances_of_a_run_that_stopped_at_once_are_null_with_a_reason():
     from types import SimpleNamespace
 
-    from dssa_mujoco.metrics import resonances
+    from dssa_mujoco.analysis.metrics import resonances
     empty = {k: np.array([]) for k in ('road_m', 'body_z_m', 'wheel_z_m', 'tube_z_m')}
     r = resonances(SimpleNamespace(columns=empty, sample_dt_s=1e-3))
     assert r['sprung_resonance_hz'] is None and r['sprung_resonance_note'] == 'no samples'

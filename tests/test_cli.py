@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from conftest import anti_damper
 
-from dssa_mujoco.cli import main
-from dssa_mujoco.outputs import read_csv
+from dssa_mujoco.apps.cli import main
+from dssa_mujoco.apps.outputs import read_csv
 
 CONTRACT_COLUMNS = ('t_s, road_m, body_z_m, body_acc_mps2, wheel_z_m, tube_z_m, piston_z_m, '
                     'susp_defl_m, damper_stroke_m, damper_vel_mps, damper_force_N, '
@@ -100,7 +100,7 @@ def test_console_entry_point_and_module():
 
 
 def test_csv_round_trip_keeps_empty_fields_as_nan(tmp_path):
-    from dssa_mujoco.outputs import write_csv
+    from dssa_mujoco.apps.outputs import write_csv
     cols = {'a': np.array([np.nan, 1.5, np.nan]), 'b': np.array([np.nan, np.nan, 2.0]),
             'c': np.array([np.nan, -3.0, np.nan]), 'd': np.array([1e-17, np.nan, np.nan])}
     write_csv(tmp_path / 'x.csv', cols)
@@ -134,8 +134,8 @@ def _options(p):
 
 
 def test_every_option_has_a_help_line_and_the_modes_are_listed():
-    from dssa_mujoco.cli import parser
-    from dssa_mujoco.damper_params import MODES
+    from dssa_mujoco.apps.cli import parser
+    from dssa_mujoco.damper.damper_params import MODES
     options = list(_options(parser()))
     assert len(options) > 40
     for name, action in options:
@@ -159,7 +159,7 @@ def _subparsers(p):
 
 
 def test_compare_defaults_to_the_four_damping_modes():
-    from dssa_mujoco.cli import parser
+    from dssa_mujoco.apps.cli import parser
     assert parser().parse_args(['compare', 'flat']).dampers == 'passive,soft,hard,dssa'
 
 
@@ -175,7 +175,7 @@ def test_a_run_whose_reader_went_away_keeps_its_results(tmp_path):
 
 
 def test_a_run_too_big_for_memory_is_one_line(capsys):
-    from dssa_mujoco import cli
+    from dssa_mujoco.apps import cli
 
     def greedy(args):
         raise MemoryError('Unable to allocate 7.28 TiB for an array')

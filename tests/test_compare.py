@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from dssa_mujoco import claims as C, spectra, tradeoff as T
-from dssa_mujoco.compare import DEFAULT_MODES, compare
-from dssa_mujoco.outputs import read_csv
+from dssa_mujoco.analysis import claims as C, spectra, tradeoff as T
+from dssa_mujoco.apps.compare import DEFAULT_MODES, compare
+from dssa_mujoco.apps.outputs import read_csv
 from dssa_mujoco.scenario import load_scenario
 
 
@@ -254,7 +254,8 @@ def test_a_rig_has_no_unsprung_mass_to_judge_claims_on(tmp_path):
 
 
 def test_the_report_names_the_passive_damper(monkeypatch):
-    from dssa_mujoco import damper_params, report
+    from dssa_mujoco.analysis import report
+    from dssa_mujoco.damper import damper_params
     scn, _ = load_scenario('iso8608_C_60kmh')
     monkeypatch.delattr(damper_params, 'describe_passive', raising=False)
     assert 'orifice closed' in report.passive_text(scn.damper)

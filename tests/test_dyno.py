@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from dssa_mujoco import hydraulics as hy
-from dssa_mujoco.cli import main
-from dssa_mujoco.dampers import make_damper
-from dssa_mujoco.dyno import DEFAULT_PEAK_VELOCITIES, LoadCell, bench_step, loop_area, run_dyno
-from dssa_mujoco.outputs import read_csv
+from dssa_mujoco.apps.cli import main
+from dssa_mujoco.apps.outputs import read_csv
+from dssa_mujoco.damper import hydraulics as hy
+from dssa_mujoco.damper.dampers import make_damper
+from dssa_mujoco.damper.dyno import DEFAULT_PEAK_VELOCITIES, LoadCell, bench_step, loop_area, run_dyno
 from dssa_mujoco.scenario import load_scenario
 
 

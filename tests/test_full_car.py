@@ -3,16 +3,16 @@
 import numpy as np
 import pytest
 
-from dssa_mujoco import full_car, roads
-from dssa_mujoco.damper_params import DamperParams, LinearParams
-from dssa_mujoco.dampers import make_damper
+from dssa_mujoco.damper.damper_params import DamperParams, LinearParams
+from dssa_mujoco.damper.dampers import make_damper
 from dssa_mujoco.errors import InputError
-from dssa_mujoco.full_car_linear import (HEAVE_INPUT, PITCH_INPUT, Q, ROLL_INPUT, matrices,
-                                         response, stepped_sine)
-from dssa_mujoco.full_car_model import build
-from dssa_mujoco.full_car_params import CORNERS, FullCarParams
 from dssa_mujoco.scenario import build as build_scenario
 from dssa_mujoco.scenario import load_scenario
+from dssa_mujoco.vehicles import full_car, roads
+from dssa_mujoco.vehicles.full_car_linear import (HEAVE_INPUT, PITCH_INPUT, Q, ROLL_INPUT, matrices,
+                                         response, stepped_sine)
+from dssa_mujoco.vehicles.full_car_model import build
+from dssa_mujoco.vehicles.full_car_params import CORNERS, FullCarParams
 
 G = 9.81
 
@@ -261,7 +261,7 @@ def test_quarter_car_scenarios_refuse_the_two_track_keys():
 
 
 def test_metrics_per_corner_and_the_worst_corner(tmp_path):
-    from dssa_mujoco.full_car_run import metrics
+    from dssa_mujoco.vehicles.full_car_run import metrics
     scn = scenario({'type': 'bump', 'speed_mps': 11.0, 'height_m': 0.04, 'start_m': 1.0,
                     'side': 'left'}, duration_s=1.5)
     rec = full_car.simulate(scn)
@@ -303,7 +303,7 @@ def test_a_bottomed_damper_stops_the_run_with_the_corner_and_time():
 
 @pytest.fixture(scope='module')
 def compared(tmp_path_factory):
-    from dssa_mujoco.cli import main
+    from dssa_mujoco.apps.cli import main
     out = tmp_path_factory.mktemp('full_car') / 'cmp'
     assert main(['compare', 'full_car_left_bump_40kmh', '--dampers', 'passive,dssa', '--out',
                  str(out), '--quiet', '--set', 'scenario.duration_s=1.2']) == 0
@@ -331,7 +331,7 @@ def test_compare_writes_the_full_car_report(compared):
 
 
 def test_render_a_full_car_run(compared):
-    from dssa_mujoco.render import NoBackend, render_dir
+    from dssa_mujoco.apps.render import NoBackend, render_dir
     try:
         path = render_dir(compared / 'dssa', quiet=True, fps=10, size='320x240', start=0.2,
                           end=1.0)

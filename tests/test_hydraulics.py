@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dssa_mujoco import hydraulics as hy
-from dssa_mujoco.damper_params import DamperParams, HydraulicParams, MODES, TableParams
-from dssa_mujoco.dampers import make_damper, run_stroke
+from dssa_mujoco.damper import hydraulics as hy
+from dssa_mujoco.damper.damper_params import DamperParams, HydraulicParams, MODES, TableParams
+from dssa_mujoco.damper.dampers import make_damper, run_stroke
+from dssa_mujoco.damper.valves import series_area
 from dssa_mujoco.errors import InputError
 from dssa_mujoco.params import load
-from dssa_mujoco.valves import series_area
 
 from conftest import last_cycle, sine_stroke
 
@@ -288,7 +288,7 @@ def test_the_readme_python_snippet_works_for_every_mode(mode, tmp_path, capsys):
         path = tmp_path / 'fv.csv'
         path.write_text('vel_mps,force_N\n-1,-800\n0,0\n1,1300\n')
         code = code.replace('DamperParams()', f'DamperParams(table=TableParams({str(path)!r}))')
-        code = 'from dssa_mujoco.damper_params import TableParams\n' + code
+        code = 'from dssa_mujoco.damper.damper_params import TableParams\n' + code
     exec(code.replace("'dssa'", repr(mode)), {})
     rows = [line.split() for line in capsys.readouterr().out.strip().splitlines()]
     assert len(rows) == 5
@@ -298,8 +298,8 @@ def test_the_readme_python_snippet_works_for_every_mode(mode, tmp_path, capsys):
 
 
 def test_passive_overrides_apply_to_the_passive_mode_only(tmp_path):
-    from dssa_mujoco.cli import main
-    from dssa_mujoco.damper_params import describe_passive
+    from dssa_mujoco.apps.cli import main
+    from dssa_mujoco.damper.damper_params import describe_passive
     from dssa_mujoco.scenario import load_scenario
     override = 'damper.passive.piston_valve.bleed_area_m2=2.4e-6'
     scn, _ = load_scenario('bump_30kmh', overrides=[override,

@@ -11,8 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from dssa_mujoco import outputs
-from dssa_mujoco.cli import main
+from dssa_mujoco.apps import outputs
+from dssa_mujoco.apps.cli import main
 from dssa_mujoco.errors import InputError
 
 SHORT = ['--quiet', '--set', 'scenario.duration_s=0.3']
@@ -142,9 +142,9 @@ def test_two_runs_into_one_folder_the_second_refuses(tmp_path):
 
 def test_parquet_holds_the_same_rows_as_the_run(tmp_path):
     pytest.importorskip('pyarrow')     # the optional extra; CI's test extra installs it
-    from dssa_mujoco.runner import write_run
+    from dssa_mujoco.apps.runner import write_run
+    from dssa_mujoco.mj.simulation import COLUMNS, simulate
     from dssa_mujoco.scenario import load_scenario
-    from dssa_mujoco.simulation import COLUMNS, simulate
     scn, _ = load_scenario('rig_sine', overrides=['scenario.duration_s=3.0',
                                                   'damper.mode="linear"'])
     (tmp_path / 'pq').mkdir()
@@ -171,8 +171,8 @@ def test_parquet_holds_the_same_rows_as_the_run(tmp_path):
 
 def test_compare_reads_parquet_runs(tmp_path, monkeypatch):
     pytest.importorskip('pyarrow')
-    from dssa_mujoco import runner
-    from dssa_mujoco.compare import compare
+    from dssa_mujoco.apps import runner
+    from dssa_mujoco.apps.compare import compare
     from dssa_mujoco.scenario import load_scenario
     monkeypatch.setattr(runner, 'table_format', lambda scn: 'parquet')
     scn, _ = load_scenario('bump_30kmh', overrides=['scenario.duration_s=1.0'])
@@ -206,7 +206,7 @@ def test_the_size_estimate_is_the_size_written_and_refuses_a_full_disk(tmp_path,
     import shutil
     from collections import namedtuple
 
-    from dssa_mujoco import runner
+    from dssa_mujoco.apps import runner
     from dssa_mujoco.scenario import load_scenario
     scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=5.0'])
     runner.write_run(scn, tmp_path, plots=False)

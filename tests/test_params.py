@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 
 from dssa_mujoco import params as P
-from dssa_mujoco import roads
-from dssa_mujoco.cli import main
-from dssa_mujoco.damper_params import DamperParams
-from dssa_mujoco.dyno import DynoParams
+from dssa_mujoco.apps.cli import main
+from dssa_mujoco.damper.damper_params import DamperParams
+from dssa_mujoco.damper.dyno import DynoParams
 from dssa_mujoco.errors import InputError
-from dssa_mujoco.roads import ROAD_TYPES
 from dssa_mujoco.scenario import OutputParams, ScenarioInfo, bundled, load_scenario
-from dssa_mujoco.vehicle import VehicleParams
+from dssa_mujoco.vehicles import roads
+from dssa_mujoco.vehicles.roads import ROAD_TYPES
+from dssa_mujoco.vehicles.vehicle import VehicleParams
 
 SECTIONS = [(ScenarioInfo, 'scenario'), (OutputParams, 'output'), (VehicleParams, 'vehicle'),
             (DamperParams, 'damper'), (DynoParams, 'dyno')] + [

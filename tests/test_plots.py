@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from dssa_mujoco import plots as P
-from dssa_mujoco import transmissibility as T
+from dssa_mujoco.analysis import plots as P
+from dssa_mujoco.analysis import transmissibility as T
 
 
 @pytest.fixture

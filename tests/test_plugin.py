@@ -13,7 +13,7 @@ import pytest
 from mujoco import rollout
 
 from dssa_mujoco import DamperPlugin
-from dssa_mujoco.damper_params import MODES
+from dssa_mujoco.damper.damper_params import MODES
 
 ROOT = Path(__file__).resolve().parents[1]
 MASS, STIFFNESS = 300.0, 20000.0
@@ -330,8 +330,8 @@ def test_the_quarter_car_through_the_plugin_agrees_with_an_independent_integrati
     sys.path.insert(0, str(ROOT / 'bench'))
     from reference_ode import solve
 
+    from dssa_mujoco.mj.simulation import simulate
     from dssa_mujoco.scenario import load_scenario
-    from dssa_mujoco.simulation import simulate
     scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
         'scenario.duration_s=1.5', f'damper.mode="{mode}"'])
     rec = simulate(scn)
@@ -344,8 +344,8 @@ def test_the_quarter_car_through_the_plugin_agrees_with_an_independent_integrati
 
 
 def test_a_run_leaves_the_callback_slot_as_it_found_it():
+    from dssa_mujoco.mj.simulation import simulate
     from dssa_mujoco.scenario import load_scenario
-    from dssa_mujoco.simulation import simulate
     mine = native_callback()
     mujoco.set_mjcb_control(mine)
     try:

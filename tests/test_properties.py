@@ -18,12 +18,12 @@ from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from dssa_mujoco import params as P
-from dssa_mujoco.damper_params import DamperParams
-from dssa_mujoco.dyno import DynoParams
+from dssa_mujoco.damper.damper_params import DamperParams
+from dssa_mujoco.damper.dyno import DynoParams
 from dssa_mujoco.errors import InputError, SimulationError
-from dssa_mujoco.roads import ROAD_TYPES
 from dssa_mujoco.scenario import OutputParams, ScenarioInfo, load_scenario
-from dssa_mujoco.vehicle import VehicleParams
+from dssa_mujoco.vehicles.roads import ROAD_TYPES
+from dssa_mujoco.vehicles.vehicle import VehicleParams
 
 FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 RUNS = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -204,8 +204,8 @@ def valid_scenario(draw):
 
 
 def run_or_stop(sets):
-    from dssa_mujoco.metrics import road_metrics
-    from dssa_mujoco.simulation import simulate
+    from dssa_mujoco.analysis.metrics import road_metrics
+    from dssa_mujoco.mj.simulation import simulate
     scn, _ = load_scenario('flat', overrides=sets)
     rec = simulate(scn)
     if rec.complete:

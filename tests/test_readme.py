@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from dssa_mujoco.cli import main
-from dssa_mujoco.damper_params import MODES
+from dssa_mujoco.apps.cli import main
+from dssa_mujoco.apps.sweep import load_sweep
+from dssa_mujoco.damper.damper_params import MODES
 from dssa_mujoco.scenario import bundled, read_toml
-from dssa_mujoco.sweep import load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / 'README.md').read_text()

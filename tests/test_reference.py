@@ -9,8 +9,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'bench'))
 from reference_ode import solve  # noqa: E402
 
+from dssa_mujoco.mj.simulation import simulate, simulate_many  # noqa: E402
 from dssa_mujoco.scenario import load_scenario  # noqa: E402
-from dssa_mujoco.simulation import simulate, simulate_many  # noqa: E402
 
 
 def rms(x):

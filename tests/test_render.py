@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dssa_mujoco.cli import main
-from dssa_mujoco import render as R
-from dssa_mujoco.render import NoBackend, render_dir
+from dssa_mujoco.apps import render as R
+from dssa_mujoco.apps.cli import main
+from dssa_mujoco.apps.render import NoBackend, render_dir
 
 
 def _decode(path):

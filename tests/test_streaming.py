@@ -7,12 +7,13 @@ import tomllib
 import numpy as np
 import pytest
 
-from dssa_mujoco import iso2631, metrics as M, outputs, spectra
-from dssa_mujoco.accumulators import Moments, PlotSamples, WelchSpectra, WkFilter, wk_sos
+from dssa_mujoco.analysis import iso2631, metrics as M, spectra
+from dssa_mujoco.analysis.accumulators import Moments, PlotSamples, WelchSpectra, WkFilter, wk_sos
+from dssa_mujoco.apps import outputs
+from dssa_mujoco.apps.runner import write_run
 from dssa_mujoco.errors import SimulationError
-from dssa_mujoco.runner import write_run
+from dssa_mujoco.mj.simulation import COLUMNS, Record, simulate
 from dssa_mujoco.scenario import load_scenario
-from dssa_mujoco.simulation import COLUMNS, Record, simulate
 
 
 def chunks(n, rng):
@@ -241,7 +242,7 @@ def test_resonance_peak_is_fed_the_accumulated_welch_spectra(tmp_path, monkeypat
 def test_wall_s_leaves_out_what_the_chunk_callback_spends():
     import time
 
-    from dssa_mujoco.runner import LoopTime
+    from dssa_mujoco.apps.runner import LoopTime
     scn, _ = load_scenario('bump_30kmh', overrides=['scenario.duration_s=25.0'])
     chunks_seen = []
     slow = LoopTime(lambda c: (chunks_seen.append(len(c['t_s'])), time.sleep(0.05)))

@@ -5,10 +5,10 @@ import csv
 import numpy as np
 import pytest
 
-from dssa_mujoco import sweep as SW
-from dssa_mujoco.cli import main
+from dssa_mujoco.analysis.plots import pareto_front
+from dssa_mujoco.apps import sweep as SW
+from dssa_mujoco.apps.cli import main
 from dssa_mujoco.errors import InputError
-from dssa_mujoco.plots import pareto_front
 
 GRID = '''
 [sweep]
@@ -204,7 +204,7 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path):
 
 
 def test_a_variant_too_long_to_fit_is_refused_before_anything_runs(tmp_path, monkeypatch):
-    from dssa_mujoco import runner
+    from dssa_mujoco.apps import runner
     monkeypatch.setattr(runner, '_available_memory', lambda: 8e9)     # 8 GB free
     (tmp_path / 'g.toml').write_text(GRID.replace('"scenario.duration_s" = 0.8',
                                                   '"scenario.duration_s" = 1e6'))

@@ -6,8 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from dssa_mujoco import linear, simulation, spectra, validate as V
-from dssa_mujoco.cli import main
+from dssa_mujoco.analysis import linear, spectra, validate as V
+from dssa_mujoco.apps.cli import main
+from dssa_mujoco.mj import simulation
 from dssa_mujoco.scenario import bundled, load_scenario
 
 SCENARIOS = sorted(bundled())

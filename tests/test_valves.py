@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from dssa_mujoco.damper_params import ValveParams
-from dssa_mujoco.valves import (ds_orifice_area, orifice_flow, series_area, shared_port_flow,
+from dssa_mujoco.damper.damper_params import ValveParams
+from dssa_mujoco.damper.valves import (ds_orifice_area, orifice_flow, series_area, shared_port_flow,
                                 valve_flow)
 
 RHO, CD = 850.0, 0.7
@@ -97,7 +97,7 @@ def test_orifice_area_slope_and_offset_centre():
 
 def _shared_assembly():
     """The default piston's rebound: the rebound ports feed bleed and blow-off."""
-    from dssa_mujoco.damper_params import PistonValveParams
+    from dssa_mujoco.damper.damper_params import PistonValveParams
     pv = PistonValveParams()
     k_bleed = CD * series_area(pv.bleed_area_m2, pv.bleed_port_area_m2) * math.sqrt(2 / RHO)
     a_port = pv.rebound.port_coefficient(RHO, CD)

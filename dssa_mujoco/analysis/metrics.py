@@ -1,0 +1,254 @@
+"""Scalar results of a road or rig run (the ``metrics.json`` of a run)."""
+
+from __future__ import annotations
+
+import math
+import platform
+
+import numpy as np
+
+from . import iso2631, spectra
+
+SPRUNG_BAND_HZ = (0.5, 3.0)
+UNSPRUNG_BAND_HZ = (5.0, 25.0)
+
+
+def rms(x: np.ndarray) -> float:
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x * x))) if x.size else float('nan')
+
+
+def versions() -> dict:
+    import mujoco
+    import scipy
+
+    from .. import __version__
+    return {'package': __version__, 'mujoco': mujoco.__version__, 'numpy': np.__version__,
+            'scipy': scipy.__version__, 'python': platform.python_version()}
+
+
+def orifice_zones(stroke: np.ndarray, orifice) -> np.ndarray:
+    """0 soft, 1 transient, 2 hard for each stroke sample (orifice geometry)."""
+    d = np.abs(np.asarray(stroke) - orifice.center_m)
+    return np.where(d <= orifice.soft_half_length_m, 0,
+                    np.where(d < orifice.soft_half_length_m + orifice.taper_length_m, 1, 2))
+
+
+def _finite_or_none(x):
+    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+
+
+HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
+# Columns whose count, sums and extremes the metrics need.
+MOMENTS = ('road_m', 'body_acc_mps2', 'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps',
+           'damper_force_N', 'tire_force_N', 'p_comp_Pa', 'p_reb_Pa')
+
+
+class RunMetrics:
+    """The metrics of a road or rig run, accumulated chunk by chunk.
+
+    ``add(columns)`` takes consecutive chunks of the run's columns (all of
+    ``simulation.COLUMNS``, or a whole record at once); ``finalize(rec)``
+    gives ``metrics.json``.  Memory does not grow with the run: sums,
+    extremes, the Wk filter's state (``accumulators.WkFilter``) and the
+    Welch spectra of the resonance estimates
+    (``accumulators.WelchSpectra``).
+    """
+
+    def __init__(self, scn, sample_dt_s: float):
+        from .accumulators import Moments, WelchSpectra, WkFilter
+        self.scn = scn
+        self.dt = sample_dt_s
+        self.fs = 1.0 / sample_dt_s
+        self.moments = {k: Moments() for k in MOMENTS}
+        self.wk = WkFilter(self.fs)
+        self.a_w = Moments()
+        self.a_w4 = 0.0                 # sum of a_w^4
+        self.zones = np.zeros(3, dtype=np.int64)
+        self.liftoff = 0
+        self.cavitating = 0
+        self.parts = ('body_z_m', 'tube_z_m') + (('wheel_z_m',) if scn.scenario.kind == 'road'
+                                                 else ())
+        self.spectra = WelchSpectra([('road_m', 'road_m')] + [
+            p for y in self.parts for p in ((y, y), ('road_m', y))], self.fs)
+
+    @property
+    def n(self) -> int:
+        return self.moments['road_m'].n
+
+    def add(self, c: dict) -> None:
+        for k, acc in self.moments.items():
+            acc.add(c[k])
+        a_w = self.wk(c['body_acc_mps2'])
+        self.a_w.add(a_w)
+        self.a_w4 += float(np.sum(a_w ** 4))
+        zones = orifice_zones(c['damper_stroke_m'], self.scn.damper.hydraulic.orifice)
+        self.zones += np.bincount(zones.ravel(), minlength=3)[:3]
+        self.liftoff += int(np.count_nonzero(np.asarray(c['tire_force_N']) <= 0.0))
+        self.cavitating += int(np.count_nonzero(c['cavitating']))
+        self.spectra.add(c)
+
+    def finalize(self, rec) -> dict:
+        """Every scalar of the interface; null where the run has no samples."""
+        scn, dt, mo = self.scn, self.dt, self.moments
+        n = self.n
+        wk_rms = self.a_w.rms()
+        acc, stroke, force = mo['body_acc_mps2'], mo['damper_stroke_m'], mo['damper_force_N']
+        m = {
+            'scenario': scn.scenario.name,
+            'kind': scn.scenario.kind,
+            'damper_mode': scn.damper.mode,
+            'road': scn.road.type,
+            'speed_mps': scn.road.speed_mps,
+            'body_acc_rms_mps2': acc.rms(),
+            'body_acc_wk_rms_mps2': wk_rms,
+            'body_acc_vdv_mps1_75': (self.a_w4 / self.fs) ** 0.25 if n else None,
+            'body_acc_crest_factor': self.a_w.abs_max / wk_rms if wk_rms > 0 else None,
+            'body_acc_max_mps2': acc.abs_max,
+            'comfort_iso2631': iso2631.comfort(wk_rms) if n else None,
+            'susp_defl_rms_m': mo['susp_defl_m'].rms(),
+            'susp_defl_max_m': mo['susp_defl_m'].abs_max,
+            'damper_stroke_max_m': stroke.hi,      # the largest extension
+            'damper_stroke_min_m': stroke.lo,      # the deepest compression (negative)
+            'damper_stroke_rms_m': stroke.rms(),
+            'damper_vel_rms_mps': mo['damper_vel_mps'].rms(),
+            'orifice_zone_crossed': bool(self.zones[2] > 0) if n else None,
+            'time_soft_s': float(self.zones[0] * dt) if n else None,
+            'time_transient_s': float(self.zones[1] * dt) if n else None,
+            'time_hard_s': float(self.zones[2] * dt) if n else None,
+            'damper_force_max_N': force.abs_max,
+            'damper_force_rms_N': force.rms(about=rec.static['damper_N']),
+            'damper_energy_J': rec.damper_energy_J,
+            'damper_static_force_N': rec.static['damper_N'],
+        }
+        if scn.scenario.kind == 'road':
+            tire = mo['tire_force_N']
+            static = rec.static['tire_N']
+            dyn = tire.rms(about=static)
+            m.update({
+                'tire_force_static_N': static,
+                'tire_force_dyn_rms_N': dyn,
+                'tire_force_dyn_ratio': dyn / static,
+                'tire_force_min_N': tire.lo,
+                'tire_liftoff_s': float(self.liftoff * dt) if n else None,
+            })
+        else:
+            for key in ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
+                        'tire_force_min_N', 'tire_liftoff_s'):
+                m[key] = None
+        if scn.damper.mode in HYDRAULIC_MODES and n:
+            m.update({
+                'p_comp_max_Pa': mo['p_comp_Pa'].hi,
+                'p_comp_min_Pa': mo['p_comp_Pa'].lo,
+                'p_reb_max_Pa': mo['p_reb_Pa'].hi,
+                'p_reb_min_Pa': mo['p_reb_Pa'].lo,
+                'cavitation_s': float(self.cavitating * dt),
+            })
+        else:
+            for key in ('p_comp_max_Pa', 'p_comp_min_Pa', 'p_reb_max_Pa', 'p_reb_min_Pa',
+                        'cavitation_s'):
+                m[key] = None
+        m.update(self._resonances(rec))
+        m.update({
+            'complete': rec.complete,
+            'error': rec.error,
+            'sim_duration_s': rec.steps * rec.timestep_s,
+            'timestep_s': rec.timestep_s,
+            'sample_hz': self.fs,
+            'steps': rec.steps,
+            'wall_s': rec.wall_s,
+            'realtime_factor': (rec.steps * rec.timestep_s / rec.wall_s
+                                if rec.wall_s > 0 and rec.steps else None),
+            'seed': scn.scenario.seed,
+            'versions': versions(),
+        })
+        return {k: _finite_or_none(v) for k, v in m.items()}
+
+    def _resonances(self, rec) -> dict:
+        """``resonances`` of the run: of the record where it holds the whole
+        run, else the same targets and tests (``spectra.resonance_peak``) on
+        the accumulated spectra (Welch segments at half overlap; a run's last
+        part shorter than half a segment is left out)."""
+        if len(rec.columns.get('road_m', ())) == self.n:     # the whole run at hand
+            return resonances(rec)
+        rig = 'wheel_z_m' not in self.parts
+        source = 'base' if rig else 'road'
+        targets = {'sprung': ('body_z_m', SPRUNG_BAND_HZ, 'body'),
+                   'unsprung': (None if rig else 'wheel_z_m', UNSPRUNG_BAND_HZ, 'wheel'),
+                   'tube': ('tube_z_m', (30.0, 0.4 * self.fs), 'tube')}
+        road = self.moments['road_m']
+        result = self.spectra.result() if self.spectra.segments else None
+        moving = self.n and road.rms(about=road.mean) > 0
+        out = {}
+        for name, (col, band, part) in targets.items():
+            value, note = None, ''
+            if col is None:
+                note = 'a rig has no wheel: no unsprung-mass mode (see tube_resonance_hz)'
+            elif result is None or not moving:
+                note = f'the {source} does not move' if self.n else 'no samples'
+            else:
+                f, sp, segments = result
+                value, why = spectra.resonance_peak(
+                    f, sp['road_m', 'road_m'].real, sp[col, col].real, sp['road_m', col],
+                    segments, band)
+                nperseg = self.spectra.nperseg
+                note = why or (f'peak of |H1| {source} -> {part} displacement in '
+                               f'{band[0]:g}-{band[1]:.3g} Hz ({segments} Welch segments of '
+                               f'{nperseg / self.fs:.3g} s, resolution '
+                               f'{self.fs / nperseg:.3g} Hz)')
+            out[f'{name}_resonance_hz'] = value
+            out[f'{name}_resonance_note'] = note
+        return out
+
+
+def road_metrics(rec, scn) -> dict:
+    """Every scalar of the interface for a finished (or stopped) run held in
+    memory: ``RunMetrics`` fed the whole record at once."""
+    acc = RunMetrics(scn, rec.sample_dt_s)
+    acc.add(rec.columns)
+    return acc.finalize(rec)
+
+
+def resonances(rec) -> dict:
+    """The vehicle's resonances from its response, where the run can show them.
+
+    Each is the interior peak of |H1| from the road (rig: the base) to a
+    part's displacement (``spectra.resonance_peak``), with a one-line note:
+    what was measured, or why there is no value (null).  Road runs: the
+    sprung-mass mode (body) in ``SPRUNG_BAND_HZ``, the wheel hop (wheel) in
+    ``UNSPRUNG_BAND_HZ``, and the tube on its bush (tube) from 30 Hz to 0.4 x
+    the sampling rate.  Rig runs have no wheel: the body on the spring, the
+    tube on the bush, and no unsprung mode.
+    """
+    c = rec.columns
+    fs = 1.0 / rec.sample_dt_s
+    road = np.asarray(c['road_m'], dtype=float)
+    rig = not np.isfinite(c['wheel_z_m']).all()
+    targets = {'sprung': ('body_z_m', SPRUNG_BAND_HZ, 'body'),
+               'unsprung': (None, UNSPRUNG_BAND_HZ, 'wheel') if rig else
+               ('wheel_z_m', UNSPRUNG_BAND_HZ, 'wheel'),
+               'tube': ('tube_z_m', (30.0, 0.4 * fs), 'tube')}
+    source = 'base' if rig else 'road'
+    out = {}
+    w = spectra.welch_settings(len(road), fs)
+    have = len(road) >= w.nperseg and np.std(road) > 0
+    if have:
+        f, p_in = spectra.cross_spectrum(road, road, fs, w.nperseg, w.noverlap)
+    for name, (col, band, part) in targets.items():
+        value, note = None, ''
+        if col is None:
+            note = 'a rig has no wheel: no unsprung-mass mode (see tube_resonance_hz)'
+        elif not have:
+            note = f'the {source} does not move' if len(road) else 'no samples'
+        else:
+            y = np.asarray(c[col], dtype=float)
+            _, p_out = spectra.cross_spectrum(y, y, fs, w.nperseg, w.noverlap)
+            _, p_cross = spectra.cross_spectrum(road, y, fs, w.nperseg, w.noverlap)
+            value, why = spectra.resonance_peak(f, p_in.real, p_out.real, p_cross,
+                                                w.segments, band)
+            note = why or (f'peak of |H1| {source} -> {part} displacement in '
+                           f'{band[0]:g}-{band[1]:.3g} Hz ({w.segments} Welch segments of '
+                           f'{w.nperseg / fs:.3g} s, resolution {w.resolution_hz:.3g} Hz)')
+        out[f'{name}_resonance_hz'] = value
+        out[f'{name}_resonance_note'] = note
+    return out

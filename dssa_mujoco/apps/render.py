@@ -1,0 +1,445 @@
+"""Off-screen videos of finished runs (``dssa render``, ``--video``).
+
+Rendering reads a run folder's ``timeseries.csv`` (every joint coordinate is
+in it) and ``scenario.resolved.toml``, so it never slows a simulation and can
+be done later.  The OpenGL backend is chosen at MuJoCo import time, so each
+video is drawn in a child process: ``MUJOCO_GL=egl`` first (Mesa's software
+renderer where there is no GPU), then ``osmesa``; the user's own
+``MUJOCO_GL`` is respected.  A folder of ``dssa compare`` gives one video
+with the dampers side by side, synchronised and labelled.
+
+The picture, one tile per run: a title bar (the run's name and damper), the
+side camera with the road drawn as its profile along the view (the heights
+the tire has met behind it and will meet ahead, ``z(x) = road(t + x / v)``,
+light and dark stretches scrolling at the driving speed; a rig's base plate
+moves as the base), the spring, tube and rod moving, the orifice band on the
+tube coloured by the zone the piston is in (green soft, amber transient, red
+hard), and under it the time, speed, damper force and body acceleration over
+a strip chart of body acceleration.  Runs of a comparison go into a grid of
+tiles at least ``MIN_TILE_W`` pixels wide: as many columns as ``--size``'s
+width holds, as many rows as needed (the frame grows).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+BACKENDS = ('egl', 'osmesa')
+ZONE_RGBA = ((0.2, 0.8, 0.3, 1.0), (0.95, 0.7, 0.1, 1.0), (0.85, 0.15, 0.1, 1.0))
+CHECKER_PERIOD_M = 0.75       # road texture period along x (texrepeat 8 over 6 m)
+MIN_TILE_W = 480              # px: the narrowest tile of a comparison
+ROAD_HALF_LENGTH_M = 3.0      # the drawn road reaches this far either side of the tire
+ROAD_SEGMENTS = 120           # straight pieces of the drawn profile
+ROAD_RGBA = ((0.32, 0.32, 0.34, 1.0), (0.26, 0.26, 0.28, 1.0))
+ROAD_EDGE_RGBA = (0.95, 0.85, 0.3, 1.0)
+PROFILE_LINE_Y_M = 0.0        # the profile line: in the tire's plane, met at its contact
+
+
+def layout(n: int, width: int, height: int, strip: bool = True) -> dict:
+    """Tile grid and pixel sizes for ``n`` runs at ``--size`` ``width x height``.
+
+    One run: one tile of the given size.  Several: ``cols = max(1, width //
+    MIN_TILE_W)`` columns (at most n), tiles ``max(width // cols, MIN_TILE_W)``
+    wide and ``height`` tall, rows as needed.  Each tile: a title bar, the
+    scene, the text and strip panel under it.  Sizes are even (H.264).
+    """
+    cols = 1 if n == 1 else min(n, max(1, width // MIN_TILE_W))
+    rows = -(-n // cols)
+    tile_w = (width if n == 1 else max(width // cols, MIN_TILE_W)) // 2 * 2
+    height = height // 2 * 2
+    title_h = max(18, height // 18) // 2 * 2
+    panel_h = (height // 4 if strip else max(40, height // 9)) // 2 * 2
+    scene_h = height - title_h - panel_h
+    return {'cols': cols, 'rows': rows, 'tile_w': tile_w, 'tile_h': height,
+            'title_h': title_h, 'scene_h': scene_h, 'panel_h': panel_h,
+            'frame': (rows * height, cols * tile_w)}
+
+
+def _fit_font(path: str, lines: list[str], width: int, height: int):
+    """The largest font at ``path`` (at most ``height`` px a line) whose widest
+    line of ``lines`` fits in ``width`` px."""
+    from PIL import ImageFont
+    size = max(6, height)
+    while True:
+        font = ImageFont.truetype(path, size=size)
+        if size <= 6 or max(font.getlength(s) for s in lines) <= width:
+            return font
+        size -= 1
+
+
+class NoBackend(RuntimeError):
+    pass
+
+
+def _runs(run_dir: Path) -> list[Path]:
+    from .outputs import has_run_table
+    if has_run_table(run_dir):
+        return [run_dir]
+    runs = sorted(p for p in run_dir.iterdir() if p.is_dir() and has_run_table(p))
+    if not runs:
+        raise InputError(f'{run_dir}: not a run folder (no timeseries.csv or .parquet) nor '
+                         'a comparison')
+    order = ['passive', 'dssa', 'soft', 'hard', 'linear', 'piecewise', 'table']
+    return sorted(runs, key=lambda p: order.index(p.name) if p.name in order else 99)
+
+
+def render_dir(run_dir, *, fps=None, size=None, start=None, end=None, strip=True,
+               quiet=False) -> Path:
+    """Render ``run_dir`` to ``run_dir/video.mp4`` in a child process.
+
+    Raises:
+      InputError: bad folder or options.
+      NoBackend: neither EGL nor OSMesa could make a context.
+    """
+    run_dir = Path(run_dir)
+    _runs(run_dir)
+    args = [sys.executable, '-m', 'dssa_mujoco.apps.render', str(run_dir)]
+    for flag, value in (('--fps', fps), ('--size', size), ('--start', start), ('--end', end)):
+        if value is not None:
+            args += [flag, str(value)]
+    if not strip:
+        args.append('--no-strip')
+    if quiet:
+        args.append('--quiet')
+    backends = [os.environ['MUJOCO_GL']] if os.environ.get('MUJOCO_GL') else BACKENDS
+    tried = []
+    for backend in backends:
+        env = dict(os.environ, MUJOCO_GL=backend)
+        if backend == 'osmesa':
+            env.setdefault('PYOPENGL_PLATFORM', 'osmesa')
+        r = subprocess.run(args, env=env)
+        if r.returncode == 0:
+            return run_dir / 'video.mp4'
+        if r.returncode == 2:
+            raise InputError(f'{run_dir}: bad rendering options (see above)')
+        if r.returncode != 3:   # failed for another reason than the GL context
+            raise RuntimeError(f'rendering {run_dir} failed (status {r.returncode})')
+        tried.append(backend)
+    raise NoBackend('no OpenGL backend for off-screen rendering (tried '
+                    + '; '.join(tried) + '): install Mesa\'s EGL (Debian: libegl1 '
+                    'libgl1-mesa-dri) or OSMesa (libosmesa6)')
+
+
+# ----------------------------------------------------------------------------
+# The child process: MUJOCO_GL is set, mujoco may be imported.
+
+def _load(run: Path):
+    from ..scenario import read_toml
+    from .outputs import read_run_table
+    return read_run_table(run), read_toml(run / 'scenario.resolved.toml')
+
+
+def _frames_for(cols, t_frames):
+    idx = np.searchsorted(cols['t_s'], t_frames).clip(0, len(cols['t_s']) - 1)
+    return idx
+
+
+class Scene:
+    """One run's model and renderer."""
+
+    def __init__(self, run: Path, width: int, height: int):
+        import mujoco
+        from ..mj.models import PARTS, heights_matrix, load_spec
+        from ..scenario import MODEL_OF_KIND
+        self.cols, self.table = _load(run)
+        kind = self.table['scenario']['kind']
+        self.model = load_spec(MODEL_OF_KIND[kind]).compile()
+        self.data = mujoco.MjData(self.model)
+        # Software renderers (Mesa llvmpipe) are 15x faster without
+        # multisampling, shadows and reflections; the picture stays readable.
+        self.model.vis.quality.offsamples = 0
+        self.renderer = mujoco.Renderer(self.model, height, width)
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
+            self.renderer.scene.flags[flag] = 0
+        m = self.model
+
+        # joint coordinates of every frame, from the recorded heights
+        heights = heights_matrix(m)
+        rows = [i for i in range(len(PARTS)) if heights[i].any()]
+        z = np.stack([self.cols[f'{PARTS[i]}_z_m'] for i in rows])
+        self.qpos = np.linalg.solve(heights[rows], z).T
+        self.zone_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, 'orifice_zone')
+        o = self.table['damper']['hydraulic']['orifice']
+        self.orifice = (o['center_m'], o['soft_half_length_m'], o['taper_length_m'])
+        self.speed = float(self.table.get('road', {}).get('speed_mps', 0.0))
+        self.road_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, 'road_surface')
+        # a road travelled at a speed is drawn as its profile; the flat box goes
+        self.profile = self.road_geom >= 0 and self.speed > 0
+        if self.profile:
+            m.geom_rgba[self.road_geom, 3] = 0.0
+        self.mode = self.table['damper']['mode']
+        self.hydraulic = self.mode in ('dssa', 'passive', 'soft', 'hard')
+        self.cam = 'side'
+
+    def zone(self, stroke: float) -> int:
+        c, z1, z2 = self.orifice
+        d = abs(stroke - c)
+        return 0 if d <= z1 else (1 if d < z1 + z2 else 2)
+
+    def frame(self, k: int) -> np.ndarray:
+        import mujoco
+        m, d, c = self.model, self.data, self.cols
+        d.qpos[:] = self.qpos[k]
+        d.mocap_pos[0, 2] = c['road_m'][k]
+        d.mocap_pos[0, 0] = -((self.speed * c['t_s'][k]) % CHECKER_PERIOD_M)
+        if self.zone_geom >= 0:
+            if self.mode == 'dssa':
+                m.geom_rgba[self.zone_geom] = ZONE_RGBA[self.zone(c['damper_stroke_m'][k])]
+            elif self.hydraulic:
+                m.geom_rgba[self.zone_geom] = ZONE_RGBA[0 if self.mode == 'soft' else 2]
+            else:
+                m.geom_rgba[self.zone_geom] = (0.4, 0.4, 0.45, 1.0)
+        mujoco.mj_forward(m, d)
+        self.renderer.update_scene(d, camera=self.cam)
+        if self.profile:
+            self._draw_road(c['t_s'][k])
+        return self.renderer.render()
+
+    def road_heights(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Road height (m) at distance ``x`` (m, + ahead) from the tire at time t:
+        the height the tire meets at ``t + x / v`` (held at the run's ends)."""
+        c = self.cols
+        return np.interp(t + x / self.speed, c['t_s'], c['road_m'])
+
+    def _draw_road(self, t: float) -> None:
+        """The profile as boxes between neighbouring points, 0.1 m deep under
+        the surface, across the road's width; their shade changes every
+        ``CHECKER_PERIOD_M`` of road so that the road is seen to pass."""
+        import mujoco
+        scn = self.renderer.scene
+        x = np.linspace(-ROAD_HALF_LENGTH_M, ROAD_HALF_LENGTH_M, ROAD_SEGMENTS + 1)
+        z = self.road_heights(t, x)
+        depth, half_width = 0.05, 0.6
+        for i in range(ROAD_SEGMENTS):
+            if scn.ngeom >= scn.maxgeom:
+                break
+            dx, dz = x[i + 1] - x[i], z[i + 1] - z[i]
+            length = float(np.hypot(dx, dz))
+            a = np.arctan2(dz, dx)
+            # the box's x axis along the segment, z along its normal
+            rot = np.array([[np.cos(a), 0, -np.sin(a)], [0, 1, 0], [np.sin(a), 0, np.cos(a)]])
+            centre = np.array([0.5 * (x[i] + x[i + 1]), 0.0, 0.5 * (z[i] + z[i + 1])])
+            centre -= depth * rot[:, 2]
+            shade = int(np.floor((0.5 * (x[i] + x[i + 1]) + self.speed * t)
+                                 / CHECKER_PERIOD_M)) % 2
+            mujoco.mjv_initGeom(scn.geoms[scn.ngeom], mujoco.mjtGeom.mjGEOM_BOX,
+                                np.array([0.5 * length + 1e-3, half_width, depth]), centre,
+                                rot.ravel(), np.array(ROAD_RGBA[shade], dtype=np.float32))
+            scn.ngeom += 1
+            if scn.ngeom < scn.maxgeom:    # the profile as a line in the tire's plane
+                g = scn.geoms[scn.ngeom]
+                mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
+                                    np.eye(3).ravel(), np.array(ROAD_EDGE_RGBA, np.float32))
+                mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.006,
+                                     np.array([x[i], PROFILE_LINE_Y_M, z[i] + 0.006]),
+                                     np.array([x[i + 1], PROFILE_LINE_Y_M, z[i + 1] + 0.006]))
+                scn.ngeom += 1
+
+
+class Title:
+    """The bar over a tile: the run's name, centred, bold."""
+
+    def __init__(self, text: str, width: int, height: int):
+        from matplotlib import font_manager
+        from PIL import Image, ImageDraw
+        bold = font_manager.findfont(font_manager.FontProperties(weight='bold'))
+        font = _fit_font(bold, [text], width - 8, int(0.8 * height))
+        image = Image.new('RGB', (width, height), (235, 235, 238))
+        ImageDraw.Draw(image).text((width // 2, height // 2), text, font=font, fill=(0, 0, 0),
+                                   anchor='mm')
+        self.image = np.array(image)
+
+
+def _scene(run: Path, width: int, height: int) -> Scene:
+    from ..scenario import read_toml
+    if read_toml(run / 'scenario.resolved.toml')['scenario']['kind'] == 'full_car':
+        from ..vehicles.full_car_render import FullCarScene
+        return FullCarScene(run, width, height)
+    return Scene(run, width, height)
+
+
+class Panel:
+    """Text and a strip chart of body acceleration under a scene.
+
+    Top down: two lines of text (time and speed; damper force and body
+    acceleration), their font the largest that fits the tile's width, then
+    the strip chart in the space left below them, so that nothing overlaps.
+    matplotlib draws the strip chart once; each frame then only copies it,
+    writes the text with Pillow and draws the time cursor as a pixel column.
+    """
+
+    TEMPLATE = ('t = {t:6.2f} s   v = {v:5.1f} km/h',
+                'damper force {f:7.0f} N   body acc. {a:6.2f} m/s²')
+
+    def __init__(self, cols, width: int, height: int, t0: float, t1: float,
+                 strip: bool, speed: float):
+        import matplotlib
+        matplotlib.use('Agg')
+        import matplotlib.pyplot as plt
+        from matplotlib import font_manager
+        dpi = 100
+        self.cols, self.speed = cols, speed
+        mono = font_manager.findfont(font_manager.FontProperties(family='monospace'))
+        widest = [line.format(t=-999.99, v=-999.9, f=-99999.0, a=-99.99)
+                  for line in self.TEMPLATE]
+        margin = max(2, round(0.01 * width))
+        line_h = max(9, (height // 6 if strip else height // 2 - 2))
+        self.font = _fit_font(mono, widest, width - 2 * margin, line_h)
+        ascent, descent = self.font.getmetrics()
+        self.spacing = 2
+        text_bottom = margin + 2 * (ascent + descent) + self.spacing
+        self.origin = (margin, margin)
+        self.text_bottom, self.strip_top = text_bottom, None
+        fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+        fig.patch.set_facecolor('white')
+        self.cursor = None
+        # the strip chart from below the text to the tick labels at the bottom,
+        # where there is room for one (24 px of axes)
+        room = height - (text_bottom + 6) - 16
+        if strip and room >= 24:
+            ax = fig.add_axes([0.1, 16 / height, 0.88, room / height])
+            m = (cols['t_s'] >= t0) & (cols['t_s'] <= t1)
+            ax.plot(cols['t_s'][m], cols['body_acc_mps2'][m], lw=0.7, color='#dd5f32')
+            ax.set_xlim(t0, t1)
+            ax.set_ylabel('m/s²', fontsize=6, labelpad=1)
+            ax.tick_params(labelsize=6, pad=1)
+            ax.grid(alpha=0.3)
+            fig.canvas.draw()
+            # the time axis in image pixels: columns for t0, t1; rows of the axes
+            (x0, y0), (x1, y1) = ax.transData.transform([(t0, ax.get_ylim()[0]),
+                                                        (t1, ax.get_ylim()[1])])
+            self.cursor = (t0, t1, x0, x1, int(round(height - y1)), int(round(height - y0)))
+            # the axes' top edge, tick labels included, in image rows
+            box = ax.get_tightbbox(fig.canvas.get_renderer())
+            self.strip_top = int(np.floor(height - box.y1))
+        fig.canvas.draw()
+        self.background = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        plt.close(fig)
+
+    def text(self, k: int) -> str:
+        c = self.cols
+        return '\n'.join(self.TEMPLATE).format(t=c['t_s'][k], v=3.6 * self.speed,
+                                               f=c['damper_force_N'][k],
+                                               a=c['body_acc_mps2'][k])
+
+    def frame(self, k: int) -> np.ndarray:
+        from PIL import Image, ImageDraw
+        c = self.cols
+        image = Image.fromarray(self.background)
+        ImageDraw.Draw(image).multiline_text(self.origin, self.text(k), font=self.font,
+                                             fill=(0, 0, 0), spacing=self.spacing)
+        out = np.array(image)
+        if self.cursor is not None:
+            t0, t1, x0, x1, top, bottom = self.cursor
+            col = int(round(x0 + (c['t_s'][k] - t0) / (t1 - t0) * (x1 - x0)))
+            out[top:bottom, max(col, 0):col + 1] = 0
+        return out
+
+
+def tile_title(run: Path, mode: str, several: bool) -> str:
+    """A tile's title: the damper, and the run's folder where that differs."""
+    return f'{run.name} damper' if several and run.name == mode else (
+        f'{run.name} ({mode} damper)' if several else f'{mode} damper')
+
+
+def use_bundled_ffmpeg() -> None:
+    """Point mediapy at imageio-ffmpeg's binary when no ffmpeg is on the PATH."""
+    import shutil
+
+    import mediapy
+    if shutil.which('ffmpeg') is None:
+        import imageio_ffmpeg
+        mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+
+
+# The options of ``dssa render`` (and of this module's child process), with
+# their help lines: ``cli.py`` may build its parser from the same list.
+OPTIONS = (
+    ('run_dir', dict(help='a run folder (with timeseries.csv) or a comparison folder '
+                          '(one video, the runs side by side)')),
+    ('--fps', dict(type=int, metavar='N',
+                   help='frames per second (default: output.fps of the run, 30)')),
+    ('--size', dict(metavar='WxH',
+                    help='pixels of one run\'s picture (default: output.size, 960x540); a '
+                         f'comparison puts its runs in a grid of tiles at least {MIN_TILE_W} '
+                         'px wide, as many columns as W holds, and the frame grows by rows')),
+    ('--start', dict(type=float, metavar='S', help='first second to show (default: 0)')),
+    ('--end', dict(type=float, metavar='S',
+                   help='last second to show (default: the end of the run)')),
+    ('--no-strip', dict(action='store_true',
+                        help='no strip chart of body acceleration under the scene')),
+    ('--quiet', dict(action='store_true', help='no progress bar')),
+)
+
+
+def _child(argv) -> int:
+    import argparse
+    try:
+        import mujoco  # noqa: F401 - the GL backend is picked here
+    except Exception as e:  # noqa: BLE001 - e.g. PyOpenGL without libOSMesa
+        print(f'note: no OpenGL with MUJOCO_GL={os.environ.get("MUJOCO_GL")} '
+              f'({type(e).__name__}: {e})', file=sys.stderr)
+        return 3
+    ap = argparse.ArgumentParser(prog='dssa_mujoco.apps.render',
+                                 description='render video.mp4 of a run or comparison folder')
+    for flag, kw in OPTIONS:
+        ap.add_argument(flag, **kw)
+    a = ap.parse_args(argv)
+    run_dir = Path(a.run_dir)
+    runs = _runs(run_dir)
+    from ..scenario import read_toml
+    first = read_toml(runs[0] / 'scenario.resolved.toml')
+    fps = a.fps or int(first.get('output', {}).get('fps', 30))
+    size = a.size or first.get('output', {}).get('size', '960x540')
+    width, height = (int(v) for v in size.lower().split('x'))
+    n = len(runs)
+    g = layout(n, width, height, strip=not a.no_strip)
+    try:
+        scenes = [_scene(r, g['tile_w'], g['scene_h']) for r in runs]
+    except Exception as e:  # noqa: BLE001 - any failure to make a GL context
+        print(f'note: no OpenGL context with MUJOCO_GL={os.environ.get("MUJOCO_GL")} '
+              f'({type(e).__name__}: {e})', file=sys.stderr)
+        return 3
+    t = scenes[0].cols['t_s']
+    t0 = a.start if a.start is not None else float(t[0])
+    t1 = a.end if a.end is not None else float(t[-1])
+    if not t[0] <= t0 < t1 <= t[-1] + 1e-9:
+        print(f'error: --start/--end must lie within 0-{t[-1]:.3g} s', file=sys.stderr)
+        return 2
+    t_frames = np.arange(t0, t1, 1.0 / fps)
+    titles = [Title(tile_title(r, s.mode, n > 1), g['tile_w'], g['title_h'])
+              for r, s in zip(runs, scenes)]
+    panels = [Panel(s.cols, g['tile_w'], g['panel_h'], t0, t1, not a.no_strip, s.speed)
+              for s in scenes]
+    blank = np.full((g['tile_h'], g['tile_w'], 3), 255, dtype=np.uint8)
+    import mediapy
+    use_bundled_ffmpeg()
+    from ..progress import Progress
+    out = run_dir / 'video.mp4'
+    tmp = run_dir / 'video.tmp.mp4'
+    with Progress(len(t_frames), 'rendering', enabled=not a.quiet, unit='frames') as bar, \
+            mediapy.VideoWriter(tmp, shape=g['frame'], fps=fps, codec='h264') as writer:
+        idx = [_frames_for(s.cols, t_frames) for s in scenes]
+        for j in range(len(t_frames)):
+            tiles = [np.vstack([ti.image, s.frame(idx[i][j]), p.frame(idx[i][j])])
+                     for i, (ti, s, p) in enumerate(zip(titles, scenes, panels))]
+            tiles += [blank] * (g['rows'] * g['cols'] - n)
+            writer.add_image(np.vstack([np.hstack(tiles[r * g['cols']:(r + 1) * g['cols']])
+                                        for r in range(g['rows'])]))
+            bar.update(j + 1)
+    os.replace(tmp, out)
+    if not a.quiet:
+        print(f'wrote {out} ({len(t_frames)} frames, {g["frame"][1]}x{g["frame"][0]}, '
+              f'{fps} fps)', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(_child(sys.argv[1:]))

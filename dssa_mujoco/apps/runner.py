@@ -1,0 +1,199 @@
+"""One run of a scenario, from validated parameters to its folder of results.
+
+The run streams: every chunk of samples the simulation hands over
+(``simulation.simulate(..., on_chunk=...)``) goes to the time-series file,
+to the metrics' accumulators (``metrics.RunMetrics``) and to a bounded,
+decimated copy for the plots (``accumulators.PlotSamples``), and is then
+dropped, so that memory does not grow with the length of the run.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis import metrics as M
+from ..analysis.accumulators import PlotSamples
+from ..errors import InputError
+from ..mj.simulation import COLUMNS, HYDRAULIC_COLUMNS, sample_every, simulate
+from . import outputs
+
+
+def sample_dt_s(scn) -> float:
+    """The output sampling interval: a whole number of physics steps."""
+    dt = scn.scenario.timestep_s
+    return dt * sample_every(dt, scn.output.sample_hz)
+
+
+def sample_hz(scn) -> float:
+    """The output sampling rate actually used: ``output.sample_hz`` rounded to
+    a whole number of physics steps per sample (at most one sample a step)."""
+    return 1.0 / sample_dt_s(scn)
+
+
+def expected_rows(scn) -> int:
+    """Rows of the time series of a complete run."""
+    dt = scn.scenario.timestep_s
+    n_steps = int(round(scn.scenario.duration_s / dt))
+    return math.ceil(n_steps / sample_every(dt, scn.output.sample_hz))
+
+
+# Bytes per value of the time series: %.10g text and a comma (measured: 299
+# bytes a row of 23 columns on a road run); float64 in Parquet.
+BYTES_PER_VALUE = {'csv': 13.0, 'parquet': 8.0}
+# Bytes per physics step the simulation holds for the whole run (the road's
+# height and rate under the tire, float64 each).
+BYTES_PER_STEP = 16.0
+
+
+def _size(n: float) -> str:
+    for unit in ('bytes', 'kB', 'MB', 'GB', 'TB', 'PB'):
+        if abs(n) < 1000 or unit == 'PB':
+            return f'{n:.0f} {unit}' if unit == 'bytes' else f'{n:.3g} {unit}'
+        n /= 1000.0
+
+
+def _available_memory() -> float | None:
+    try:
+        with open('/proc/meminfo') as f:
+            for line in f:
+                if line.startswith('MemAvailable:'):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf('SC_AVPHYS_PAGES') * os.sysconf('SC_PAGE_SIZE'))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_fits(scn, out: Path | None = None, fmt: str = 'csv') -> None:
+    """Refuse, before anything runs, a run whose time series would not fit
+    on the disk of ``out`` (None: nothing written) or whose steps would not
+    fit in memory.
+
+    Raises:
+      InputError: with the estimate, what it is made of and what is free.
+    """
+    where = f'scenario.duration_s = {scn.scenario.duration_s!r}'
+    dt = scn.scenario.timestep_s
+    steps = scn.scenario.duration_s / dt
+    if not math.isfinite(steps):
+        raise InputError(f'{where}: must be a finite number of seconds')
+    if out is not None:
+        rows = math.ceil(round(steps) / sample_every(dt, scn.output.sample_hz))
+        size = rows * len(COLUMNS) * BYTES_PER_VALUE[fmt]
+        probe = Path(out).resolve()
+        while not probe.exists():
+            probe = probe.parent
+        free = shutil.disk_usage(probe).free
+        if size > free:
+            raise InputError(f'{where}: the time series would take about {_size(size)} '
+                             f'({rows:.3g} rows at output.sample_hz = {sample_hz(scn):g} Hz, '
+                             f'about {len(COLUMNS) * BYTES_PER_VALUE[fmt]:.0f} bytes a row in '
+                             f'{fmt}) and {probe} has {_size(free)} free; shorten the run, lower '
+                             'output.sample_hz or free some space')
+    memory = steps * BYTES_PER_STEP
+    free_memory = _available_memory()
+    if free_memory is not None and memory > free_memory:
+        raise InputError(f'{where}: the run would hold about {_size(memory)} in memory '
+                         f'({steps:.3g} steps of {dt:g} s at {BYTES_PER_STEP:.0f} bytes each) '
+                         f'and {_size(free_memory)} are available; shorten the run or '
+                         'lengthen scenario.timestep_s')
+
+
+class LoopTime:
+    """Wraps a chunk callback and keeps its wall time, so that a run's
+    ``wall_s`` can be the loop's alone (``loop_wall_s``): what the callback
+    spends writing and accumulating is not simulation."""
+
+    def __init__(self, callback):
+        self.callback = callback
+        self.spent_s = 0.0
+
+    def __call__(self, columns) -> None:
+        t0 = time.perf_counter()
+        self.callback(columns)
+        self.spent_s += time.perf_counter() - t0
+
+    def loop_wall_s(self, rec) -> float:
+        return max(rec.wall_s - self.spent_s, 0.0)
+
+
+def table_format(scn) -> str:
+    return scn.output.format
+
+
+def resolved_table(scn) -> dict:
+    """The scenario table as run: relative file paths made absolute, and the
+    sampling rate the one actually used (``sample_hz``)."""
+    t = scn.to_table()
+    if scn.base_dir is not None:
+        for section, key in (('road', 'path'), ('damper', 'table')):
+            node = t[section]
+            if section == 'damper':
+                node = node['table']
+                key = 'path'
+            if node.get(key) and not Path(node[key]).is_absolute():
+                node[key] = str((scn.base_dir / node[key]).resolve())
+    if scn.scenario.kind in ('road', 'rig'):
+        t['output']['sample_hz'] = sample_hz(scn)
+    return t
+
+
+def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt=None,
+              should_stop=None):
+    """Simulate ``scn`` and write its folder.  Returns (record, metrics); the
+    record's columns are empty (the rows are in the folder:
+    ``outputs.read_run_table``).
+
+    The resolved scenario is written before the run starts and the rows as
+    they are simulated; a run that stops early (diverged, or
+    ``should_stop()`` true: ``errors.Interrupted``) still writes what it
+    recorded, with ``complete = false``, and then raises its failure.
+    """
+    if scn.scenario.kind == 'full_car':
+        from ..vehicles.full_car_run import write_run as write_full_car
+        return write_full_car(scn, out, progress=progress, plots=plots, fmt=fmt,
+                              should_stop=should_stop)
+    from ..params import dumps_toml
+    fmt = fmt or table_format(scn)
+    outputs.check_format(fmt)
+    check_fits(scn, out, fmt)
+    outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
+        resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
+    metrics = M.RunMetrics(scn, sample_dt_s(scn))
+    samples = PlotSamples(expected_rows(scn)) if plots else None
+    hydraulic = scn.damper.mode in M.HYDRAULIC_MODES
+
+    with outputs.TableWriter(out, COLUMNS, fmt) as table:
+        def on_chunk(columns):
+            if not hydraulic:
+                columns = dict(columns)
+                for c in HYDRAULIC_COLUMNS:
+                    columns[c] = np.full(len(columns[c]), np.nan)
+            table.write(columns)
+            metrics.add(columns)
+            if samples is not None:
+                samples.add(columns)
+        timed = LoopTime(on_chunk)
+        rec = simulate(scn, progress=progress, on_chunk=timed, should_stop=should_stop)
+    rec.wall_s = timed.loop_wall_s(rec)
+    m = metrics.finalize(rec)
+    outputs.write_json(out / 'metrics.json', m)
+    if samples is not None and metrics.n > 1:
+        from ..analysis import plots as P
+        label = scn.damper.mode
+        title = f'{scn.scenario.name}: {label} damper'
+        orifice = scn.damper.hydraulic.orifice if label == 'dssa' else None
+        P.time_histories({label: samples.envelope()}, out / 'plots' / 'time_histories.png',
+                         title, orifice)
+        P.force_velocity({label: samples.rows()}, out / 'plots' / 'force_velocity.png', title)
+    if rec.failure is not None:
+        raise rec.failure
+    return rec, m

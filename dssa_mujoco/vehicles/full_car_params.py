@@ -1,0 +1,175 @@
+"""Full-car parameters: the ``[vehicle]`` and ``[damper]`` tables of ``kind = "full_car"``.
+
+Axes ISO 8855 (x forward, y left, z up), lengths from the sprung body's
+centre of mass.  Defaults: a mid-size passenger saloon of about 1570 kg
+(front-engined, 60 % of the sprung weight on the front axle); every number's
+source or reasoning is in ``models/README.md``.
+
+``[vehicle.front]`` and ``[vehicle.rear]`` hold the quarter car's corner keys
+(both corners of an axle alike) and the axle's anti-roll bar.  ``[damper]``
+is the quarter car's table for all four dampers; ``[damper.front]`` and
+``[damper.rear]`` override any of its keys for one axle.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from .. import params as P
+from ..damper.damper_params import DamperParams
+from ..errors import InputError
+from ..params import non_negative, positive
+from .vehicle import VehicleParams
+
+CORNERS = ('fl', 'fr', 'rl', 'rr')
+AXLE_OF = {'fl': 'front', 'fr': 'front', 'rl': 'rear', 'rr': 'rear'}
+SIDE_OF = {'fl': 'left', 'fr': 'right', 'rl': 'left', 'rr': 'right'}
+
+
+@dataclass(frozen=True)
+class CornerParams:
+    """One axle's corners: the quarter car's corner keys and the anti-roll bar."""
+
+    wheel_mass_kg: float = field(default=40.0, metadata=positive)
+    tube_mass_kg: float = field(default=2.5, metadata=positive)
+    piston_mass_kg: float = field(default=1.0, metadata=positive)
+    spring_k_N_per_m: float = field(default=25000.0, metadata=positive)
+    tire_k_N_per_m: float = field(default=220000.0, metadata=positive)
+    tire_c_Ns_per_m: float = field(default=100.0, metadata=non_negative)
+    bush_k_N_per_m: float = field(default=1.5e6, metadata=positive)
+    bush_c_Ns_per_m: float = field(default=1000.0, metadata=non_negative)
+    washer_upper_k_N_per_m: float = field(default=6e5, metadata=positive)
+    washer_upper_c_Ns_per_m: float = field(default=300.0, metadata=non_negative)
+    washer_lower_k_N_per_m: float = field(default=6e5, metadata=positive)
+    washer_lower_c_Ns_per_m: float = field(default=300.0, metadata=non_negative)
+    tire_contact_length_m: float = field(default=0.0, metadata=non_negative)
+    # Roll stiffness of the axle's bar, N m per rad of body roll (wheels fixed).
+    anti_roll_k_Nm_per_rad: float = field(default=20000.0, metadata=non_negative)
+
+    def quarter(self, sprung_mass_kg: float) -> VehicleParams:
+        """The quarter car of one corner carrying ``sprung_mass_kg`` of the body."""
+        keys = {f.name: getattr(self, f.name) for f in dataclasses.fields(VehicleParams)
+                if f.name != 'body_mass_kg'}
+        return VehicleParams(body_mass_kg=sprung_mass_kg, **keys)
+
+
+def _rear_corner() -> CornerParams:
+    # Lighter rear corner (no drive shaft), stiffer spring for the flat-ride
+    # frequency ratio, a thinner bar.
+    return CornerParams(wheel_mass_kg=35.0, spring_k_N_per_m=22000.0,
+                        anti_roll_k_Nm_per_rad=8000.0)
+
+
+@dataclass(frozen=True)
+class FullCarParams:
+    """The ``[vehicle]`` table of a full car."""
+
+    body_mass_kg: float = field(default=1400.0, metadata=positive)
+    body_pitch_inertia_kg_m2: float = field(default=2200.0, metadata=positive)
+    body_roll_inertia_kg_m2: float = field(default=500.0, metadata=positive)
+    wheelbase_m: float = field(default=2.70, metadata=positive)
+    track_front_m: float = field(default=1.58, metadata=positive)
+    track_rear_m: float = field(default=1.56, metadata=positive)
+    cg_to_front_axle_m: float = field(default=1.08, metadata=positive)
+    # The driver's seat point (H-point) from the centre of mass; y > 0 left.
+    driver_x_m: float = -0.25
+    driver_y_m: float = 0.37
+    front: CornerParams = field(default_factory=CornerParams)
+    rear: CornerParams = field(default_factory=_rear_corner)
+
+    def problems(self):
+        if self.cg_to_front_axle_m >= self.wheelbase_m:
+            yield 'cg_to_front_axle_m', (f'{self.cg_to_front_axle_m!r} must be less than '
+                                         f'wheelbase_m = {self.wheelbase_m!r}')
+
+    def corner(self, name: str) -> CornerParams:
+        return getattr(self, AXLE_OF[name])
+
+    def position(self, name: str) -> tuple[float, float]:
+        """(x, y) of a corner's wheel centre from the centre of mass, m."""
+        front = AXLE_OF[name] == 'front'
+        x = self.cg_to_front_axle_m if front else self.cg_to_front_axle_m - self.wheelbase_m
+        half = 0.5 * (self.track_front_m if front else self.track_rear_m)
+        return x, half if SIDE_OF[name] == 'left' else -half
+
+    def sprung_share_kg(self, name: str) -> float:
+        """The body mass a corner carries at rest: the moment balance about the
+        other axle, halved between left and right."""
+        a, L = self.cg_to_front_axle_m, self.wheelbase_m
+        axle = (L - a) / L if AXLE_OF[name] == 'front' else a / L
+        return 0.5 * self.body_mass_kg * axle
+
+    def quarter(self, name: str) -> VehicleParams:
+        """The corner's quarter car (its share of the body)."""
+        return self.corner(name).quarter(self.sprung_share_kg(name))
+
+    @property
+    def total_mass_kg(self) -> float:
+        parts = sum(c.wheel_mass_kg + c.tube_mass_kg + c.piston_mass_kg
+                    for c in (self.corner(n) for n in CORNERS))
+        return self.body_mass_kg + parts
+
+    def anti_roll_k_N_per_m(self, axle: str) -> float:
+        """The bar as a spring on the left minus right suspension deflection:
+        moment = k d t with d = t roll, so ``k = K_roll / t^2``."""
+        t = self.track_front_m if axle == 'front' else self.track_rear_m
+        return getattr(self, axle).anti_roll_k_Nm_per_rad / t ** 2
+
+
+AXLE_KEYS = ('front', 'rear')
+
+
+def load_dampers(table: dict | None, source: str) -> tuple[DamperParams, dict]:
+    """The ``[damper]`` table of a full car: (all corners, {axle: DamperParams}).
+
+    ``[damper.front]`` / ``[damper.rear]`` are merged over the rest of the
+    table for their axle; the result is validated as a whole damper table.
+    """
+    if table is not None and not isinstance(table, dict):
+        raise InputError(f'{source}: damper must be a table, got {table!r}')
+    table = dict(table or {})
+    overrides = {a: table.pop(a, {}) for a in AXLE_KEYS}
+    base = P.load(DamperParams, table, where='damper', source=source)
+    axles = {}
+    for axle, over in overrides.items():
+        if not isinstance(over, dict):
+            raise InputError(f'{source}: damper.{axle} must be a table, got {over!r}')
+        axles[axle] = P.load(DamperParams, P.merge(P.to_table(base), over),
+                             where=f'damper.{axle}', source=source)
+    return base, axles
+
+
+def build_scenario(table: dict, source: str, base_dir=None, default_name: str = 'scenario'):
+    """``scenario.build`` for ``kind = "full_car"``: the same sections, the
+    full car's ``[vehicle]``, per-axle ``[damper]`` and two-track roads."""
+    from ..scenario import SECTIONS, OutputParams, Scenario, ScenarioInfo
+    from .roads import TWO_TRACK_ROAD_TYPES, load_road
+    for key in table:
+        if key not in SECTIONS or key == 'dyno':
+            raise P.unknown_key_error(key, [s for s in SECTIONS if s != 'dyno'], '', source)
+    info = dict(table['scenario'])
+    info.setdefault('name', default_name)
+    road = table.get('road', {})
+    if not isinstance(road, dict):
+        raise InputError(f'{source}: road must be a table')
+    damper, axles = load_dampers(table.get('damper'), source)
+    return Scenario(
+        scenario=P.load(ScenarioInfo, info, where='scenario', source=source),
+        road=load_road(road, source, TWO_TRACK_ROAD_TYPES),
+        vehicle=P.load(FullCarParams, table.get('vehicle'), where='vehicle', source=source),
+        damper=damper, axle_dampers=axles,
+        output=P.load(OutputParams, table.get('output'), where='output', source=source),
+        base_dir=base_dir)
+
+
+def valid_keys() -> list[str]:
+    """Every dotted key of a full car's ``[vehicle]`` and per-axle ``[damper]`` tables."""
+    keys = P.valid_keys(FullCarParams, 'vehicle')
+    for axle in AXLE_KEYS:
+        keys += P.valid_keys(DamperParams, f'damper.{axle}')
+    return keys
+
+
+__all__ = ['CORNERS', 'AXLE_OF', 'SIDE_OF', 'CornerParams', 'FullCarParams', 'load_dampers',
+           'build_scenario', 'valid_keys']

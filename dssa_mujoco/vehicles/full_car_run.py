@@ -1,0 +1,309 @@
+"""A full-car run's folder, metrics, plots and comparison report.
+
+The metrics reuse the quarter car's (``metrics.road_metrics``) on views of
+the record: the body's centre of mass for the comfort metrics, the driver's
+seat point for the seat's, and each corner's columns (prefix stripped) for
+its tire, travel and damper metrics, which appear once per corner with its
+prefix (``fl_tire_force_dyn_rms_N``, ...).  The quarter car's keys at the
+top level hold the worst corner (largest rms and maxima, smallest minimum,
+total dissipated energy), so that tables comparing runs read the same for
+both kinds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+from ..analysis import iso2631
+from ..analysis import metrics as M
+from ..apps import outputs
+from .full_car import COLUMNS, CORNER_COLUMNS, HYDRAULIC_COLUMNS, road_description, simulate
+from .full_car_params import AXLE_OF, CORNERS
+
+HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
+CORNER_KEYS = ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
+               'tire_force_min_N', 'tire_liftoff_s', 'susp_defl_rms_m', 'susp_defl_max_m',
+               'damper_stroke_max_m', 'damper_stroke_min_m', 'damper_stroke_rms_m',
+               'damper_vel_rms_mps', 'orifice_zone_crossed', 'time_soft_s', 'time_transient_s',
+               'time_hard_s', 'damper_force_max_N', 'damper_force_rms_N', 'damper_energy_J',
+               'damper_static_force_N', 'p_comp_max_Pa', 'p_comp_min_Pa', 'p_reb_max_Pa',
+               'p_reb_min_Pa', 'cavitation_s', 'sprung_resonance_hz', 'unsprung_resonance_hz')
+# The worst corner at the top level: how to combine the four.
+WORST = {'tire_force_dyn_rms_N': max, 'tire_force_min_N': min, 'tire_liftoff_s': max,
+         'susp_defl_rms_m': max, 'susp_defl_max_m': max, 'damper_stroke_max_m': max,
+         'damper_stroke_min_m': min, 'damper_stroke_rms_m': max, 'damper_vel_rms_mps': max,
+         'damper_force_max_N': max, 'damper_force_rms_N': max, 'damper_energy_J': sum,
+         'orifice_zone_crossed': any, 'p_comp_max_Pa': max, 'p_comp_min_Pa': min,
+         'p_reb_max_Pa': max, 'p_reb_min_Pa': min, 'cavitation_s': max}
+ZONE_KEYS = ('time_soft_s', 'time_transient_s', 'time_hard_s')   # mean of the four
+
+
+def corner_view(rec, scn, corner: str):
+    """(record, scenario) of one corner as the quarter car's metrics read them."""
+    cols = {k: rec.columns[f'{corner}_{k}'] for k in CORNER_COLUMNS}
+    cols['body_acc_mps2'] = rec.columns['body_acc_mps2']
+    view = dataclasses.replace(
+        rec, columns=cols, damper_energy_J=rec.static['damper_energy_J'][corner],
+        static={'tire_N': rec.static['tire_N'][corner],
+                'damper_N': rec.static['damper_N'][corner]})
+    s = SimpleNamespace(scenario=SimpleNamespace(name=scn.scenario.name, kind='road',
+                                                 seed=scn.scenario.seed),
+                        damper=scn.axle_dampers[AXLE_OF[corner]], road=scn.road,
+                        base_dir=scn.base_dir)
+    return view, s
+
+
+def body_view(rec, scn, acc_column: str):
+    """The body (or the seat) as a quarter car's body: comfort metrics only."""
+    c = rec.columns
+    fl = corner_view(rec, scn, 'fl')
+    cols = dict(fl[0].columns)
+    cols['body_acc_mps2'] = c[acc_column]
+    cols['body_z_m'] = c['body_z_m']
+    return dataclasses.replace(fl[0], columns=cols), fl[1]
+
+
+def metrics(rec, scn) -> dict:
+    """Every scalar of a full-car run (``metrics.json``)."""
+    body = M.road_metrics(*body_view(rec, scn, 'body_acc_mps2'))
+    corners = {c: M.road_metrics(*corner_view(rec, scn, c)) for c in CORNERS}
+    fs = 1.0 / rec.sample_dt_s
+    a_d = iso2631.weight(rec.columns['driver_acc_mps2'], fs)
+    out = {k: v for k, v in body.items() if k not in CORNER_KEYS}
+    out['kind'] = scn.scenario.kind
+    out['damper_mode'] = scn.damper.mode
+    out['damper_modes'] = {a: d.mode for a, d in scn.axle_dampers.items()}
+    out['vehicle_mass_kg'] = scn.vehicle.total_mass_kg
+    out['body_pitch_rms_rad'] = M.rms(rec.columns['body_pitch_rad'])
+    out['body_roll_rms_rad'] = M.rms(rec.columns['body_roll_rad'])
+    out['body_pitch_max_rad'] = float(np.max(np.abs(rec.columns['body_pitch_rad'])))
+    out['body_roll_max_rad'] = float(np.max(np.abs(rec.columns['body_roll_rad'])))
+    out['driver_acc_rms_mps2'] = M.rms(rec.columns['driver_acc_mps2'])
+    out['driver_acc_wk_rms_mps2'] = M.rms(a_d)
+    out['driver_acc_vdv_mps1_75'] = iso2631.vdv(a_d, fs)
+    out['driver_comfort_iso2631'] = iso2631.comfort(out['driver_acc_wk_rms_mps2'])
+    for key in CORNER_KEYS:
+        values = [corners[c][key] for c in CORNERS]
+        if key in WORST:
+            out[key] = (None if any(v is None for v in values) else WORST[key](values))
+        elif key in ZONE_KEYS:
+            out[key] = float(np.mean(values))
+        else:
+            out[key] = None
+        for c in CORNERS:
+            out[f'{c}_{key}'] = corners[c][key]
+    return {k: M._finite_or_none(v) if not isinstance(v, dict) else v for k, v in out.items()}
+
+
+def run_metrics(scn) -> dict:
+    """Simulate and return the metrics (a sweep's variant); a failed run raises."""
+    rec = simulate(scn)
+    if not rec.complete:
+        raise RuntimeError(rec.error)
+    return metrics(rec, scn)
+
+
+def output_columns(columns: dict, scn) -> dict:
+    """The columns as written: hydraulic columns empty for corners without hydraulics."""
+    cols = dict(columns)
+    for c in CORNERS:
+        if scn.axle_dampers[AXLE_OF[c]].mode not in HYDRAULIC_MODES:
+            for k in HYDRAULIC_COLUMNS:
+                cols[f'{c}_{k}'] = cols[f'{c}_{k}'] * np.nan
+        cols[f'{c}_cavitating'] = cols[f'{c}_cavitating'].astype(float)
+    return cols
+
+
+def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt=None,
+              should_stop=None):
+    """Simulate a full car and write its folder (as ``runner.write_run``).
+
+    The rows go to ``timeseries.csv`` (or ``.parquet``, ``output.format``)
+    as they are simulated; ``should_stop`` as in ``full_car.simulate``: a
+    stopped run still writes what it recorded, with ``complete = false``.
+    """
+    from ..apps.runner import resolved_table
+    from ..params import dumps_toml
+    fmt = fmt or getattr(scn.output, 'format', 'csv')
+    outputs.check_format(fmt)
+    outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
+        resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
+    chunks = []
+    with outputs.TableWriter(out, COLUMNS, fmt) as table:
+        def on_chunk(columns):
+            columns = output_columns(columns, scn)
+            table.write(columns)
+            chunks.append(columns)
+        rec = simulate(scn, progress=progress, on_chunk=on_chunk, should_stop=should_stop)
+    rec.columns = {k: np.concatenate([c[k] for c in chunks]) if chunks else np.zeros(0)
+                   for k in COLUMNS}
+    m = metrics(rec, scn) if len(rec['t_s']) > 1 else {'complete': False, 'error': rec.error}
+    outputs.write_json(out / 'metrics.json', m)
+    if plots and len(rec['t_s']) > 1:
+        time_histories({scn.damper.mode: rec.columns}, out / 'plots' / 'full_car.png',
+                       scn.scenario.name, scn.damper.hydraulic.orifice)
+    if rec.failure is not None:
+        raise rec.failure
+    return rec, m
+
+
+# -- Plots and the comparison ---------------------------------------------------
+
+def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=None) -> Path:
+    """Heave, pitch and roll, the driver's seat acceleration, the four tire
+    loads and the four damper strokes (orifice zones shaded), per run."""
+    from ..analysis.plots import ZONE_COLORS, _plt, _save, color, envelope
+    plt = _plt()
+    if window_s is not None:
+        runs = {k: {c: np.asarray(v)[(r['t_s'] >= window_s[0]) & (r['t_s'] <= window_s[1])]
+                    for c, v in r.items()} for k, r in runs.items()}
+        title += f'  ({window_s[0]:g}-{window_s[1]:g} s)'
+    fig, ax = plt.subplots(4, 2, figsize=(11, 9), sharex=True, layout='constrained')
+    ax = ax.ravel()
+    for i, (label, r) in enumerate(runs.items()):
+        t, col = r['t_s'], color(label, i)
+
+        def line(a, y, **kw):
+            a.plot(*envelope(t, np.asarray(y)), color=col, lw=0.8, **kw)
+        line(ax[0], 1000 * r['body_z_m'], label=label)
+        line(ax[1], r['driver_acc_mps2'], label=label)
+        line(ax[2], 1000 * r['body_pitch_rad'], label=label)
+        line(ax[3], 1000 * r['body_roll_rad'], label=label)
+        for j, c in enumerate(('fl', 'fr')):
+            line(ax[4 + j], 1000 * r[f'{c}_damper_stroke_m'], label=f'{c} ({label})')
+            line(ax[4 + j], 1000 * r[f'r{c[1]}_damper_stroke_m'], ls='--',
+                 label=f'r{c[1]} ({label})')
+            line(ax[6 + j], r[f'{c}_tire_force_N'] / 1000, label=f'{c} ({label})')
+            line(ax[6 + j], r[f'r{c[1]}_tire_force_N'] / 1000, ls='--',
+                 label=f'r{c[1]} ({label})')
+    if orifice is not None:
+        z1, z2, c0 = (1000 * orifice.soft_half_length_m, 1000 * orifice.taper_length_m,
+                      1000 * orifice.center_m)
+        for a in ax[4:6]:
+            a.axhspan(c0 - z1, c0 + z1, color=ZONE_COLORS[0], zorder=0)
+            for sgn in (-1, 1):
+                a.axhspan(c0 + sgn * z1, c0 + sgn * (z1 + z2), color=ZONE_COLORS[1], zorder=0)
+    labels = ('heave at the centre of mass (mm)', "driver's seat acc. (m/s²)",
+              'pitch (mrad), + nose down', 'roll (mrad), + left side up',
+              'left dampers: stroke (mm), + extension', 'right dampers: stroke (mm)',
+              'left tires: load (kN)', 'right tires: load (kN)')
+    for a, lab in zip(ax, labels):
+        a.set_ylabel(lab)
+        a.legend(loc='upper right', ncol=2)
+    for a in ax[-2:]:
+        a.set_xlabel('time (s)')
+    fig.suptitle(title + ' (front solid, rear dashed)')
+    return _save(fig, path)
+
+
+def psds(runs: dict, path: Path, title: str) -> Path:
+    """PSDs of the heave acceleration, the seat's (with its Wk-weighted one),
+    pitch and roll."""
+    from ..analysis import spectra
+    from ..analysis.plots import _plt, _save, color
+    plt = _plt()
+    keys = (('body_acc_mps2', 'heave acceleration ((m/s²)²/Hz)'),
+            ('driver_acc_mps2', "driver's seat acceleration ((m/s²)²/Hz)"),
+            ('body_pitch_rad', 'pitch (rad²/Hz)'), ('body_roll_rad', 'roll (rad²/Hz)'))
+    fig, ax = plt.subplots(1, 4, figsize=(15, 3.6), layout='constrained')
+    for i, (label, r) in enumerate(runs.items()):
+        fs = 1.0 / (r['t_s'][1] - r['t_s'][0])
+        for a, (key, name) in zip(ax, keys):
+            f, p, _ = spectra.psd(r[key], fs)
+            shown = (f > 0) & (f <= 60)
+            a.loglog(f[shown], p[shown], color=color(label, i), lw=1.0, label=label)
+            a.set_title(name)
+        f, p, _ = spectra.psd(iso2631.weight(r['driver_acc_mps2'], fs), fs)
+        shown = (f > 0) & (f <= 60)
+        ax[1].loglog(f[shown], p[shown], color=color(label, i), lw=0.8, ls=':',
+                     label=f'{label}, Wk weighted')
+    for a in ax:
+        a.set_xlim(0.3, 50)
+        a.set_xlabel('frequency (Hz)')
+        a.legend()
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+TABLE = (
+    ('body_acc_wk_rms_mps2', 'weighted heave acceleration at the centre of mass (Wk), rms',
+     'm/s²', 1, True),
+    ('driver_acc_wk_rms_mps2', "weighted acceleration at the driver's seat (Wk), rms", 'm/s²', 1,
+     True),
+    ('driver_acc_vdv_mps1_75', "vibration dose value at the driver's seat", 'm/s^1.75', 1, True),
+    ('body_pitch_rms_rad', 'pitch, rms', 'mrad', 1000, True),
+    ('body_roll_rms_rad', 'roll, rms', 'mrad', 1000, True),
+    ('body_pitch_max_rad', 'pitch, max', 'mrad', 1000, True),
+    ('body_roll_max_rad', 'roll, max', 'mrad', 1000, True),
+) + tuple((f'{c}_tire_force_dyn_rms_N', f'{c} dynamic tire load, rms', 'N', 1, True)
+          for c in CORNERS) + tuple(
+    (f'{c}_tire_force_min_N', f'{c} minimum tire force', 'N', 1, False) for c in CORNERS) + tuple(
+    (f'{c}_damper_stroke_max_m', f'{c} damper stroke, max', 'mm', 1000, True)
+    for c in CORNERS) + tuple(
+    (f'{c}_time_soft_s', f'{c} time in the soft zone', 's', 1, None) for c in CORNERS) + (
+    ('damper_energy_J', 'energy dissipated by the four dampers', 'J', 1, None),)
+PLOT_COLUMNS = ('t_s', 'body_z_m', 'body_acc_mps2', 'driver_acc_mps2', 'body_pitch_rad', 'body_roll_rad') + tuple(
+    f'{c}_{k}' for c in CORNERS for k in ('damper_stroke_m', 'tire_force_N'))
+
+
+def _run_one(scn, mode: str, out: Path):
+    rec, m = write_run(scn.with_damper_mode(mode), out, progress=False)
+    return m, {c: rec.columns[c] for c in PLOT_COLUMNS}
+
+
+def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=False) -> Path:
+    """``dssa compare`` of a full car: each mode on all four corners, a table,
+    the plots and the report (``compare.compare``'s folder layout)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..analysis import report
+    from ..apps.compare import _csv_rows, summary
+    out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
+    workers = min(workers or os.cpu_count() or 1, len(modes))
+    if not quiet:
+        print(f'running {", ".join(modes)} on {scn.scenario.name} ({workers} in parallel)',
+              flush=True)
+    for mode in modes:
+        (out / mode).mkdir(parents=True, exist_ok=True)
+    if workers <= 1:
+        results = {m: _run_one(scn, m, out / m) for m in modes}
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {m: pool.submit(_run_one, scn, m, out / m) for m in modes}
+            results = {m: f.result() for m, f in futures.items()}
+    metrics_ = {m: r[0] for m, r in results.items()}
+    cols = {m: r[1] for m, r in results.items()}
+    if not quiet:
+        for m in modes:
+            print(f'  {m:10s} done: {metrics_[m]["sim_duration_s"]:.0f} s simulated in '
+                  f'{metrics_[m]["wall_s"]:.1f} s', flush=True)
+    keys = [k for k, v in metrics_[modes[0]].items() if not isinstance(v, (dict, str))
+            or k in ('comfort_iso2631', 'error')]
+    rows = {'damper_mode': list(modes)} | {k: [metrics_[m].get(k) for m in modes] for k in keys}
+    outputs.write_text(out / 'comparison.csv', _csv_rows(rows))
+    t = cols[modes[0]]['t_s']
+    duration = len(t) * (t[1] - t[0])
+    window = (duration / 2 - 2.5, duration / 2 + 2.5) if duration > 12 else None
+    images = {'the car: heave, pitch, roll, seat, strokes and tire loads': time_histories(
+        cols, out / 'plots' / 'full_car.png', scn.scenario.name,
+        scn.damper.hydraulic.orifice if 'dssa' in modes else None, window_s=window)}
+    if duration >= 4.0 and scn.road.type != 'flat':
+        images['power spectral densities: heave, seat, pitch, roll'] = psds(
+            cols, out / 'plots' / 'psd.png', scn.scenario.name)
+    text = summary(metrics_, modes, road_description(scn)).replace(
+        'weighted body acceleration', "weighted acceleration at the centre of mass")
+    # The quarter car's claims (its deflection spectra) are not judged here;
+    # a report.write that still takes them as ``psd_ratios`` gets none.
+    import inspect
+    extra = {'psd_ratios': {}} if 'psd_ratios' in inspect.signature(report.write).parameters \
+        else {}
+    report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics_, summary=text,
+                 images=images, table=TABLE, **extra)
+    if not quiet:
+        print(text, flush=True)
+    return out
