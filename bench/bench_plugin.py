@@ -87,7 +87,7 @@ def fallback_us_per_step(steps: int) -> float:
 
 
 def report(name, value, target, ok):
-    print(f'  {name:58s} {value:>10s}   target {target:8s} {"met" if ok else "NOT MET"}')
+    print(f'  {name:58s} {value:>10s}   target {target:12s} {"met" if ok else "NOT MET"}')
     return ok
 
 

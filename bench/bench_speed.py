@@ -34,48 +34,18 @@ import numpy as np
 from mujoco import rollout
 
 sys.path.insert(0, str(Path(__file__).parent))
+from bench_plugin import median_time, quarter_car, report  # noqa: E402
 from reference_ode import solve  # noqa: E402
 
-from dssa_mujoco.mj.models import build  # noqa: E402
 from dssa_mujoco.mj.simulation import simulate, simulate_many  # noqa: E402
 from dssa_mujoco.scenario import load_scenario  # noqa: E402
 
 C_LINEAR = 1700.0
 
 
-def median_time(fun, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fun()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
-
-
 def bare_linear_car(scn):
     """The quarter car with a linear tendon damper and a precomputed tire force."""
-    v = build('quarter_car', scn.vehicle, 0.0, scn.scenario.timestep_s)
-    m = v.model
-    damper = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, 'damper')
-    m.tendon_damping[damper] = C_LINEAR
-    p = scn.vehicle
-    n = int(round(scn.scenario.duration_s / scn.scenario.timestep_s))
-    t = np.arange(n) * scn.scenario.timestep_s
-    zr, vr = scn.road_profile(n * scn.scenario.timestep_s).evaluate(t)
-    ctrl = np.zeros((n, m.nu))
-    ctrl[:, v.act_input] = p.tire_k_N_per_m * (zr + v.loads.tire_N / p.tire_k_N_per_m) \
-        + p.tire_c_Ns_per_m * vr
-    ctrl[:, v.act_tire_k] = -p.tire_k_N_per_m
-    ctrl[:, v.act_tire_c] = -p.tire_c_Ns_per_m
-    d = mujoco.MjData(m)
-    state0 = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-    mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    return m, state0, ctrl
-
-
-def report(name, value, target, ok):
-    print(f'  {name:58s} {value:>10s}   target {target:12s} {"met" if ok else "NOT MET"}')
-    return ok
+    return quarter_car(scn, C_LINEAR)[:3]
 
 
 def main(argv=None) -> int:

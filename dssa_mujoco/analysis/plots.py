@@ -112,13 +112,17 @@ def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=No
     return _save(fig, path)
 
 
-def psds(runs: dict, path: Path, title: str) -> Path:
-    """PSDs of body acceleration (and Wk-weighted), suspension deflection and
-    dynamic tire load."""
+QUARTER_CAR_PSDS = (('body_acc_mps2', 'body acceleration ((m/s²)²/Hz)'),
+                    ('susp_defl_m', 'suspension deflection (m²/Hz)'),
+                    ('tire_force_N', 'dynamic tire load (N²/Hz)'))
+
+
+def psds(runs: dict, path: Path, title: str, keys=QUARTER_CAR_PSDS,
+         weighted: str = 'body_acc_mps2') -> Path:
+    """PSDs of each run's ``keys`` ((column, panel title) pairs; by default
+    body acceleration, suspension deflection and dynamic tire load), one
+    panel each, and the Wk-weighted PSD of column ``weighted`` in its panel."""
     plt = _plt()
-    keys = [('body_acc_mps2', 'body acceleration ((m/s²)²/Hz)'),
-            ('susp_defl_m', 'suspension deflection (m²/Hz)'),
-            ('tire_force_N', 'dynamic tire load (N²/Hz)')]
     keys = [k for k in keys if all(np.isfinite(r[k[0]]).all() for r in runs.values())]
     fig, ax = plt.subplots(1, len(keys), figsize=(4.0 * len(keys), 3.6), layout='constrained')
     ax = np.atleast_1d(ax)
@@ -130,10 +134,11 @@ def psds(runs: dict, path: Path, title: str) -> Path:
             shown = (f > 0) & (f <= 60)
             a.loglog(f[shown], p[shown], color=color(label, i), lw=1.0, label=label)
             a.set_title(name)
-        if keys[0][0] == 'body_acc_mps2':
-            f, p, _ = spectra.psd(iso2631.weight(r['body_acc_mps2'], fs), fs)
-            shown = (f > 0) & (f <= 60)
-            ax[0].loglog(f[shown], p[shown], color=color(label, i), lw=0.8, ls=':',
+        for a, (key, _) in zip(ax, keys):
+            if key == weighted:
+                f, p, _ = spectra.psd(iso2631.weight(r[key], fs), fs)
+                shown = (f > 0) & (f <= 60)
+                a.loglog(f[shown], p[shown], color=color(label, i), lw=0.8, ls=':',
                          label=f'{label}, Wk weighted')
     for a in ax:
         a.set_xlim(0.3, 50)

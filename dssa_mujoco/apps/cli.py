@@ -92,7 +92,8 @@ def parser() -> argparse.ArgumentParser:
                        description='Fit a damper model to a measured time series or '
                                    'characteristic; writes fitted.toml for --params.')
     p.add_argument('data', metavar='DATA.csv',
-                   help='columns t_s, stroke_m, force_N or vel_mps, force_N')
+                   help='a time series (t_s, stroke_m, force_N), a characteristic '
+                        '(vel_mps, force_N) or the dyno\'s characteristic.csv')
     p.add_argument('--model', default='piecewise',
                    help='linear, piecewise or hydraulic (default: piecewise)')
     _common(p, scenario=False)

@@ -204,30 +204,11 @@ def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=No
 def psds(runs: dict, path: Path, title: str) -> Path:
     """PSDs of the heave acceleration, the seat's (with its Wk-weighted one),
     pitch and roll."""
-    from ..analysis import spectra
-    from ..analysis.plots import _plt, _save, color
-    plt = _plt()
+    from ..analysis.plots import psds as plot_psds
     keys = (('body_acc_mps2', 'heave acceleration ((m/s²)²/Hz)'),
             ('driver_acc_mps2', "driver's seat acceleration ((m/s²)²/Hz)"),
             ('body_pitch_rad', 'pitch (rad²/Hz)'), ('body_roll_rad', 'roll (rad²/Hz)'))
-    fig, ax = plt.subplots(1, 4, figsize=(15, 3.6), layout='constrained')
-    for i, (label, r) in enumerate(runs.items()):
-        fs = 1.0 / (r['t_s'][1] - r['t_s'][0])
-        for a, (key, name) in zip(ax, keys):
-            f, p, _ = spectra.psd(r[key], fs)
-            shown = (f > 0) & (f <= 60)
-            a.loglog(f[shown], p[shown], color=color(label, i), lw=1.0, label=label)
-            a.set_title(name)
-        f, p, _ = spectra.psd(iso2631.weight(r['driver_acc_mps2'], fs), fs)
-        shown = (f > 0) & (f <= 60)
-        ax[1].loglog(f[shown], p[shown], color=color(label, i), lw=0.8, ls=':',
-                     label=f'{label}, Wk weighted')
-    for a in ax:
-        a.set_xlim(0.3, 50)
-        a.set_xlabel('frequency (Hz)')
-        a.legend()
-    fig.suptitle(title)
-    return _save(fig, path)
+    return plot_psds(runs, path, title, keys=keys, weighted='driver_acc_mps2')
 
 
 TABLE = (
