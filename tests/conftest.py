@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from dssa_mujoco.damper.damper_params import DamperParams, HydraulicParams
+from dssa_mujoco.damper.damper_params import HydraulicParams
 
 
 @pytest.fixture(scope='session')

@@ -11,7 +11,7 @@ import pytest
 from dssa_mujoco.apps.cli import main
 from dssa_mujoco.apps.outputs import read_csv, write_csv
 from dssa_mujoco.damper import fit, hydraulics as hy
-from dssa_mujoco.damper.damper_params import DamperParams, HydraulicParams
+from dssa_mujoco.damper.damper_params import HydraulicParams
 from dssa_mujoco.damper.dampers import make_damper, piecewise_force
 from dssa_mujoco.damper.dyno import loops_table, run_dyno
 from dssa_mujoco.params import _toml_value, dumps_toml

@@ -2,7 +2,6 @@
 Parquet format, and runs refused up front when their outputs would not fit."""
 
 import json
-import os
 import signal
 import subprocess
 import sys

@@ -382,7 +382,7 @@ def check_road(scn, tol=0.2):
 def validate(scn) -> list[Check]:
     """Every check, in order; those that do not apply are skipped with the reason."""
     if scn.scenario.kind == 'full_car':
-        from ..vehicles.full_car_validate import validate as validate_full_car
+        from .full_car_validate import validate as validate_full_car
         return validate_full_car(scn)
     checks = []
     vehicle_checks = ('timestep convergence', 'fluid conservation', 'energy balance')

@@ -115,7 +115,7 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
     is at most ``MAX_BLEND_S`` long (``blends=()`` draws the straight segment).
     """
     if scn.scenario.kind == 'full_car':
-        from ..vehicles import full_car_run
+        from . import full_car_run
         return full_car_run.compare(scn, modes, out=out, force=force, quiet=quiet,
                                     workers=workers, video=video)
     from ..analysis import report

@@ -260,7 +260,7 @@ class Title:
 def _scene(run: Path, width: int, height: int) -> Scene:
     from ..scenario import read_toml
     if read_toml(run / 'scenario.resolved.toml')['scenario']['kind'] == 'full_car':
-        from ..vehicles.full_car_render import FullCarScene
+        from .full_car_render import FullCarScene
         return FullCarScene(run, width, height)
     return Scene(run, width, height)
 

@@ -158,7 +158,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     recorded, with ``complete = false``, and then raises its failure.
     """
     if scn.scenario.kind == 'full_car':
-        from ..vehicles.full_car_run import write_run as write_full_car
+        from .full_car_run import write_run as write_full_car
         return write_full_car(scn, out, progress=progress, plots=plots, fmt=fmt,
                               should_stop=should_stop)
     from ..params import dumps_toml

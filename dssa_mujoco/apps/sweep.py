@@ -205,7 +205,7 @@ def run_variant(base: str, overrides: list[str]) -> dict:
     from .runner import LoopTime, sample_dt_s
     scn, _ = load_scenario(base, overrides=overrides)
     if scn.scenario.kind == 'full_car':      # the worst corner's values (full_car_run)
-        from ..vehicles.full_car_run import run_metrics
+        from .full_car_run import run_metrics
         m = run_metrics(scn)
         return {k: m.get(k) for k in METRIC_KEYS}
     acc = RunMetrics(scn, sample_dt_s(scn))

@@ -22,7 +22,6 @@ and velocities positive in extension: see the interface document.
 from __future__ import annotations
 
 import csv
-import math
 from pathlib import Path
 
 import numpy as np

@@ -22,7 +22,9 @@ car (``<c>_body_z_m`` is the body above that corner).
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -338,3 +340,18 @@ def _reason(status: int, plugin, d, names, state) -> str:
         name = names[int(state[1])]
         return f'{name[:2]} damper: {plugin.status(d, name)}'
     return REASONS[status]
+
+
+def corner_view(rec, scn, corner: str):
+    """(record, scenario) of one corner as the quarter car's metrics read them."""
+    cols = {k: rec.columns[f'{corner}_{k}'] for k in CORNER_COLUMNS}
+    cols['body_acc_mps2'] = rec.columns['body_acc_mps2']
+    view = dataclasses.replace(
+        rec, columns=cols, damper_energy_J=rec.static['damper_energy_J'][corner],
+        static={'tire_N': rec.static['tire_N'][corner],
+                'damper_N': rec.static['damper_N'][corner]})
+    s = SimpleNamespace(scenario=SimpleNamespace(name=scn.scenario.name, kind='road',
+                                                 seed=scn.scenario.seed),
+                        damper=scn.axle_dampers[AXLE_OF[corner]], road=scn.road,
+                        base_dir=scn.base_dir)
+    return view, s

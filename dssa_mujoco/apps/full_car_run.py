@@ -15,15 +15,15 @@ from __future__ import annotations
 import dataclasses
 import os
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
 from ..analysis import iso2631
 from ..analysis import metrics as M
-from ..apps import outputs
-from .full_car import COLUMNS, CORNER_COLUMNS, HYDRAULIC_COLUMNS, road_description, simulate
-from .full_car_params import AXLE_OF, CORNERS
+from . import outputs
+from ..vehicles.full_car import (COLUMNS, HYDRAULIC_COLUMNS, corner_view, road_description,
+                                 simulate)
+from ..vehicles.full_car_params import AXLE_OF, CORNERS
 
 HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
 CORNER_KEYS = ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
@@ -41,21 +41,6 @@ WORST = {'tire_force_dyn_rms_N': max, 'tire_force_min_N': min, 'tire_liftoff_s':
          'orifice_zone_crossed': any, 'p_comp_max_Pa': max, 'p_comp_min_Pa': min,
          'p_reb_max_Pa': max, 'p_reb_min_Pa': min, 'cavitation_s': max}
 ZONE_KEYS = ('time_soft_s', 'time_transient_s', 'time_hard_s')   # mean of the four
-
-
-def corner_view(rec, scn, corner: str):
-    """(record, scenario) of one corner as the quarter car's metrics read them."""
-    cols = {k: rec.columns[f'{corner}_{k}'] for k in CORNER_COLUMNS}
-    cols['body_acc_mps2'] = rec.columns['body_acc_mps2']
-    view = dataclasses.replace(
-        rec, columns=cols, damper_energy_J=rec.static['damper_energy_J'][corner],
-        static={'tire_N': rec.static['tire_N'][corner],
-                'damper_N': rec.static['damper_N'][corner]})
-    s = SimpleNamespace(scenario=SimpleNamespace(name=scn.scenario.name, kind='road',
-                                                 seed=scn.scenario.seed),
-                        damper=scn.axle_dampers[AXLE_OF[corner]], road=scn.road,
-                        base_dir=scn.base_dir)
-    return view, s
 
 
 def body_view(rec, scn, acc_column: str):
@@ -127,7 +112,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     as they are simulated; ``should_stop`` as in ``full_car.simulate``: a
     stopped run still writes what it recorded, with ``complete = false``.
     """
-    from ..apps.runner import resolved_table
+    from .runner import resolved_table
     from ..params import dumps_toml
     fmt = fmt or getattr(scn.output, 'format', 'csv')
     outputs.check_format(fmt)
@@ -243,7 +228,7 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
     from concurrent.futures import ProcessPoolExecutor
 
     from ..analysis import report
-    from ..apps.compare import _csv_rows, summary
+    from .compare import _csv_rows, summary
     out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
     workers = min(workers or os.cpu_count() or 1, len(modes))
     if not quiet:

@@ -24,14 +24,13 @@ import dataclasses
 
 import numpy as np
 
-from ..analysis.validate import (CONVERGENCE_FLOOR, Check, _rms, _with, check_bench,
+from .validate import (CONVERGENCE_FLOOR, Check, _rms, _with, check_bench,
                                  check_conservation, check_dissipation, check_road,
                                  check_weighting, equivalent_linear, skipped)
-from . import full_car
-from .full_car_linear import HEAVE_INPUT, PITCH_INPUT, Q, response, stepped_sine
-from .full_car_model import build
-from .full_car_params import AXLE_OF, CORNERS
-from .full_car_run import corner_view
+from ..vehicles import full_car
+from ..vehicles.full_car_linear import HEAVE_INPUT, PITCH_INPUT, Q, response, stepped_sine
+from ..vehicles.full_car_model import build
+from ..vehicles.full_car_params import AXLE_OF, CORNERS
 
 G = 9.81
 SIGNALS = (('heave acceleration', 'body_acc_mps2', 'body acceleration'),
@@ -181,7 +180,7 @@ def validate(scn) -> list[Check]:
         scn.output, sample_hz=1.0 / scn.scenario.timestep_s))
     rec, conv = check_convergence(scn)
     checks = [conv]
-    views = {c: corner_view(rec, scn, c) for c in CORNERS}
+    views = {c: full_car.corner_view(rec, scn, c) for c in CORNERS}
     if rec.complete:
         checks.append(_worst_corner({c: check_conservation(s, r) for c, (r, s) in
                                      views.items()}))

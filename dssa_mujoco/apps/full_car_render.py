@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..apps.render import ZONE_RGBA, Scene, _load
-from .full_car_params import AXLE_OF, CORNERS, FullCarParams
+from .render import ZONE_RGBA, Scene, _load
+from ..vehicles.full_car_params import AXLE_OF, CORNERS, FullCarParams
 
 
 class FullCarScene(Scene):
