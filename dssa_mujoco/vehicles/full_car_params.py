@@ -19,33 +19,37 @@ from dataclasses import dataclass, field
 from .. import params as P
 from ..damper.damper_params import DamperParams
 from ..errors import InputError
-from ..params import non_negative, positive
 from .vehicle import VehicleParams
 
 CORNERS = ('fl', 'fr', 'rl', 'rr')
 AXLE_OF = {'fl': 'front', 'fr': 'front', 'rl': 'rear', 'rr': 'rear'}
 SIDE_OF = {'fl': 'left', 'fr': 'right', 'rl': 'left', 'rr': 'right'}
+# The corner keys are the quarter car's: the same valid and plausible ranges.
+_QUARTER = {f.name: f.metadata for f in dataclasses.fields(VehicleParams)}
 
 
 @dataclass(frozen=True)
 class CornerParams:
     """One axle's corners: the quarter car's corner keys and the anti-roll bar."""
 
-    wheel_mass_kg: float = field(default=40.0, metadata=positive)
-    tube_mass_kg: float = field(default=2.5, metadata=positive)
-    piston_mass_kg: float = field(default=1.0, metadata=positive)
-    spring_k_N_per_m: float = field(default=25000.0, metadata=positive)
-    tire_k_N_per_m: float = field(default=220000.0, metadata=positive)
-    tire_c_Ns_per_m: float = field(default=100.0, metadata=non_negative)
-    bush_k_N_per_m: float = field(default=1.5e6, metadata=positive)
-    bush_c_Ns_per_m: float = field(default=1000.0, metadata=non_negative)
-    washer_upper_k_N_per_m: float = field(default=6e5, metadata=positive)
-    washer_upper_c_Ns_per_m: float = field(default=300.0, metadata=non_negative)
-    washer_lower_k_N_per_m: float = field(default=6e5, metadata=positive)
-    washer_lower_c_Ns_per_m: float = field(default=300.0, metadata=non_negative)
-    tire_contact_length_m: float = field(default=0.0, metadata=non_negative)
+    wheel_mass_kg: float = field(default=40.0, metadata=_QUARTER['wheel_mass_kg'])
+    tube_mass_kg: float = field(default=2.5, metadata=_QUARTER['tube_mass_kg'])
+    piston_mass_kg: float = field(default=1.0, metadata=_QUARTER['piston_mass_kg'])
+    spring_k_N_per_m: float = field(default=25000.0, metadata=_QUARTER['spring_k_N_per_m'])
+    tire_k_N_per_m: float = field(default=220000.0, metadata=_QUARTER['tire_k_N_per_m'])
+    tire_c_Ns_per_m: float = field(default=100.0, metadata=_QUARTER['tire_c_Ns_per_m'])
+    bush_k_N_per_m: float = field(default=1.5e6, metadata=_QUARTER['bush_k_N_per_m'])
+    bush_c_Ns_per_m: float = field(default=1000.0, metadata=_QUARTER['bush_c_Ns_per_m'])
+    washer_upper_k_N_per_m: float = field(default=6e5, metadata=_QUARTER['washer_upper_k_N_per_m'])
+    washer_upper_c_Ns_per_m: float = field(default=300.0,
+                                           metadata=_QUARTER['washer_upper_c_Ns_per_m'])
+    washer_lower_k_N_per_m: float = field(default=6e5, metadata=_QUARTER['washer_lower_k_N_per_m'])
+    washer_lower_c_Ns_per_m: float = field(default=300.0,
+                                           metadata=_QUARTER['washer_lower_c_Ns_per_m'])
+    tire_contact_length_m: float = field(default=0.0, metadata=_QUARTER['tire_contact_length_m'])
     # Roll stiffness of the axle's bar, N m per rad of body roll (wheels fixed).
-    anti_roll_k_Nm_per_rad: float = field(default=20000.0, metadata=non_negative)
+    anti_roll_k_Nm_per_rad: float = field(default=20000.0, metadata=P.bounds(
+        ge=0.0, plausible=(0.0, 2e5)))
 
     def quarter(self, sprung_mass_kg: float) -> VehicleParams:
         """The quarter car of one corner carrying ``sprung_mass_kg`` of the body."""
@@ -65,16 +69,23 @@ def _rear_corner() -> CornerParams:
 class FullCarParams:
     """The ``[vehicle]`` table of a full car."""
 
-    body_mass_kg: float = field(default=1400.0, metadata=positive)
-    body_pitch_inertia_kg_m2: float = field(default=2200.0, metadata=positive)
-    body_roll_inertia_kg_m2: float = field(default=500.0, metadata=positive)
-    wheelbase_m: float = field(default=2.70, metadata=positive)
-    track_front_m: float = field(default=1.58, metadata=positive)
-    track_rear_m: float = field(default=1.56, metadata=positive)
-    cg_to_front_axle_m: float = field(default=1.08, metadata=positive)
+    body_mass_kg: float = field(default=1400.0, metadata=P.bounds(
+        gt=0.0, le=1e5, plausible=(300.0, 6000.0)))
+    body_pitch_inertia_kg_m2: float = field(default=2200.0, metadata=P.bounds(
+        gt=0.0, le=1e6, plausible=(200.0, 20000.0)))
+    body_roll_inertia_kg_m2: float = field(default=500.0, metadata=P.bounds(
+        gt=0.0, le=1e6, plausible=(50.0, 5000.0)))
+    wheelbase_m: float = field(default=2.70, metadata=P.bounds(
+        gt=0.0, le=100.0, plausible=(1.5, 5.0)))
+    track_front_m: float = field(default=1.58, metadata=P.bounds(
+        gt=0.0, le=100.0, plausible=(0.8, 2.5)))
+    track_rear_m: float = field(default=1.56, metadata=P.bounds(
+        gt=0.0, le=100.0, plausible=(0.8, 2.5)))
+    cg_to_front_axle_m: float = field(default=1.08, metadata=P.bounds(
+        gt=0.0, le=100.0, plausible=(0.5, 4.0)))
     # The driver's seat point (H-point) from the centre of mass; y > 0 left.
-    driver_x_m: float = -0.25
-    driver_y_m: float = 0.37
+    driver_x_m: float = field(default=-0.25, metadata=P.bounds(ge=-10.0, le=10.0))
+    driver_y_m: float = field(default=0.37, metadata=P.bounds(ge=-5.0, le=5.0))
     front: CornerParams = field(default_factory=CornerParams)
     rear: CornerParams = field(default_factory=_rear_corner)
 
