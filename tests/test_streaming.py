@@ -251,3 +251,53 @@ def test_wall_s_leaves_out_what_the_chunk_callback_spends():
     assert slow.spent_s >= 0.05 * len(chunks_seen)
     assert rec.wall_s >= slow.spent_s          # the hook's clock includes the callback
     assert slow.loop_wall_s(rec) == pytest.approx(rec.wall_s - slow.spent_s)
+
+
+def test_streamed_full_car_folder_equals_the_run_in_memory(tmp_path):
+    """Every key of the full car's metrics, from the accumulators fed chunk
+    by chunk, equals the whole-record formulas: the quarter car's metrics on
+    each corner's view and on the body's, numpy for pitch and roll, and the
+    exact (FFT) Wk weighting at the seat within the IIR filter's 0.03 %."""
+    from dssa_mujoco.apps import full_car_run as F
+    from dssa_mujoco.vehicles import full_car
+    from dssa_mujoco.vehicles.full_car_params import CORNERS
+    scn, _ = load_scenario('full_car_iso8608_C_60kmh', overrides=['scenario.duration_s=25.0'])
+    rec, m = write_run(scn, tmp_path, plots=True)
+    assert all(len(v) == 0 for v in rec.columns.values())       # nothing held
+    assert (tmp_path / 'plots' / 'full_car.png').is_file()
+    assert json.loads((tmp_path / 'metrics.json').read_text()) == json.loads(json.dumps(m))
+    whole = full_car.simulate(scn)
+    assert_same_metrics(m, F.metrics(whole, scn))
+    c = whole.columns
+    body = M.road_metrics(*F.body_view(whole, scn, 'body_acc_mps2'))
+    want = {k: v for k, v in body.items() if k not in F.CORNER_KEYS + ('kind', 'damper_mode')}
+    for corner in CORNERS:
+        one = M.road_metrics(*full_car.corner_view(whole, scn, corner))
+        want.update({f'{corner}_{k}': one[k] for k in F.CORNER_KEYS})
+    want['body_pitch_rms_rad'] = M.rms(c['body_pitch_rad'])
+    want['body_roll_max_rad'] = float(np.max(np.abs(c['body_roll_rad'])))
+    want['driver_acc_rms_mps2'] = M.rms(c['driver_acc_mps2'])
+    want['damper_energy_J'] = sum(whole.static['damper_energy_J'].values())
+    want['tire_force_min_N'] = min(np.min(c[f'{k}_tire_force_N']) for k in CORNERS)
+    want['damper_stroke_max_m'] = max(np.max(c[f'{k}_damper_stroke_m']) for k in CORNERS)
+    assert_same_metrics({k: m[k] for k in want}, want)
+    fs = 1.0 / whole.sample_dt_s
+    a_d = iso2631.weight(c['driver_acc_mps2'], fs)
+    assert m['driver_acc_wk_rms_mps2'] == pytest.approx(M.rms(a_d), rel=3e-4)
+    assert m['driver_acc_vdv_mps1_75'] == pytest.approx(iso2631.vdv(a_d, fs), rel=3e-4)
+    assert m['driver_comfort_iso2631'] == iso2631.comfort(M.rms(a_d))
+    assert (tmp_path / 'timeseries.csv').read_text() == outputs.csv_text(
+        F.output_columns(c, scn), full_car.COLUMNS)
+
+
+def test_a_stopped_full_car_run_writes_what_it_streamed(tmp_path):
+    from dssa_mujoco.errors import Interrupted
+    scn, _ = load_scenario('full_car_iso8608_C_60kmh', overrides=['scenario.duration_s=60.0'])
+    asked = []
+    with pytest.raises(Interrupted):
+        write_run(scn, tmp_path, plots=False, should_stop=lambda: asked.append(1) or
+                  len(asked) >= 2)
+    m = json.loads((tmp_path / 'metrics.json').read_text())
+    rows = outputs.read_run_table(tmp_path, ['t_s', 'fl_tire_force_N'])
+    assert m['complete'] is False and m['steps'] == len(rows['t_s']) == 20000
+    assert m['fl_tire_force_min_N'] == pytest.approx(rows['fl_tire_force_N'].min(), rel=1e-9)

@@ -1,13 +1,14 @@
 """A full-car run's folder, metrics, plots and comparison report.
 
-The metrics reuse the quarter car's (``metrics.road_metrics``) on views of
-the record: the body's centre of mass for the comfort metrics, the driver's
-seat point for the seat's, and each corner's columns (prefix stripped) for
-its tire, travel and damper metrics, which appear once per corner with its
-prefix (``fl_tire_force_dyn_rms_N``, ...).  The quarter car's keys at the
-top level hold the worst corner (largest rms and maxima, smallest minimum,
-total dissipated energy), so that tables comparing runs read the same for
-both kinds.
+The metrics reuse the quarter car's accumulators (``metrics.RunMetrics``)
+on views of each chunk of rows: the body's centre of mass for the comfort
+metrics, the driver's seat point for the seat's, and each corner's columns
+(prefix stripped) for its tire, travel and damper metrics, which appear
+once per corner with its prefix (``fl_tire_force_dyn_rms_N``, ...).  The
+quarter car's keys at the top level hold the worst corner (largest rms and
+maxima, smallest minimum, total dissipated energy), so that tables
+comparing runs read the same for both kinds.  A run streams as the quarter
+car's (``runner``): memory does not grow with its length.
 """
 
 from __future__ import annotations
@@ -18,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import iso2631
 from ..analysis import metrics as M
 from . import outputs
-from ..vehicles.full_car import (COLUMNS, HYDRAULIC_COLUMNS, corner_view, road_description,
-                                 simulate)
+from .runner import sample_dt_s
+from ..vehicles.full_car import (COLUMNS, HYDRAULIC_COLUMNS, corner_columns, corner_scenario,
+                                 corner_view, road_description, simulate)
 from ..vehicles.full_car_params import AXLE_OF, CORNERS
 
 HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
@@ -43,54 +44,104 @@ WORST = {'tire_force_dyn_rms_N': max, 'tire_force_min_N': min, 'tire_liftoff_s':
 ZONE_KEYS = ('time_soft_s', 'time_transient_s', 'time_hard_s')   # mean of the four
 
 
+def body_columns(columns: dict, acc_column: str) -> dict:
+    """The body (or the seat, ``acc_column``) as a quarter car's body, of a
+    record or chunk: its comfort metrics are read from these columns."""
+    cols = corner_columns(columns, 'fl')
+    cols['body_acc_mps2'] = columns[acc_column]
+    cols['body_z_m'] = columns['body_z_m']
+    return cols
+
+
 def body_view(rec, scn, acc_column: str):
-    """The body (or the seat) as a quarter car's body: comfort metrics only."""
-    c = rec.columns
+    """(record, scenario) of the body (or the seat) as a quarter car's body."""
     fl = corner_view(rec, scn, 'fl')
-    cols = dict(fl[0].columns)
-    cols['body_acc_mps2'] = c[acc_column]
-    cols['body_z_m'] = c['body_z_m']
-    return dataclasses.replace(fl[0], columns=cols), fl[1]
+    return dataclasses.replace(fl[0], columns=body_columns(rec.columns, acc_column)), fl[1]
+
+
+class FullCarMetrics:
+    """The metrics of a full-car run, accumulated chunk by chunk.
+
+    The quarter car's accumulators (``metrics.RunMetrics``) on views of each
+    chunk: the body's centre of mass, the driver's seat and each corner
+    (``body_columns``, ``full_car.corner_columns``); pitch and roll by
+    ``accumulators.Moments``.  ``add(columns)`` takes consecutive chunks of
+    ``full_car.COLUMNS`` (or a whole record at once); ``finalize(rec)``
+    gives ``metrics.json``.  Memory does not grow with the run.
+    """
+
+    def __init__(self, scn, sample_dt_s: float):
+        from ..analysis.accumulators import Moments
+        self.scn = scn
+        body_scn = corner_scenario(scn, 'fl')
+        self.body = M.RunMetrics(body_scn, sample_dt_s)
+        self.driver = M.RunMetrics(body_scn, sample_dt_s)
+        self.corners = {c: M.RunMetrics(corner_scenario(scn, c), sample_dt_s) for c in CORNERS}
+        self.pitch, self.roll = Moments(), Moments()
+
+    @property
+    def n(self) -> int:
+        return self.body.n
+
+    def add(self, columns: dict) -> None:
+        self.body.add(body_columns(columns, 'body_acc_mps2'))
+        self.driver.add(body_columns(columns, 'driver_acc_mps2'))
+        for c, acc in self.corners.items():
+            acc.add(corner_columns(columns, c))
+        self.pitch.add(columns['body_pitch_rad'])
+        self.roll.add(columns['body_roll_rad'])
+
+    def finalize(self, rec) -> dict:
+        """Every scalar of a full-car run; null where the run has no samples."""
+        scn = self.scn
+        body = self.body.finalize(body_view(rec, scn, 'body_acc_mps2')[0])
+        driver = self.driver.finalize(body_view(rec, scn, 'driver_acc_mps2')[0])
+        corners = {c: acc.finalize(corner_view(rec, scn, c)[0])
+                   for c, acc in self.corners.items()}
+        out = {k: v for k, v in body.items() if k not in CORNER_KEYS}
+        out['kind'] = scn.scenario.kind
+        out['damper_mode'] = scn.damper.mode
+        out['damper_modes'] = {a: d.mode for a, d in scn.axle_dampers.items()}
+        out['vehicle_mass_kg'] = scn.vehicle.total_mass_kg
+        out['body_pitch_rms_rad'] = self.pitch.rms()
+        out['body_roll_rms_rad'] = self.roll.rms()
+        out['body_pitch_max_rad'] = self.pitch.abs_max
+        out['body_roll_max_rad'] = self.roll.abs_max
+        out['driver_acc_rms_mps2'] = driver['body_acc_rms_mps2']
+        out['driver_acc_wk_rms_mps2'] = driver['body_acc_wk_rms_mps2']
+        out['driver_acc_vdv_mps1_75'] = driver['body_acc_vdv_mps1_75']
+        out['driver_comfort_iso2631'] = driver['comfort_iso2631']
+        for key in CORNER_KEYS:
+            values = [corners[c][key] for c in CORNERS]
+            if key in WORST:
+                out[key] = (None if any(v is None for v in values) else WORST[key](values))
+            elif key in ZONE_KEYS:
+                out[key] = (None if any(v is None for v in values)
+                            else float(np.mean(values)))
+            else:
+                out[key] = None
+            for c in CORNERS:
+                out[f'{c}_{key}'] = corners[c][key]
+        return {k: M._finite_or_none(v) if not isinstance(v, dict) else v
+                for k, v in out.items()}
 
 
 def metrics(rec, scn) -> dict:
-    """Every scalar of a full-car run (``metrics.json``)."""
-    body = M.road_metrics(*body_view(rec, scn, 'body_acc_mps2'))
-    corners = {c: M.road_metrics(*corner_view(rec, scn, c)) for c in CORNERS}
-    fs = 1.0 / rec.sample_dt_s
-    a_d = iso2631.weight(rec.columns['driver_acc_mps2'], fs)
-    out = {k: v for k, v in body.items() if k not in CORNER_KEYS}
-    out['kind'] = scn.scenario.kind
-    out['damper_mode'] = scn.damper.mode
-    out['damper_modes'] = {a: d.mode for a, d in scn.axle_dampers.items()}
-    out['vehicle_mass_kg'] = scn.vehicle.total_mass_kg
-    out['body_pitch_rms_rad'] = M.rms(rec.columns['body_pitch_rad'])
-    out['body_roll_rms_rad'] = M.rms(rec.columns['body_roll_rad'])
-    out['body_pitch_max_rad'] = float(np.max(np.abs(rec.columns['body_pitch_rad'])))
-    out['body_roll_max_rad'] = float(np.max(np.abs(rec.columns['body_roll_rad'])))
-    out['driver_acc_rms_mps2'] = M.rms(rec.columns['driver_acc_mps2'])
-    out['driver_acc_wk_rms_mps2'] = M.rms(a_d)
-    out['driver_acc_vdv_mps1_75'] = iso2631.vdv(a_d, fs)
-    out['driver_comfort_iso2631'] = iso2631.comfort(out['driver_acc_wk_rms_mps2'])
-    for key in CORNER_KEYS:
-        values = [corners[c][key] for c in CORNERS]
-        if key in WORST:
-            out[key] = (None if any(v is None for v in values) else WORST[key](values))
-        elif key in ZONE_KEYS:
-            out[key] = float(np.mean(values))
-        else:
-            out[key] = None
-        for c in CORNERS:
-            out[f'{c}_{key}'] = corners[c][key]
-    return {k: M._finite_or_none(v) if not isinstance(v, dict) else v for k, v in out.items()}
+    """Every scalar of a full-car run held in memory (``metrics.json``):
+    ``FullCarMetrics`` fed the whole record at once."""
+    acc = FullCarMetrics(scn, rec.sample_dt_s)
+    acc.add(rec.columns)
+    return acc.finalize(rec)
 
 
 def run_metrics(scn) -> dict:
-    """Simulate and return the metrics (a sweep's variant); a failed run raises."""
-    rec = simulate(scn)
+    """Simulate and return the metrics (a sweep's variant); a failed run raises.
+    The run streams: nothing but the accumulators is held."""
+    acc = FullCarMetrics(scn, sample_dt_s(scn))
+    rec = simulate(scn, on_chunk=acc.add)
     if not rec.complete:
         raise RuntimeError(rec.error)
-    return metrics(rec, scn)
+    return acc.finalize(rec)
 
 
 def output_columns(columns: dict, scn) -> dict:
@@ -108,29 +159,36 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
               should_stop=None):
     """Simulate a full car and write its folder (as ``runner.write_run``).
 
-    The rows go to ``timeseries.csv`` (or ``.parquet``, ``output.format``)
-    as they are simulated; ``should_stop`` as in ``full_car.simulate``: a
-    stopped run still writes what it recorded, with ``complete = false``.
+    The run streams, as the quarter car's: each chunk of rows goes to
+    ``timeseries.csv`` (or ``.parquet``, ``output.format``), to the metrics'
+    accumulators (``FullCarMetrics``) and to a bounded, decimated copy for
+    the plots (``accumulators.PlotSamples``), and is then dropped; the
+    returned record's columns are empty (``outputs.read_run_table``).
+    ``should_stop`` as in ``full_car.simulate``: a stopped run still writes
+    what it recorded, with ``complete = false``.
     """
-    from .runner import resolved_table
+    from ..analysis.accumulators import PlotSamples
     from ..params import dumps_toml
+    from .runner import expected_rows, resolved_table
     fmt = fmt or getattr(scn.output, 'format', 'csv')
     outputs.check_format(fmt)
     outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
-    chunks = []
+    acc = FullCarMetrics(scn, sample_dt_s(scn))
+    samples = PlotSamples(expected_rows(scn)) if plots else None
     with outputs.TableWriter(out, COLUMNS, fmt) as table:
         def on_chunk(columns):
             columns = output_columns(columns, scn)
             table.write(columns)
-            chunks.append(columns)
+            acc.add(columns)
+            if samples is not None:
+                samples.add({k: columns[k] for k in PLOT_COLUMNS})
+        # ``rec.wall_s`` is the compiled loop's alone: it leaves out on_chunk
         rec = simulate(scn, progress=progress, on_chunk=on_chunk, should_stop=should_stop)
-    rec.columns = {k: np.concatenate([c[k] for c in chunks]) if chunks else np.zeros(0)
-                   for k in COLUMNS}
-    m = metrics(rec, scn) if len(rec['t_s']) > 1 else {'complete': False, 'error': rec.error}
+    m = acc.finalize(rec) if acc.n > 1 else {'complete': False, 'error': rec.error}
     outputs.write_json(out / 'metrics.json', m)
-    if plots and len(rec['t_s']) > 1:
-        time_histories({scn.damper.mode: rec.columns}, out / 'plots' / 'full_car.png',
+    if samples is not None and acc.n > 1:
+        time_histories({scn.damper.mode: samples.envelope()}, out / 'plots' / 'full_car.png',
                        scn.scenario.name, scn.damper.hydraulic.orifice)
     if rec.failure is not None:
         raise rec.failure
@@ -218,8 +276,8 @@ PLOT_COLUMNS = ('t_s', 'body_z_m', 'body_acc_mps2', 'driver_acc_mps2', 'body_pit
 
 
 def _run_one(scn, mode: str, out: Path):
-    rec, m = write_run(scn.with_damper_mode(mode), out, progress=False)
-    return m, {c: rec.columns[c] for c in PLOT_COLUMNS}
+    _, m = write_run(scn.with_damper_mode(mode), out, progress=False)
+    return m, outputs.read_run_table(out, PLOT_COLUMNS)     # 60 s runs: the rows read back
 
 
 def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=False) -> Path:

@@ -342,16 +342,27 @@ def _reason(status: int, plugin, d, names, state) -> str:
     return REASONS[status]
 
 
+def corner_columns(columns: dict, corner: str) -> dict:
+    """One corner's columns of a record or chunk, prefix stripped, with the
+    body's heave acceleration at the centre of mass (``body_acc_mps2``)."""
+    cols = {k: columns[f'{corner}_{k}'] for k in CORNER_COLUMNS}
+    cols['body_acc_mps2'] = columns['body_acc_mps2']
+    return cols
+
+
+def corner_scenario(scn, corner: str):
+    """The scenario of one corner as the quarter car's metrics read it."""
+    return SimpleNamespace(scenario=SimpleNamespace(name=scn.scenario.name, kind='road',
+                                                    seed=scn.scenario.seed),
+                           damper=scn.axle_dampers[AXLE_OF[corner]], road=scn.road,
+                           base_dir=scn.base_dir)
+
+
 def corner_view(rec, scn, corner: str):
     """(record, scenario) of one corner as the quarter car's metrics read them."""
-    cols = {k: rec.columns[f'{corner}_{k}'] for k in CORNER_COLUMNS}
-    cols['body_acc_mps2'] = rec.columns['body_acc_mps2']
     view = dataclasses.replace(
-        rec, columns=cols, damper_energy_J=rec.static['damper_energy_J'][corner],
+        rec, columns=corner_columns(rec.columns, corner),
+        damper_energy_J=rec.static['damper_energy_J'][corner],
         static={'tire_N': rec.static['tire_N'][corner],
                 'damper_N': rec.static['damper_N'][corner]})
-    s = SimpleNamespace(scenario=SimpleNamespace(name=scn.scenario.name, kind='road',
-                                                 seed=scn.scenario.seed),
-                        damper=scn.axle_dampers[AXLE_OF[corner]], road=scn.road,
-                        base_dir=scn.base_dir)
-    return view, s
+    return view, corner_scenario(scn, corner)
