@@ -8,10 +8,13 @@ peak flat: the 600 s and 1200 s runs should sit within a few per cent of the
 
     python bench/bench_memory.py                       # 60, 600, 1200 s
     python bench/bench_memory.py --durations 60 1200 --format parquet
+    python bench/bench_memory.py --scenario full_car_iso8608_C_60kmh --durations 60 600
     python bench/bench_memory.py --baseline OTHER_TREE   # the same runs with
         # another checkout of the package first on PYTHONPATH, side by side
 
-Not a unit test: a 1200 s run writes about 350 MB of CSV.
+Not a unit test: a 1200 s run writes about 350 MB of CSV (a full car's,
+about 1.4 GB).  What still grows is the road under the wheels, computed for
+the whole run before it starts (16 bytes a step, 64 for a full car).
 """
 
 from __future__ import annotations
