@@ -219,3 +219,14 @@ def test_the_size_estimate_is_the_size_written_and_refuses_a_full_disk(tmp_path,
     monkeypatch.setattr(runner, '_available_memory', lambda: 5e4)
     with pytest.raises(InputError, match=r'hold about 80 kB in memory \(5e\+03 steps'):
         runner.check_fits(scn)
+
+
+def test_a_full_car_run_too_big_for_the_disk_is_refused_with_its_own_row_size(tmp_path):
+    from dssa_mujoco.vehicles.full_car import COLUMNS as FULL_CAR_COLUMNS
+    out = tmp_path / 'huge'
+    r = subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'run', 'full_car_iso8608_C_60kmh',
+                        '--set', 'scenario.duration_s=3e7', '--out', str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.count('\n') == 1 and 'Traceback' not in r.stderr
+    row = len(FULL_CAR_COLUMNS) * 13      # bytes a row in CSV
+    assert f'about {row} bytes a row in csv' in r.stderr and not out.exists()

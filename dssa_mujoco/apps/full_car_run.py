@@ -169,9 +169,11 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     """
     from ..analysis.accumulators import PlotSamples
     from ..params import dumps_toml
-    from .runner import expected_rows, resolved_table
-    fmt = fmt or getattr(scn.output, 'format', 'csv')
+    from .runner import check_fits, expected_rows, resolved_table
+    fmt = fmt or scn.output.format
     outputs.check_format(fmt)
+    # The road's height and rate under each of the four wheels, float64 each.
+    check_fits(scn, out, fmt, columns=COLUMNS, bytes_per_step=64.0)
     outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
     acc = FullCarMetrics(scn, sample_dt_s(scn))

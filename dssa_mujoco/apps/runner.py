@@ -72,10 +72,11 @@ def _available_memory() -> float | None:
         return None
 
 
-def check_fits(scn, out: Path | None = None, fmt: str = 'csv') -> None:
+def check_fits(scn, out: Path | None = None, fmt: str = 'csv', *, columns=COLUMNS,
+               bytes_per_step: float = BYTES_PER_STEP) -> None:
     """Refuse, before anything runs, a run whose time series would not fit
     on the disk of ``out`` (None: nothing written) or whose steps would not
-    fit in memory.
+    fit in memory (``columns`` a row, ``bytes_per_step`` held per step).
 
     Raises:
       InputError: with the estimate, what it is made of and what is free.
@@ -87,7 +88,7 @@ def check_fits(scn, out: Path | None = None, fmt: str = 'csv') -> None:
         raise InputError(f'{where}: must be a finite number of seconds')
     if out is not None:
         rows = math.ceil(round(steps) / sample_every(dt, scn.output.sample_hz))
-        size = rows * len(COLUMNS) * BYTES_PER_VALUE[fmt]
+        size = rows * len(columns) * BYTES_PER_VALUE[fmt]
         probe = Path(out).resolve()
         while not probe.exists():
             probe = probe.parent
@@ -95,14 +96,14 @@ def check_fits(scn, out: Path | None = None, fmt: str = 'csv') -> None:
         if size > free:
             raise InputError(f'{where}: the time series would take about {_size(size)} '
                              f'({rows:.3g} rows at output.sample_hz = {sample_hz(scn):g} Hz, '
-                             f'about {len(COLUMNS) * BYTES_PER_VALUE[fmt]:.0f} bytes a row in '
+                             f'about {len(columns) * BYTES_PER_VALUE[fmt]:.0f} bytes a row in '
                              f'{fmt}) and {probe} has {_size(free)} free; shorten the run, lower '
                              'output.sample_hz or free some space')
-    memory = steps * BYTES_PER_STEP
+    memory = steps * bytes_per_step
     free_memory = _available_memory()
     if free_memory is not None and memory > free_memory:
         raise InputError(f'{where}: the run would hold about {_size(memory)} in memory '
-                         f'({steps:.3g} steps of {dt:g} s at {BYTES_PER_STEP:.0f} bytes each) '
+                         f'({steps:.3g} steps of {dt:g} s at {bytes_per_step:.0f} bytes each) '
                          f'and {_size(free_memory)} are available; shorten the run or '
                          'lengthen scenario.timestep_s')
 
