@@ -33,6 +33,8 @@ import math
 import typing
 from typing import Any
 
+import numpy as np
+
 from .errors import InputError
 
 positive = {'gt': 0.0}
@@ -281,6 +283,23 @@ def valid_keys(cls, prefix: str = '') -> list[str]:
             tp = _type_of(cls, names[f.metadata['overrides']])
         keys.extend(valid_keys(tp, key) if dataclasses.is_dataclass(tp) else [key])
     return keys
+
+
+def plain(value, *, nonfinite_as_none: bool = False):
+    """``value`` with NumPy scalars made Python ones, through nested dicts,
+    lists and tuples (for TOML and JSON); with ``nonfinite_as_none``, NaN
+    and infinities become None (JSON's null)."""
+    if isinstance(value, dict):
+        return {k: plain(v, nonfinite_as_none=nonfinite_as_none) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v, nonfinite_as_none=nonfinite_as_none) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return None if nonfinite_as_none and not math.isfinite(value) else float(value)
+    return value
 
 
 def _toml_value(value) -> str:

@@ -39,6 +39,7 @@ import numpy as np
 from ..damper import hydraulics as hy
 from ..damper.dampers import make_damper, run_stroke
 from ..mj.simulation import simulate
+from ..params import plain
 from ..scenario import load_scenario
 from ..vehicles import roads
 from . import iso2631, linear, spectra
@@ -409,19 +410,6 @@ def validate(scn) -> list[Check]:
     return checks
 
 
-def _finite(x):
-    """JSON-ready: NaN and infinity become null, NumPy scalars Python ones."""
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_finite(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return float(x) if np.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
-
-
 def write(checks: list[Check], scn, out: Path) -> None:
     """``validation.json`` (each check with its status, value, tolerance and unit,
     and ``result``, the two as a person reads them) and ``validation.html``."""
@@ -433,7 +421,7 @@ def write(checks: list[Check], scn, out: Path) -> None:
     data = {'scenario': scn.scenario.name, 'passed': all(c.passed for c in checks),
             'checks': [{**dataclasses.asdict(c), 'status': c.status, 'result': c.result()}
                        for c in checks]}
-    outputs.write_json(out / 'validation.json', _finite(data))
+    outputs.write_json(out / 'validation.json', plain(data, nonfinite_as_none=True))
     imgs = []
     lin = next((c for c in checks if c.name == 'linear limit' and c.details), None)
     if lin is not None:

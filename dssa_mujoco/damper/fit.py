@@ -51,6 +51,7 @@ import numpy as np
 from scipy import optimize, signal
 
 from ..errors import InputError
+from ..params import plain
 from .damper_params import DamperParams, HydraulicParams, LinearParams, PiecewiseParams
 from .dampers import linear_force, piecewise_force
 
@@ -237,23 +238,8 @@ def _result(model, damper, table, data, pred, notes=None) -> Fit:
              'predicted_N': float(pred[i])}
     if data.stroke_m is not None:
         worst['stroke_m'] = float(data.stroke_m[i])
-    return Fit(model, damper, _plain(table), np.asarray(pred, dtype=float), rms,
+    return Fit(model, damper, plain(table), np.asarray(pred, dtype=float), rms,
                rms / float(np.sqrt(np.mean(data.force_N ** 2))), worst, notes or {})
-
-
-def _plain(value):
-    """A nested table of plain Python numbers (no NumPy scalars)."""
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value)
-    return value
 
 
 def _static_force(data: Data) -> float | None:
@@ -572,7 +558,7 @@ def write(result: Fit, data: Data, out: Path) -> None:
         header=f'Fitted {result.model} damper from {Path(data.path).name}.\n'
                'Use with: dssa run SCENARIO --params fitted.toml'))
     used = data if len(result.predicted_N) == len(data.force_N) else subsample(data)
-    outputs.write_json(out / 'fit.json', _plain({
+    outputs.write_json(out / 'fit.json', plain({
         'model': result.model, 'damper_mode': mode, 'parameters': result.table,
         'rms_residual_N': result.rms_residual_N, 'rel_rms_residual': result.rel_rms_residual,
         'worst_rel_error': result.worst['rel_error'], 'worst_point': result.worst,
