@@ -9,7 +9,7 @@ analysis (``analysis.metrics``, ``analysis.spectra``, ``analysis.iso2631``) ->
 outputs (``apps.outputs``, ``analysis.plots``, ``analysis.report``).
 
 Layers (sub-packages); ``errors``, ``params``, ``resources``, ``scenario``,
-``progress`` and ``_jit`` stay at the top level::
+and ``progress`` stay at the top level::
 
     damper/       the damper: its physics, its bench and its fitting
     mj/           the MuJoCo side: the damper plugin, the models and the coupled step
@@ -20,13 +20,18 @@ Layers (sub-packages); ``errors``, ``params``, ``resources``, ``scenario``,
 
 __version__ = '0.1.0'
 
+# The engine plugin dssa.damper: any model that declares it compiles and runs
+# in this process from here on.
+from .mj.library import load as _load_plugin, plugin_library  # noqa: E402
+
+_load_plugin()
+
 
 def __getattr__(name):
-    # DamperPlugin on first use: importing it loads MuJoCo and the compiled kernels.
     if name == 'DamperPlugin':
         from .mj.plugin import DamperPlugin
         return DamperPlugin
     raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
 
 
-__all__ = ['DamperPlugin']
+__all__ = ['DamperPlugin', 'plugin_library']

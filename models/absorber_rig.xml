@@ -48,6 +48,15 @@
     <material name="rubber_mount" rgba="0.2 0.2 0.2 1"/>
   </asset>
 
+  <extension>
+    <plugin plugin="dssa.damper">
+      <!-- The scenario's [damper] table replaces this configuration. -->
+      <instance name="damper">
+        <config key="mode" value="dssa"/>
+      </instance>
+    </plugin>
+  </extension>
+
   <default>
     <default class="rig">
       <joint type="slide" axis="0 0 1"/>
@@ -57,6 +66,11 @@
       <general gaintype="fixed" gainprm="1"/>
       <default class="spring_coil">
         <tendon width="0.03" rgba="0.85 0.75 0.15 0.45"/>
+      </default>
+      <!-- The damper: a dssa.damper plugin actuator whose ctrl carries the damper's
+           implicit tangent to MuJoCo's implicit integrator. -->
+      <default class="dssa_damper">
+        <general gaintype="affine" gainprm="0 0 1" biastype="none"/>
       </default>
     </default>
   </default>
@@ -119,7 +133,8 @@
   </tendon>
 
   <actuator>
-    <general name="damper" class="rig" tendon="damper"/>
+    <!-- The damper, MuJoCo's engine plugin dssa.damper on the stroke. -->
+    <plugin name="damper" class="dssa_damper" plugin="dssa.damper" instance="damper" tendon="damper"/>
     <general name="base" class="rig" joint="tube_z"/>
   </actuator>
 

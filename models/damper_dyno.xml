@@ -32,12 +32,26 @@
     <material name="cell" rgba="0.85 0.55 0.1 1"/>
   </asset>
 
+  <extension>
+    <plugin plugin="dssa.damper">
+      <!-- The scenario's [damper] table replaces this configuration. -->
+      <instance name="damper">
+        <config key="mode" value="dssa"/>
+      </instance>
+    </plugin>
+  </extension>
+
   <default>
     <default class="dyno">
       <joint type="slide" axis="0 0 1"/>
       <geom contype="0" conaffinity="0" group="2"/>
       <site group="4" size="0.01"/>
       <general gaintype="fixed" gainprm="1" biastype="affine" biasprm="0 0 0"/>
+      <!-- The damper: a dssa.damper plugin actuator whose ctrl carries the damper's
+           implicit tangent to MuJoCo's implicit integrator. -->
+      <default class="dssa_damper">
+        <general gaintype="affine" gainprm="0 0 1" biastype="none"/>
+      </default>
     </default>
   </default>
 
@@ -88,7 +102,8 @@
   </equality>
 
   <actuator>
-    <general name="damper" class="dyno" tendon="damper"/>
+    <!-- The damper, MuJoCo's engine plugin dssa.damper on the stroke. -->
+    <plugin name="damper" class="dssa_damper" plugin="dssa.damper" instance="damper" tendon="damper"/>
   </actuator>
 
   <sensor>

@@ -60,6 +60,15 @@
     <material name="rubber_mount" rgba="0.2 0.2 0.2 1"/>
   </asset>
 
+  <extension>
+    <plugin plugin="dssa.damper">
+      <!-- The scenario's [damper] table replaces this configuration. -->
+      <instance name="damper">
+        <config key="mode" value="dssa"/>
+      </instance>
+    </plugin>
+  </extension>
+
   <default>
     <default class="quarter_car">
       <joint type="slide" axis="0 0 1"/>
@@ -69,6 +78,11 @@
       <general gaintype="fixed" gainprm="1"/>
       <default class="spring_coil">
         <tendon width="0.03" rgba="0.85 0.75 0.15 0.45"/>
+      </default>
+      <!-- The damper: a dssa.damper plugin actuator whose ctrl carries the damper's
+           implicit tangent to MuJoCo's implicit integrator. -->
+      <default class="dssa_damper">
+        <general gaintype="affine" gainprm="0 0 1" biastype="none"/>
       </default>
     </default>
   </default>
@@ -152,9 +166,8 @@
   </tendon>
 
   <actuator>
-    <!-- The damper: dssa_mujoco.DamperPlugin drives it (DamperPlugin.prepare adds
-         its companion actuator for the damper's implicit tangent). -->
-    <general name="damper" class="quarter_car" tendon="damper"/>
+    <!-- The damper, MuJoCo's engine plugin dssa.damper on the stroke. -->
+    <plugin name="damper" class="dssa_damper" plugin="dssa.damper" instance="damper" tendon="damper"/>
     <!-- The tire against the road, set each step while in contact:
          force = ctrl[tire] + ctrl[tire_stiffness] * wheel_z
                  + ctrl[tire_damping] * wheel_z velocity

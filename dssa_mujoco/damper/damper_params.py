@@ -10,15 +10,13 @@ give a conventional characteristic: about 250 N at 0.1 m/s and 1.3-1.5 kN at
 
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._jit import ENABLED as jit_enabled
 from ..params import bounds, load, merge, non_negative, positive, to_table
-from . import hydraulics as hy
-from .valves import orifice_flow, series_area
 
 MODES = ('dssa', 'passive', 'soft', 'hard', 'linear', 'piecewise', 'table')
 HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
@@ -167,49 +165,23 @@ class HydraulicParams:
                                     f'volume of a full compression stroke, {rod_volume:.3g}')
 
     def constants(self, mode: str = 'dssa') -> np.ndarray:
-        """The hydraulic kernels' constants for a damper mode.
+        """The hydraulic kernels' constants for a damper mode (the C core derives
+        them: areas, orifice and port coefficients, valve laws, the drops at
+        which the blow-off valves crack; ``_native/dssa_params.c``).
 
         Returns a one-element array of dtype ``hydraulics.CONSTANTS``.
         """
         if mode not in HYDRAULIC_MODES:
             raise ValueError(f'mode must be one of {HYDRAULIC_MODES}, got {mode!r}')
-        rho, cd = self.oil_density_kg_per_m3, self.discharge_coefficient
-        cd_k = cd * math.sqrt(2.0 / rho)
-        a_p = math.pi / 4 * self.piston_diameter_m ** 2
-        a_rod = math.pi / 4 * self.rod_diameter_m ** 2
-        pv, bv, o = self.piston_valve, self.body_valve, self.orifice
-        carr = np.zeros(1, dtype=hy.CONSTANTS)
-        c = carr[0]
-        values = dict(
-            a_p=a_p, a_r=a_p - a_rod, a_rod=a_rod,
-            l_c=self.compression_chamber_length_m, l_r=self.rebound_chamber_length_m,
-            bulk=self.bulk_modulus_Pa, p_ref=self.gas_precharge_Pa,
-            dp_t=self.laminar_transition_Pa, p_vap=self.vapour_pressure_Pa,
-            p_atm=self.atmospheric_pressure_Pa, p_g0=self.gas_precharge_Pa,
-            v_g0=self.gas_volume_m3, n_gas=self.gas_polytropic_index, cd_k=cd_k,
-            piston_rebound=pv.rebound.law(rho, cd, with_port=False),
-            piston_compression=pv.compression.law(rho, cd),
-            body_rebound=bv.rebound.law(rho, cd),
-            body_compression=bv.compression.law(rho, cd, with_port=False),
-            ds_mode={'dssa': hy.DS_STROKE, 'soft': hy.DS_OPEN}.get(mode, hy.DS_CLOSED),
-            ds_wh=o.width_m * o.height_m, ds_center=o.center_m,
-            ds_z1=o.soft_half_length_m, ds_z2=o.taper_length_m,
-            f_coulomb=self.friction_coulomb_N, c_viscous=self.friction_viscous_Ns_per_m,
-            v_smooth=self.friction_smoothing_mps)
-        for prefix, assembly, shared in (('piston', pv, pv.rebound),
-                                         ('body', bv, bv.compression)):
-            bleed = series_area(assembly.bleed_area_m2, assembly.bleed_port_area_m2)
-            a_port = shared.port_coefficient(rho, cd)
-            q_crack = orifice_flow(shared.crack_Pa, cd_k * bleed, self.laminar_transition_Pa)[0]
-            values.update({
-                f'{prefix}_bleed': cd_k * series_area(bleed, shared.port_area_m2),
-                f'{prefix}_bleed_orifice': cd_k * bleed,
-                f'{prefix}_port': a_port,
-                f'{prefix}_open_dp': shared.crack_Pa + a_port * q_crack ** 2})
-        for name, value in values.items():
-            c[name] = value
-        # Interpreted kernels need attribute access to the fields.
-        return carr if jit_enabled else carr.view(np.recarray)
+        from . import _core
+        from .damper_keys import hydraulic_vector
+        record = np.zeros(1, dtype=_core.DAMPER)
+        values = hydraulic_vector(self)
+        error = ctypes.create_string_buffer(512)
+        if _core.lib.dssa_build_damper(MODES.index(mode), _core.ptr(values), None,
+                                       _core.address(record), error, len(error)):
+            raise ValueError(f'damper.hydraulic: {error.value.decode()}')
+        return record['h'].copy()
 
 
 @dataclass(frozen=True)

@@ -22,123 +22,70 @@ and velocities positive in extension: see the interface document.
 from __future__ import annotations
 
 import csv
+import ctypes
 from pathlib import Path
 
 import numpy as np
 
-from .._jit import jit
 from ..errors import InputError
+from . import _core
 from . import hydraulics as hy
-from .damper_params import HYDRAULIC_MODES, DamperParams
+from .damper_params import HYDRAULIC_MODES, MODES, DamperParams
 
 NAN = float('nan')
 
 
-# Damper kinds of the compiled step.
+# Damper kinds of the C core (dssa_core.h).
 HYDRAULIC, LINEAR, PIECEWISE, TABLE = range(4)
 
 
-@jit
-def linear_force(a, v):
-    """a = (c_rebound, c_compression, F0): F = F0 + c v, and dF/dv."""
-    c = a[0] if v > 0.0 else a[1]
-    return a[2] + c * v, c
-
-
-@jit
-def piecewise_force(a, v):
-    """a = (F0, knee1_r, knee2_r, s1_r, s2_r, s3_r, knee1_c, knee2_c, s1_c, s2_c, s3_c).
-
-    Continuous, three slopes per direction through (0, F0) (seed Fig. 9A).
-    """
-    o, sign = (1, 1.0) if v > 0.0 else (6, -1.0)
-    s = abs(v)
-    k1, k2, s1, s2, s3 = a[o], a[o + 1], a[o + 2], a[o + 3], a[o + 4]
-    if s < k1:
-        return a[0] + sign * s1 * s, s1
-    if s < k2:
-        return a[0] + sign * (s1 * k1 + s2 * (s - k1)), s2
-    return a[0] + sign * (s1 * k1 + s2 * (k2 - k1) + s3 * (s - k2)), s3
-
-
-@jit
-def table_force(tv, tf, v):
-    """Linear interpolation of (tv, tf), end slopes carried on outside."""
-    n = len(tv)
-    i = np.searchsorted(tv, v, side='right') - 1
-    i = min(max(i, 0), n - 2)
-    slope = (tf[i + 1] - tf[i]) / (tv[i + 1] - tv[i])
-    return tf[i] + slope * (v - tv[i]), slope
-
-
-@jit
-def rest_state(kind, carr, w, x):
-    """Fill the workspace ``w`` for a damper at rest at stroke ``x``: for the
-    hydraulic model every pressure at the gas pressure, the gas having taken
-    up the rod volume, ``p = p_g0 (V_g0 / (V_g0 + A_rod x))^n``, no
-    prediction yet (``hydraulics.new_workspace``); zeros otherwise."""
-    w[:] = 0.0
-    if kind == HYDRAULIC:
-        c = carr[0]
-        p0 = c.p_g0 * (c.v_g0 / (c.v_g0 + c.a_rod * x)) ** c.n_gas
-        w[hy.W_PC] = w[hy.W_PR] = w[hy.W_PA] = p0
-        w[hy.W_PRED] = w[hy.W_PRED + 1] = w[hy.W_PRED + 2] = p0
-        w[hy.W_X_PRED] = np.nan
-
-
-@jit
-def damper_step(kind, carr, w, a, tv, tf, x0, x1, v, dt):
-    """One step of any damper: (force now, predicted force, dF/dv, ok).
-
-    For the hydraulic damper this commits the step x0 -> x1 in the workspace
-    ``w`` and predicts the next (``hydraulics.coupled_step``); the algebraic
-    dampers have no state.
-    """
-    if kind == HYDRAULIC:
-        hy.coupled_step(carr, w, x0, x1, v, dt)
-        return w[hy.W_FORCE], w[hy.W_F_PRED], w[hy.W_TANGENT], w[hy.W_STATUS] == 0.0
-    if kind == LINEAR:
-        f, df = linear_force(a, v)
-    elif kind == PIECEWISE:
-        f, df = piecewise_force(a, v)
-    else:
-        f, df = table_force(tv, tf, v)
-    return f, f, df, True
-
-
 class Damper:
-    """Any damper mode; ``kernel`` holds what the compiled step needs."""
+    """Any damper mode: the C core's ``dssa_damper`` record and what it came from.
+
+    ``record`` is a one-element array of dtype ``_core.DAMPER`` that the core
+    steps (``dssa_damper_step``); a table damper's velocities and forces are
+    kept alive beside it.
+    """
 
     def __init__(self, mode: str, kind: int, *, carr=None, a=(), table=((0.0, 1.0), (0.0, 0.0)),
-                 params=None, travel=(-np.inf, np.inf)):
+                 params=None, travel=(-np.inf, np.inf), source: DamperParams | None = None):
         self.mode = mode
         self.kind = kind
         self.hydraulic = kind == HYDRAULIC
         self.params = params
+        self.source = source
         self.constants = carr if carr is not None else hy.zero_constants()
         self.a = np.asarray(a, dtype=float) if len(a) else np.zeros(1)
-        self.tv, self.tf = (np.asarray(t, dtype=float) for t in table)
+        self.tv, self.tf = (np.ascontiguousarray(t, dtype=float) for t in table)
         self.travel = travel
+        self.record = np.zeros(1, dtype=_core.DAMPER)
+        r = self.record[0]
+        r['kind'] = kind
+        r['h'] = self.constants[0]
+        r['a'][:len(self.a)] = self.a
+        r['ntable'] = len(self.tv)
+        r['tv'], r['tf'] = self.tv.ctypes.data, self.tf.ctypes.data
 
     def new_state(self, x: float = 0.0) -> np.ndarray:
         """At rest at stroke x (for the hydraulic model: the gas has taken up
         the rod volume).  The algebraic dampers get an unused workspace."""
         w = np.empty(hy.WORKSPACE)
-        rest_state(self.kind, self.constants, w, x)
+        _core.lib.dssa_rest_state(self.record.ctypes.data, _core.ptr(w), x)
         return w
 
-    @property
-    def kernel(self):
-        return self.kind, self.constants, self.a, self.tv, self.tf
-
     def step(self, w, x0, x1, v, dt):
-        f, f_pred, df, ok = damper_step(self.kind, self.constants, w, self.a, self.tv, self.tf,
-                                        x0, x1, v, dt)
+        """Commit the step x0 -> x1 (workspace ``w`` in place) and predict the next:
+        (force now, predicted force, its derivative in v)."""
+        out = _core.doubles(3)
+        if w.dtype != np.float64 or not w.flags.c_contiguous or w.size < hy.WORKSPACE:
+            raise TypeError('the workspace must be new_state()\'s array')
+        ok = _core.lib.dssa_damper_step_out(self.record.ctypes.data, _core.ptr(w), x0, x1, v,
+                                            dt, out)
         if not ok:
             raise FloatingPointError(
                 f'hydraulic pressure solve did not converge (stroke {x1:.4g} m, '
                 f'velocity {v:.4g} m/s)')
-        return f, f_pred, df
+        return out[0], out[1], out[2]
 
     def curve(self, v):
         """(F, dF/dv) of an algebraic damper at stroke velocity v."""
@@ -198,16 +145,17 @@ def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None 
         h = p.passive_hydraulic() if mode == 'passive' else p.hydraulic
         # 2 % of each chamber is left when the damper is taken to bottom out.
         travel = (-0.98 * h.compression_chamber_length_m, 0.98 * h.rebound_chamber_length_m)
-        return Damper(mode, HYDRAULIC, carr=h.constants(mode), params=h, travel=travel)
+        return Damper(mode, HYDRAULIC, carr=h.constants(mode), params=h, travel=travel,
+                      source=p)
     if mode == 'linear':
         q = p.linear
         return Damper(mode, LINEAR, a=(q.c_rebound_Ns_per_m, q.c_compression_Ns_per_m,
-                                       q.static_force_N), params=q)
+                                       q.static_force_N), params=q, source=p)
     if mode == 'piecewise':
         q = p.piecewise
         return Damper(mode, PIECEWISE, a=(q.static_force_N, *q.rebound_knees_mps,
                                           *q.rebound_slopes_Ns_per_m, *q.compression_knees_mps,
-                                          *q.compression_slopes_Ns_per_m), params=q)
+                                          *q.compression_slopes_Ns_per_m), params=q, source=p)
     if mode == 'table':
         if not p.table.path:
             raise InputError('damper.table.path: is required for the table damper (a CSV '
@@ -215,8 +163,8 @@ def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None 
         path = Path(p.table.path)
         if base_dir is not None and not path.is_absolute():
             path = base_dir / path
-        return Damper(mode, TABLE, table=read_table(path), params=p.table)
-    raise ValueError(f'unknown damper mode {mode!r}')
+        return Damper(mode, TABLE, table=read_table(path), params=p.table, source=p)
+    raise InputError(f'damper.mode = {mode!r} is not a damper mode ({", ".join(MODES)})')
 
 
 def run_stroke(damper, x: np.ndarray, dt: float) -> dict[str, np.ndarray]:
@@ -231,18 +179,23 @@ def run_stroke(damper, x: np.ndarray, dt: float) -> dict[str, np.ndarray]:
       arrays, one value per sample: ``force_N``, ``vel_mps`` (of the step
       ending at the sample), ``p_comp_Pa``, ``p_reb_Pa``, ``p_res_Pa``,
       ``cavitating``.
+
+    Raises:
+      FloatingPointError: if a pressure solve did not converge.
     """
+    x = np.ascontiguousarray(x, dtype=float)
     n = len(x)
-    out = {k: np.empty(n) for k in ('force_N', 'vel_mps', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa')}
-    cav = np.zeros(n, dtype=bool)
-    x = np.asarray(x, dtype=float)
-    state = damper.new_state(x[0])
-    v = np.diff(x, prepend=x[0]) / dt
-    for k in range(n):
-        x0 = x[k - 1] if k else x[0]
-        out['force_N'][k] = damper.step(state, x0, x[k], v[k], dt)[0]
-        out['p_comp_Pa'][k], out['p_reb_Pa'][k], out['p_res_Pa'][k] = damper.pressures(state)
-        cav[k] = damper.cavitating(state)
-    out['vel_mps'] = v
-    out['cavitating'] = cav
+    out = {k: np.empty(n) for k in ('force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa')}
+    cav = np.zeros(n)
+    done = ctypes.c_int64(0)
+    ok = _core.lib.dssa_drive_stroke(damper.record.ctypes.data, _core.ptr(x), n, dt,
+                                     *(_core.ptr(out[k]) for k in ('force_N', 'p_comp_Pa',
+                                                                    'p_reb_Pa', 'p_res_Pa')),
+                                     _core.ptr(cav), ctypes.byref(done))
+    if not ok:
+        k = done.value - 1
+        raise FloatingPointError(f'hydraulic pressure solve did not converge (stroke '
+                                 f'{x[k]:.4g} m, sample {k})')
+    out['vel_mps'] = np.diff(x, prepend=x[0]) / dt if n else np.empty(0)
+    out['cavitating'] = cav > 0.5
     return out

@@ -30,19 +30,25 @@ Port shared by a bleed and a valve (seed eqs. 10-12, 13-15): the flow passes
 the port to the node in front of the valve disc and divides there,
 ``dp = a Q^2 + s``, ``Q = Q_bleed(s) + Q_valve(s)``; one scalar root in the
 node drop ``s`` (``shared_port_flow``).
+
+The laws are those of the C core (``_native/dssa_core.c``); these are its
+Python entry points, for tests, fits and the quasi-static characteristic.
 """
 
 from __future__ import annotations
 
 import math
 
-from .._jit import jit
+import numpy as np
+
+from . import _core
 
 # Fields of a valve law array (see ``ValveParams.law``).
 P_CR, B, A, DP_FULL, R_FULL = range(5)
 
+_lib = _core.lib
 
-@jit
+
 def orifice_flow(dp: float, k: float, dp_t: float) -> tuple[float, float]:
     """Regularised orifice flow and its derivative.
 
@@ -54,14 +60,11 @@ def orifice_flow(dp: float, k: float, dp_t: float) -> tuple[float, float]:
     Returns:
       (Q in m^3/s, dQ/d(dp) in m^3/(s Pa)).
     """
-    s = dp * dp + dp_t * dp_t
-    r = 1.0 / math.sqrt(math.sqrt(s))     # s^(-1/4), two square roots beat a power
-    q = k * dp * r
-    dq = k * (0.5 * dp * dp + dp_t * dp_t) * r / s
-    return q, dq
+    out = _core.doubles(2)
+    _lib.dssa_orifice_flow(dp, k, dp_t, out)
+    return out[0], out[1]
 
 
-@jit
 def series_area(a1: float, a2: float) -> float:
     """Effective area of two turbulent orifices in series, m^2.
 
@@ -73,7 +76,10 @@ def series_area(a1: float, a2: float) -> float:
     return a1 * a2 / math.sqrt(a1 * a1 + a2 * a2)
 
 
-@jit
+def _law(law) -> np.ndarray:
+    return np.ascontiguousarray(law, dtype=float)
+
+
 def valve_flow(dp: float, law) -> tuple[float, float]:
     """One-way spring-loaded valve in series with its port, forward direction.
 
@@ -89,18 +95,11 @@ def valve_flow(dp: float, law) -> tuple[float, float]:
     Returns:
       (Q >= 0 in m^3/s, dQ/d(dp)).  Zero below the cracking pressure.
     """
-    e = dp - law[P_CR]
-    if e <= 0.0:
-        return 0.0, 0.0
-    if dp <= law[DP_FULL]:
-        b = law[B]
-        root = math.sqrt(b * b + 4.0 * law[A] * e)
-        return 2.0 * e / (b + root), 1.0 / root
-    q = math.sqrt(dp / law[R_FULL])
-    return q, 0.5 * q / dp
+    out = _core.doubles(2)
+    _lib.dssa_valve_flow(dp, _core.ptr(_law(law)), out)
+    return out[0], out[1]
 
 
-@jit
 def ds_orifice_area(x: float, wh: float, x_center: float, z1: float,
                     z2: float) -> tuple[float, float]:
     """Area of the displacement-sensitive orifice in the cylinder wall (eq. 9).
@@ -113,17 +112,11 @@ def ds_orifice_area(x: float, wh: float, x_center: float, z1: float,
     Returns:
       (A in m^2, dA/dx in m^2/m).
     """
-    s = x - x_center
-    d = abs(s)
-    if d <= z1:
-        return wh, 0.0
-    if d >= z1 + z2:
-        return 0.0, 0.0
-    slope = -wh / z2
-    return wh * (1.0 - (d - z1) / z2), slope if s > 0.0 else -slope
+    out = _core.doubles(2)
+    _lib.dssa_ds_orifice_area(x, wh, x_center, z1, z2, out)
+    return out[0], out[1]
 
 
-@jit
 def shared_port_flow(dp: float, a_port: float, k_bleed: float, law, dp_t: float,
                      dp_open: float, k_series: float,
                      s_guess: float = -1.0) -> tuple[float, float, float]:
@@ -153,31 +146,7 @@ def shared_port_flow(dp: float, a_port: float, k_bleed: float, law, dp_t: float,
     Returns:
       (Q in m^3/s, dQ/d(dp), s in Pa; -1 below ``dp_open``).
     """
-    if dp <= dp_open:
-        q, dq = orifice_flow(dp, k_series, dp_t)
-        return q, dq, -1.0
-    lo, hi = law[P_CR], dp
-    s = s_guess if lo < s_guess < hi else dp
-    q, dq = 0.0, 0.0
-    for _ in range(60):
-        qb, gb = orifice_flow(s, k_bleed, dp_t)
-        qv, gv = valve_flow(s, law)
-        q, dq = qb + qv, gb + gv
-        g = s + a_port * q * q - dp
-        dg = 1.0 + 2.0 * a_port * q * dq
-        if g > 0.0:
-            hi = s
-        else:
-            lo = s
-        s_new = s - g / dg
-        if not lo < s_new < hi:
-            s_new = 0.5 * (lo + hi)
-        if abs(s_new - s) < 1e-2 or hi - lo < 1e-2:
-            # Newton has converged (quadratically): the last correction, to
-            # first order, without another evaluation.
-            q += dq * (s_new - s)
-            s = s_new
-            break
-        s = s_new
-    # dQ/d(dp) = dQ/ds ds/d(dp), with ds/d(dp) = 1 / (1 + 2 a_port Q dQ/ds)
-    return q, dq / (1.0 + 2.0 * a_port * q * dq), s
+    out = _core.doubles(3)
+    _lib.dssa_shared_port_flow(dp, a_port, k_bleed, _core.ptr(_law(law)), dp_t, dp_open,
+                               k_series, s_guess, out)
+    return out[0], out[1], out[2]

@@ -61,7 +61,7 @@ def _mechanics_xml(name: str) -> str:
 
 
 def build(name: str, v: VehicleParams, damper_tension_N: float,
-          timestep_s: float) -> 'Vehicle':
+          timestep_s: float, *, damper=None) -> 'Vehicle':
     """Compile model ``name``'s mechanics in static equilibrium for these parameters.
 
     Args:
@@ -69,6 +69,8 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
       v: vehicle parameters.
       damper_tension_N: static rod force of the damper (its gas force).
       timestep_s: physics step.
+      damper: the damper of the actuator ``damper`` (anything
+        ``DamperPlugin.prepare`` takes); default: the model file's own.
     """
     spec = mujoco.MjSpec.from_string(_mechanics_xml(name))
     spec.option.timestep = timestep_s
@@ -93,7 +95,8 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
         j.stiffness[0] = v.bush_k_N_per_m
         j.damping[0] = v.bush_c_Ns_per_m
         j.springref = loads.bush_N / v.bush_k_N_per_m
-    DamperPlugin.prepare(spec, ['damper'])
+    if damper is not None:
+        DamperPlugin.prepare(spec, {'damper': damper})
     model = spec.compile()
     return Vehicle(name, model, v, loads)
 
@@ -144,6 +147,12 @@ class Vehicle:
         self.act_input = act('tire' if self.q_wheel >= 0 else 'base')
         # The tire's stiffness and damping: force = ctrl * length, ctrl * rate.
         self.act_tire_k, self.act_tire_c = act('tire_stiffness'), act('tire_damping')
+
+    def with_damper(self, damper) -> 'Vehicle':
+        """The same vehicle with another damper (a ``dampers.Damper``), in the
+        static equilibrium of that damper's gas force."""
+        return build(self.name, self.params, damper.static_force(), self.model.opt.timestep,
+                     damper=damper)
 
     @property
     def has_tire(self) -> bool:

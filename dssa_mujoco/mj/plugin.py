@@ -1,31 +1,35 @@
-"""The damper in any MuJoCo model: ``DamperPlugin``, a control callback.
+"""The damper in any MuJoCo model: the engine plugin ``dssa.damper`` and its
+Python front, ``DamperPlugin``.
 
-Usage (``docs/plugin.md``)::
+A model declares its dampers (``docs/plugin.md``)::
+
+    <extension><plugin plugin="dssa.damper">
+      <instance name="front_left"><config key="mode" value="dssa"/></instance>
+    </plugin></extension>
+    <actuator>
+      <plugin name="fl_damper" plugin="dssa.damper" instance="front_left" joint="fl_susp"
+              class="dssa"/>
+    </actuator>
+
+and MuJoCo runs them inside every ``mj_step``, with each ``MjData``'s state
+in its ``plugin_state``.  ``DamperPlugin.prepare`` adds the same to an
+``MjSpec`` from Python::
 
     spec = mujoco.MjSpec.from_file('my_car.xml')
-    DamperPlugin.prepare(spec, ['front_left', 'front_right'])
+    DamperPlugin.prepare(spec, {'front_left': 'dssa', 'front_right': 'passive'})
     model = spec.compile()
-    plugin = DamperPlugin(model, {'front_left': 'dssa', 'front_right': 'passive'})
+    plugin = DamperPlugin(model)
     data = mujoco.MjData(model)
-    with plugin.installed():
-        mujoco.mj_step(model, data)
+    mujoco.mj_step(model, data)
     plugin.read(data)['front_left']['force_N']
 
-Each named actuator's transmission (a slide or hinge joint, or a fixed
-tendon) is a damper's stroke, extension positive, measured from its length
-in the ride pose.  Over each step the actuator applies the damper's force by
-the trapezoidal rule, ``(F_n + F_pred) / 2 + (c / 2) (v' - v)``, with
-``c = dF_pred/dv`` taken implicitly at the end-of-step stroke rate ``v'``
-through a companion actuator ``gaintype="affine" gainprm="0 0 1"`` on the
-same transmission whose ``ctrl`` is ``-c / 2`` (its force ``ctrl * v`` is
-what MuJoCo's ``implicitfast`` and ``implicit`` integrators treat
-implicitly).  The force is ``ctrl`` of the named actuator and the tangent
-``ctrl`` of its companion, both per ``MjData``; the model is never written.
-
-Each damper's state lives in ``data.userdata`` (a block per damper, added
-by ``prepare``), so it belongs to its ``MjData``: ``mj_copyData``,
-``mj_getState``/``mj_setState`` with ``mjSTATE_USERDATA`` and
-``mujoco.rollout``'s per-thread data carry it, and no two threads share it.
+Each damper actuator's transmission (a slide or hinge joint, or a fixed
+tendon) is the damper's stroke, extension positive, from its length in the
+ride pose.  Over each step the actuator applies the damper's force by the
+trapezoidal rule, ``(F_n + F_pred) / 2 + (c / 2) (v' - v)``: the explicit part
+is the actuator's force, the tangent ``-c/2`` its ``ctrl``, which MuJoCo's
+``implicitfast`` and ``implicit`` integrators take implicitly through the
+actuator's affine gain ``gainprm = (0, 0, 1)``.
 """
 
 from __future__ import annotations
@@ -41,45 +45,69 @@ import mujoco
 import numpy as np
 
 from .. import params as P
+from ..damper import damper_keys
 from ..damper.damper_params import MODES, DamperParams
-from ..damper.dampers import Damper, make_damper
-from . import _callback as cb
+from ..damper.dampers import Damper, make_damper, read_table
+from ..errors import InputError
+from . import library
 
-TANGENT_SUFFIX = ':dssa_tangent'    # the companion actuator of actuator NAME
-BLOCK_PREFIX = 'dssa_damper:'       # custom numeric: NAME's block offset in userdata
+INSTANCE_PREFIX = 'dssa:'           # the plugin instance of actuator NAME is 'dssa:NAME'
 INTEGRATORS = (int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST),
                int(mujoco.mjtIntegrator.mjINT_IMPLICIT))
 READ_KEYS = ('stroke_m', 'vel_mps', 'force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa',
              'cavitating')
+# A damper's block of plugin_state (dssa_plugin.c), the workspace last.
+B_LIVE, B_T, B_X, B_V, B_F0, B_C, B_FORCE, B_STATUS = range(8)
+B_W = 8
+# Values of B_STATUS.
+LIVE, BOTTOMED, SOLVER = 0, 1, 2
 
 _ACT = mujoco.mjtObj.mjOBJ_ACTUATOR
 
 
-def _is(value, enum) -> bool:
-    return int(value) == int(enum)
-
-
-def _damper(config, name: str) -> Damper:
-    """A damper from a mode name, a ``[damper]`` table, a TOML file or a ``Damper``."""
+def damper_of(config, name: str) -> Damper:
+    """A damper from a mode name, a ``[damper]`` table, a TOML file, a
+    ``DamperParams`` or a ``Damper``."""
     if isinstance(config, Damper):
         return config
+    if isinstance(config, DamperParams):
+        return make_damper(config)
     base_dir = None
     if isinstance(config, (str, PathLike)) and str(config) in MODES:
         table = {'mode': str(config)}
+    elif isinstance(config, str) and not config.endswith('.toml'):
+        raise InputError(f'damper {name!r}: mode {config!r} is not a damper mode '
+                         f'({", ".join(MODES)}) nor a .toml file')
     elif isinstance(config, (str, PathLike)):
         path = Path(config)
-        with open(path, 'rb') as f:
-            table = tomllib.load(f).get('damper')
+        try:
+            with open(path, 'rb') as f:
+                table = tomllib.load(f).get('damper')
+        except OSError as e:
+            raise InputError(f'{path}: cannot read damper file: {e.strerror}') from None
+        except tomllib.TOMLDecodeError as e:
+            raise InputError(f'{path}: TOML syntax: {e}') from None
         if table is None:
-            raise ValueError(f'{name!r}: {path} has no [damper] table')
+            raise InputError(f'{path}: has no [damper] table (damper {name!r})')
         base_dir = path.parent
     elif isinstance(config, Mapping):
         table = dict(config)
     else:
         raise ValueError(f'{name!r}: a damper is a mode name ({", ".join(MODES)}), a [damper] '
-                         f'table or a TOML file, not {config!r}')
+                         f'table, a TOML file or a DamperParams, not {config!r}')
     p = P.load(DamperParams, table, where='damper', source=f'damper {name!r}')
     return make_damper(p, base_dir=base_dir)
+
+
+def plugin_config(damper: Damper) -> dict[str, str]:
+    """The engine plugin's configuration of a damper (``damper_keys.config``;
+    a table damper carries its points)."""
+    config = damper_keys.config(damper.source or DamperParams(mode=damper.mode))
+    config['mode'] = damper.mode
+    if damper.kind == 3:   # dampers.TABLE: the points themselves, no file path
+        config['table.vel_mps'] = ' '.join(repr(float(v)) for v in damper.tv)
+        config['table.force_N'] = ' '.join(repr(float(f)) for f in damper.tf)
+    return config
 
 
 def _velocity_row(m: mujoco.MjModel, act: int, name: str) -> np.ndarray:
@@ -108,156 +136,182 @@ def _velocity_row(m: mujoco.MjModel, act: int, name: str) -> np.ndarray:
                      'a damper needs a slide or hinge joint or a fixed tendon')
 
 
+def _set_damper_actuator(act) -> None:
+    """A plugin actuator whose ctrl is its velocity derivative (the tangent)."""
+    act.dyntype = mujoco.mjtDyn.mjDYN_NONE
+    act.gaintype = mujoco.mjtGain.mjGAIN_AFFINE
+    act.gainprm = np.zeros(len(act.gainprm))
+    act.gainprm[2] = 1.0
+    act.biastype = mujoco.mjtBias.mjBIAS_NONE
+    act.biasprm = np.zeros(len(act.biasprm))
+    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    act.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    act.actlimited = mujoco.mjtLimited.mjLIMITED_FALSE
+
+
 class DamperPlugin:
-    """Dampers on actuators of one compiled model, as MuJoCo's control callback.
+    """The ``dssa.damper`` dampers of one compiled model, read from Python.
 
     Args:
-      model: compiled from a spec that ``DamperPlugin.prepare`` edited.
-      dampers: actuator name -> damper: a mode name (``dssa``, ``passive``,
-        ``soft``, ``hard``, ``linear``, ``piecewise``, ``table``) with
-        default parameters, a ``[damper]`` table (dict), the path of a TOML
-        file with a ``[damper]`` table, or a ``dampers.Damper``.
-      ride_keyframe: name of the keyframe of the ride pose from which strokes
-        are measured (default: the model's ``qpos0``).
+      model: a model whose actuators are ``dssa.damper`` plugin actuators
+        (declared in its MJCF, or added by ``DamperPlugin.prepare``).
+      dampers: optional, actuator name -> damper (as ``prepare`` takes them):
+        each is checked against what the model was compiled with, and only
+        these are read; default: every damper of the model.
+      ride_keyframe: optional; checked against the instances' ride pose.
 
     Raises:
-      ValueError: a name that is not an actuator, a transmission that is not
-        a scalar length, an integrator other than ``implicitfast`` or
-        ``implicit``, or a model compiled without ``prepare``.
+      ValueError: a name that is not a damper actuator, a damper that is not
+        the one compiled in, an integrator other than ``implicitfast`` or
+        ``implicit``.
     """
 
-    def __init__(self, model: mujoco.MjModel, dampers: Mapping, *,
+    def __init__(self, model: mujoco.MjModel, dampers: Mapping | None = None, *,
                  ride_keyframe: str | None = None):
+        library.load()
         if int(model.opt.integrator) not in INTEGRATORS:
             raise ValueError(
                 f'integrator {mujoco.mjtIntegrator(model.opt.integrator).name}: the damper '
                 'needs implicitfast or implicit (its tangent is applied implicitly; RK4 and '
                 'Euler would call it several times a step or treat it explicitly)')
-        if not dampers:
-            raise ValueError('no dampers given')
-        if getattr(model, 'nout', model.nu) != model.nu:
-            raise ValueError('actuators with several force outputs are not supported')
         self.model = model
-        self.names = list(dampers)
-        ride = mujoco.MjData(model)
-        if ride_keyframe is not None:
-            key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, ride_keyframe)
-            if key < 0:
-                raise ValueError(f'ride_keyframe {ride_keyframe!r} is not a keyframe of the model')
-            mujoco.mj_resetDataKeyframe(model, ride, key)
-        mujoco.mj_fwdPosition(model, ride)
+        slot = library.slot()
+        found: dict[str, tuple[int, int, int]] = {}    # name -> (actuator, instance, block)
+        count: dict[int, int] = {}
+        for a in range(model.nu):
+            inst = int(model.actuator_plugin[a])
+            if inst < 0 or int(model.plugin[inst]) != slot:
+                continue
+            j = count.get(inst, 0)
+            count[inst] = j + 1
+            name = mujoco.mj_id2name(model, _ACT, a) or f'actuator {a}'
+            found[name] = (a, inst, j)
+        if dampers is None:
+            names = list(found)
+        elif isinstance(dampers, Mapping):
+            names = list(dampers)
+        else:
+            raise ValueError('dampers: a mapping of actuator names to dampers, or None')
+        if not names:
+            raise ValueError('the model has no dssa.damper actuators: declare them in the MJCF '
+                             'or call DamperPlugin.prepare(spec, {actuator: damper}) before '
+                             'compiling')
+        self.names = names
+        self.actuators: dict[str, int] = {}
         self.dampers: dict[str, Damper] = {}
-        self.actuators: dict[str, tuple[int, int]] = {}
         self.blocks: dict[str, int] = {}
         self.rows: dict[str, np.ndarray] = {}
-        self.config = np.zeros(cb.H_SIZE + cb.D_SIZE * len(self.names))
-        self.config[[cb.H_N, cb.H_DT, cb.H_NU, cb.H_NUSERDATA]] = (
-            len(self.names), model.opt.timestep, model.nu, model.nuserdata)
-        self._keep = []      # arrays whose addresses the configuration holds
-        for i, name in enumerate(self.names):
-            act = mujoco.mj_name2id(model, _ACT, name)
-            if act < 0:
-                known = [mujoco.mj_id2name(model, _ACT, a) for a in range(model.nu)]
-                known = ', '.join(a for a in known if a and TANGENT_SUFFIX not in a)
-                raise ValueError(f'{name!r} is not an actuator of the model (its actuators: '
-                                 f'{known or "none"})')
-            self.rows[name] = _velocity_row(model, act, name)
-            tangent = mujoco.mj_name2id(model, _ACT, name + TANGENT_SUFFIX)
-            numeric = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, BLOCK_PREFIX + name)
-            plain = (tangent >= 0 and numeric >= 0
-                     and _is(model.actuator_gaintype[act], mujoco.mjtGain.mjGAIN_FIXED)
-                     and model.actuator_gainprm[act, 0] == 1.0
-                     and _is(model.actuator_biastype[act], mujoco.mjtBias.mjBIAS_NONE)
-                     and _is(model.actuator_gaintype[tangent], mujoco.mjtGain.mjGAIN_AFFINE)
-                     and list(model.actuator_gainprm[tangent, :3]) == [0.0, 0.0, 1.0])
-            if not plain:
-                raise ValueError(f'actuator {name!r}: the model lacks what the damper needs '
-                                 '(its tangent actuator and userdata block); call '
-                                 'DamperPlugin.prepare(spec, names) before compiling')
-            block = int(model.numeric_data[model.numeric_adr[numeric]])
-            damper = _damper(dampers[name], name)
+        self.configs: dict[str, dict[str, str]] = {}
+        block = library.block_size()
+        for name in names:
+            if name not in found:
+                act = mujoco.mj_name2id(model, _ACT, name)
+                known = ', '.join(found) or 'none'
+                why = ('is not an actuator of the model' if act < 0 else
+                       'is not a dssa.damper plugin actuator')
+                raise ValueError(f'{name!r} {why} (its damper actuators: {known}); call '
+                                 'DamperPlugin.prepare(spec, {name: damper}) before compiling')
+            a, inst, j = found[name]
+            config = library.instance_config(model, inst)
+            compiled = damper_keys.from_config(config, f'dssa.damper instance of {name!r}')
+            damper = make_damper(compiled) if compiled.mode != 'table' else None
+            if dampers is not None and dampers[name] is not None:
+                wanted = damper_of(dampers[name], name)
+                want = plugin_config(wanted)
+                have = {k: v for k, v in config.items() if k != 'ride_keyframe'}
+                if want != have:
+                    raise ValueError(
+                        f'actuator {name!r}: the model was compiled with another damper '
+                        f'({have.get("mode", "dssa")}); the damper is part of the model: pass '
+                        'it to DamperPlugin.prepare(spec, {name: damper}) before compiling')
+                damper = wanted
+            if damper is None:   # a table from the model: its points are in the config
+                tv = [float(v) for v in config['table.vel_mps'].split()]
+                tf = [float(v) for v in config['table.force_N'].split()]
+                damper = Damper('table', 3, table=(tv, tf), params=compiled.table,
+                                source=compiled)
+            if ride_keyframe is not None and config.get('ride_keyframe') != ride_keyframe:
+                raise ValueError(f'actuator {name!r}: its ride pose is '
+                                 f'{config.get("ride_keyframe", "qpos0")!r}, not '
+                                 f'{ride_keyframe!r}; pass ride_keyframe to prepare')
+            self.actuators[name] = a
             self.dampers[name] = damper
-            self.actuators[name] = (act, tangent)
-            self.blocks[name] = block
-            kind, carr, a, tv, tf = damper.kernel
-            self._keep += [carr, a, tv, tf]
-            r = self.config[cb.H_SIZE + i * cb.D_SIZE:cb.H_SIZE + (i + 1) * cb.D_SIZE]
-            r[cb.D_ACT], r[cb.D_TANGENT], r[cb.D_BLOCK], r[cb.D_KIND] = act, tangent, block, kind
-            r[cb.D_L0] = ride.actuator_length[act]
-            r[cb.D_LO], r[cb.D_HI] = damper.travel
-            r[cb.D_CARR] = carr.ctypes.data
-            r[cb.D_A], r[cb.D_NA] = a.ctypes.data, len(a)
-            r[cb.D_TV], r[cb.D_TF], r[cb.D_NT] = tv.ctypes.data, tf.ctypes.data, len(tv)
+            self.configs[name] = config
+            self.blocks[name] = int(model.plugin_stateadr[inst]) + block * j
+            self.rows[name] = _velocity_row(model, a, name)
+        self.block_size = block
 
     @staticmethod
-    def prepare(spec: mujoco.MjSpec, names) -> None:
-        """Edit ``spec`` so that the actuators ``names`` can carry dampers.
+    def prepare(spec: mujoco.MjSpec, dampers, *, ride_keyframe: str | None = None) -> None:
+        """Make actuators of ``spec`` carry dampers: each becomes a ``dssa.damper``
+        plugin actuator (its transmission and gear kept) of its own instance
+        ``dssa:NAME``, configured with the damper.
 
-        Each named actuator becomes a plain force actuator (gain 1, no bias,
-        no dynamics, unlimited; its transmission and gear kept); a companion
-        actuator ``NAME:dssa_tangent`` on the same transmission, with
-        ``gaintype="affine" gainprm="0 0 1"``, carries the damper's implicit
-        tangent; ``userdata`` grows by a block per damper, whose offset the
-        custom numeric ``dssa_damper:NAME`` records.  Calling it again for
-        a prepared name changes nothing.
+        Args:
+          dampers: actuator name -> damper (a mode name, a ``[damper]`` table,
+            a TOML file, a ``DamperParams`` or a ``Damper``); a list of names
+            gives each the default DSSA.
+          ride_keyframe: the keyframe of the ride pose strokes are measured
+            from (default: ``qpos0``).
         """
-        for name in names:
+        library.load()
+        if not isinstance(dampers, Mapping):
+            dampers = {name: 'dssa' for name in dampers}
+        if ride_keyframe is not None and spec.key(ride_keyframe) is None:
+            raise ValueError(f'ride_keyframe {ride_keyframe!r} is not a keyframe of the spec')
+        spec.activate_plugin(library.PLUGIN_NAME)
+        for name, config in dampers.items():
             act = spec.actuator(name)
             if act is None:
                 raise ValueError(f'{name!r} is not an actuator of the spec')
-            if spec.numeric(BLOCK_PREFIX + name) is not None:
-                continue
-            for a in (act, spec.add_actuator()):
-                a.dyntype = mujoco.mjtDyn.mjDYN_NONE
-                a.biastype = mujoco.mjtBias.mjBIAS_NONE
-                a.biasprm = np.zeros(len(a.biasprm))
-                a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
-                a.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
-                a.actlimited = mujoco.mjtLimited.mjLIMITED_FALSE
-                if a is not act:
-                    a.name = name + TANGENT_SUFFIX
-                    a.trntype, a.target, a.gear = act.trntype, act.target, act.gear
-                    a.gaintype = mujoco.mjtGain.mjGAIN_AFFINE
-                    a.gainprm = np.zeros(len(a.gainprm))
-                    a.gainprm[2] = 1.0
-                else:
-                    a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-                    a.gainprm = np.zeros(len(a.gainprm))
-                    a.gainprm[0] = 1.0
-            spec.add_numeric(name=BLOCK_PREFIX + name, data=[float(spec.nuserdata)])
-            spec.nuserdata += cb.BLOCK
+            damper = damper_of(config, name)
+            values = plugin_config(damper)
+            if ride_keyframe is not None:
+                values['ride_keyframe'] = ride_keyframe
+            instance = INSTANCE_PREFIX + name
+            before = act.plugin.name if act.plugin.active else ''
+            for old in {instance, before} - {''}:
+                if spec.plugin(old) is not None and not any(
+                        a.plugin.active and a.plugin.name == old
+                        for a in spec.actuators if a.name != name):
+                    spec.delete(spec.plugin(old))
+            plugin = spec.add_plugin(name=instance, plugin_name=library.PLUGIN_NAME, active=True)
+            plugin.config = values
+            act.plugin.plugin_name = library.PLUGIN_NAME
+            act.plugin.name = instance
+            act.plugin.active = True
+            _set_damper_actuator(act)
 
     @contextlib.contextmanager
     def installed(self):
-        """MuJoCo's control callback serves this plugin's model inside the block.
+        """Kept for scripts of the control-callback era: MuJoCo runs the
+        dampers inside ``mj_step`` whether or not this block is entered."""
+        yield self
 
-        Other models are left alone; the callback that was installed before
-        the first plugin comes back when the last one leaves.
-        """
-        s = cb.slot()
-        slot = s.add(self.model._address, self.config)
-        try:
-            yield self
-        finally:
-            s.remove(slot)
+    def _check(self, data: mujoco.MjData) -> None:
+        if data.signature != self.model.signature or data.plugin_state.size != \
+                self.model.npluginstate:
+            raise ValueError('this MjData belongs to another model than the DamperPlugin\'s')
 
     def _block(self, data: mujoco.MjData, name: str) -> np.ndarray:
         o = self.blocks[name]
-        return data.userdata[o:o + cb.BLOCK]
+        return data.plugin_state[o:o + self.block_size]
 
     def reset(self, data: mujoco.MjData) -> None:
         """Every damper restarts at rest at the data's stroke at its next step."""
+        self._check(data)
         for name in self.names:
             self._block(data, name)[:] = 0.0
 
     def status(self, data: mujoco.MjData, name: str) -> str | None:
         """Why damper ``name`` stopped (None while it works)."""
+        self._check(data)
         b = self._block(data, name)
         lo, hi = self.dampers[name].travel
-        return {cb.BOTTOMED: f'damper stroke {b[cb.B_X]:.4g} m is beyond its travel '
-                             f'({lo:.3g} to {hi:.3g} m): the damper bottomed out',
-                cb.SOLVER: f'the hydraulic pressure solve did not converge (stroke '
-                           f'{b[cb.B_X]:.4g} m)'}.get(int(b[cb.B_STATUS]))
+        return {BOTTOMED: f'damper stroke {b[B_X]:.4g} m is beyond its travel '
+                          f'({lo:.3g} to {hi:.3g} m): the damper bottomed out',
+                SOLVER: f'the hydraulic pressure solve did not converge (stroke '
+                        f'{b[B_X]:.4g} m)'}.get(int(b[B_STATUS]))
 
     def read(self, data: mujoco.MjData) -> dict[str, dict[str, float]]:
         """Each damper over the last step it took (from ``t - dt`` to ``t``).
@@ -266,20 +320,20 @@ class DamperPlugin:
         over it, ``force_N`` the force it applied (tension positive), the
         pressures at the step's start (NaN for non-hydraulic modes).
         """
+        self._check(data)
         out = {}
         for name in self.names:
             b = self._block(data, name)
             damper = self.dampers[name]
-            if b[cb.B_LIVE] == 0.0:
+            if b[B_LIVE] == 0.0:
                 out[name] = dict.fromkeys(READ_KEYS, math.nan) | {'cavitating': False}
                 continue
             v_end = float(self.rows[name] @ data.qvel)
-            w = b[cb.B_W:]
+            w = b[B_W:]
             p_c, p_r, p_a = damper.pressures(w)
-            out[name] = {'stroke_m': float(b[cb.B_X]),
-                         'vel_mps': float(0.5 * (b[cb.B_V] + v_end)),
-                         'force_N': float(b[cb.B_F0] + 0.5 * b[cb.B_C] * (v_end - b[cb.B_V])),
+            out[name] = {'stroke_m': float(b[B_X]),
+                         'vel_mps': float(0.5 * (b[B_V] + v_end)),
+                         'force_N': float(b[B_F0] + 0.5 * b[B_C] * (v_end - b[B_V])),
                          'p_comp_Pa': p_c, 'p_reb_Pa': p_r, 'p_res_Pa': p_a,
                          'cavitating': damper.cavitating(w)}
         return out
-

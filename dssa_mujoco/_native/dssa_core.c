@@ -1,0 +1,582 @@
+// The damper's physics: flow laws, the hydraulic step, the algebraic dampers.
+//
+// Flow laws (seed eqs. 6-19, regularised).  An orifice passes
+//     Q = k dp / (dp^2 + dp_t^2)^(1/4),   k = Cd A sqrt(2/rho),
+// the turbulent square-root law above dp_t and linear (laminar) below it.
+// A spring-loaded valve in series with its port solves
+//     dp - p_cr = a Q^2 + b Q (opening),   dp = (a + p_m/q_m^2) Q^2 (open)
+// in closed form.  A port shared by a bleed and a valve divides the flow at
+// the node in front of the valve disc: dp = a_port Q^2 + s,
+// Q = Q_bleed(s) + Q_valve(s), one scalar root in s.
+//
+// Hydraulics.  Absolute pressures (p_c, p_r, p_a) of the compression and
+// rebound chambers and the reservoir gas; oil density rho0 e(p),
+// e = exp((p - p_ref)/K).  The oil contents obey
+//     d/dt [V_c e(p_c)] = F_p + F_b,  d/dt [V_r e(p_r)] = -F_p,  d/dt V_g = F_b,
+// with F = e_up Q the content flow of each valve assembly (upstream density).
+// Backward Euler over a step, Newton's method with the closed-form solution
+// of the arrow-shaped 3x3 Jacobian.  The rod force (eq. 24) is
+//     F = (p_r - p_atm) A_r - (p_c - p_atm) A_p + F_fric(v).
+
+#include "dssa_core.h"
+
+#include <math.h>
+#include <string.h>
+
+//---------------------------------- flow laws -----------------------------------------------------
+
+void dssa_orifice_flow(double dp, double k, double dp_t, double out[2]) {
+  double s = dp * dp + dp_t * dp_t;
+  double r = 1.0 / sqrt(sqrt(s));  // s^(-1/4)
+  out[0] = k * dp * r;
+  out[1] = k * (0.5 * dp * dp + dp_t * dp_t) * r / s;
+}
+
+void dssa_valve_flow(double dp, const double* law, double out[2]) {
+  double e = dp - law[DSSA_P_CR];
+  if (e <= 0.0) {
+    out[0] = out[1] = 0.0;
+    return;
+  }
+  if (dp <= law[DSSA_DP_FULL]) {
+    double b = law[DSSA_B];
+    double root = sqrt(b * b + 4.0 * law[DSSA_A] * e);
+    out[0] = 2.0 * e / (b + root);
+    out[1] = 1.0 / root;
+    return;
+  }
+  double q = sqrt(dp / law[DSSA_R_FULL]);
+  out[0] = q;
+  out[1] = 0.5 * q / dp;
+}
+
+void dssa_ds_orifice_area(double x, double wh, double x_center, double z1, double z2,
+                          double out[2]) {
+  double s = x - x_center;
+  double d = fabs(s);
+  if (d <= z1) {
+    out[0] = wh;
+    out[1] = 0.0;
+    return;
+  }
+  if (d >= z1 + z2) {
+    out[0] = out[1] = 0.0;
+    return;
+  }
+  double slope = -wh / z2;
+  out[0] = wh * (1.0 - (d - z1) / z2);
+  out[1] = s > 0.0 ? slope : -slope;
+}
+
+void dssa_shared_port_flow(double dp, double a_port, double k_bleed, const double* law,
+                           double dp_t, double dp_open, double k_series, double s_guess,
+                           double out[3]) {
+  double f[2];
+  if (dp <= dp_open) {
+    dssa_orifice_flow(dp, k_series, dp_t, f);
+    out[0] = f[0];
+    out[1] = f[1];
+    out[2] = -1.0;
+    return;
+  }
+  double lo = law[DSSA_P_CR], hi = dp;
+  double s = (lo < s_guess && s_guess < hi) ? s_guess : dp;
+  double q = 0.0, dq = 0.0;
+  for (int i = 0; i < 60; i++) {
+    double fb[2], fv[2];
+    dssa_orifice_flow(s, k_bleed, dp_t, fb);
+    dssa_valve_flow(s, law, fv);
+    q = fb[0] + fv[0];
+    dq = fb[1] + fv[1];
+    double g = s + a_port * q * q - dp;
+    double dg = 1.0 + 2.0 * a_port * q * dq;
+    if (g > 0.0) {
+      hi = s;
+    } else {
+      lo = s;
+    }
+    double s_new = s - g / dg;
+    if (!(lo < s_new && s_new < hi)) {
+      s_new = 0.5 * (lo + hi);
+    }
+    if (fabs(s_new - s) < 1e-2 || hi - lo < 1e-2) {
+      // converged (quadratically): the last correction to first order
+      q += dq * (s_new - s);
+      s = s_new;
+      break;
+    }
+    s = s_new;
+  }
+  out[0] = q;
+  out[1] = dq / (1.0 + 2.0 * a_port * q * dq);
+  out[2] = s;
+}
+
+//---------------------------------- hydraulics ----------------------------------------------------
+
+// Below the vapour pressure a chamber holds vapour as well as oil: its content
+// per chamber volume falls by this much per Pa.
+static const double CAVITY_COMPLIANCE_PER_PA = 1e-4;
+static const int MAX_ITER = 60;
+static const double TOL_PA = 1e-3;
+static const double P_MIN = -1e6;  // pressure floor of a Newton iterate, Pa
+
+void dssa_ds_area(const dssa_hydraulic* c, double x, double out[2]) {
+  if (c->ds_mode == DSSA_DS_STROKE) {
+    dssa_ds_orifice_area(x, c->ds_wh, c->ds_center, c->ds_z1, c->ds_z2, out);
+  } else if (c->ds_mode == DSSA_DS_OPEN) {
+    out[0] = c->ds_wh;
+    out[1] = 0.0;
+  } else {
+    out[0] = out[1] = 0.0;
+  }
+}
+
+// Piston valve plus orifice flow from the rebound to the compression chamber,
+// dp = p_r - p_c: (Q, dQ/d(dp), dQ/dx, the blow-off's node drop or -1).
+void dssa_piston_flow(const dssa_hydraulic* c, double dp, double x, double s_guess,
+                      double out[4]) {
+  double q, g, s;
+  if (dp > 0.0) {  // rebound: port, then bleed and blow-off (eqs. 13-15)
+    double r[3];
+    dssa_shared_port_flow(dp, c->piston_port, c->piston_bleed_orifice, c->piston_rebound,
+                          c->dp_t, c->piston_open_dp, c->piston_bleed, s_guess, r);
+    q = r[0];
+    g = r[1];
+    s = r[2];
+  } else {  // compression: bleed + port (eq. 6) and intake + its port (eq. 7)
+    double f[2], v[2];
+    dssa_orifice_flow(dp, c->piston_bleed, c->dp_t, f);
+    dssa_valve_flow(-dp, c->piston_compression, v);
+    q = f[0] - v[0];
+    g = f[1] + v[1];
+    s = -1.0;
+  }
+  double area[2];
+  dssa_ds_area(c, x, area);
+  if (area[0] > 0.0 || area[1] != 0.0) {
+    double f[2];
+    dssa_orifice_flow(dp, c->cd_k, c->dp_t, f);
+    out[0] = q + area[0] * f[0];
+    out[1] = g + area[0] * f[1];
+    out[2] = area[1] * f[0];
+    out[3] = s;
+    return;
+  }
+  out[0] = q;
+  out[1] = g;
+  out[2] = 0.0;
+  out[3] = s;
+}
+
+// Body valve flow from the reservoir to the compression chamber, dp = p_a - p_c:
+// (Q, dQ/d(dp), the blow-off's node drop or -1).
+void dssa_body_flow(const dssa_hydraulic* c, double dp, double s_guess, double out[3]) {
+  if (dp < 0.0) {  // compression: port, then bleed and blow-off (eqs. 10-12)
+    double r[3];
+    dssa_shared_port_flow(-dp, c->body_port, c->body_bleed_orifice, c->body_compression,
+                          c->dp_t, c->body_open_dp, c->body_bleed, s_guess, r);
+    out[0] = -r[0];
+    out[1] = r[1];
+    out[2] = r[2];
+    return;
+  }
+  double f[2], v[2];  // rebound: eqs. 18 and 19
+  dssa_orifice_flow(dp, c->body_bleed, c->dp_t, f);
+  dssa_valve_flow(dp, c->body_rebound, v);
+  out[0] = f[0] + v[0];
+  out[1] = f[1] + v[1];
+  out[2] = -1.0;
+}
+
+// Oil content per chamber volume e(p) = rho(p)/rho0 and de/dp; below the
+// vapour pressure a steep linear continuation (the vapour cavity).
+void dssa_density_ratio(const dssa_hydraulic* c, double p, double out[2]) {
+  if (p >= c->p_vap) {
+    double e = exp((p - c->p_ref) / c->bulk);
+    out[0] = e;
+    out[1] = e / c->bulk;
+    return;
+  }
+  double e_v = exp((c->p_vap - c->p_ref) / c->bulk);
+  double slope = e_v * CAVITY_COMPLIANCE_PER_PA;
+  out[0] = e_v + (p - c->p_vap) * slope;
+  out[1] = slope;
+}
+
+// e(p) of the liquid oil that leaves a chamber at pressure p (at the vapour
+// pressure in a cavity), and de/dp.
+void dssa_oil_density_ratio(const dssa_hydraulic* c, double p, double out[2]) {
+  if (p >= c->p_vap) {
+    double e = exp((p - c->p_ref) / c->bulk);
+    out[0] = e;
+    out[1] = e / c->bulk;
+    return;
+  }
+  out[0] = exp((c->p_vap - c->p_ref) / c->bulk);
+  out[1] = 0.0;
+}
+
+// Gas volume at reservoir pressure p_a (polytropic law), m^3.
+double dssa_gas_volume(const dssa_hydraulic* c, double p_a) {
+  return c->v_g0 * pow(c->p_g0 / p_a, 1.0 / c->n_gas);
+}
+
+// Seal friction, tension positive: F_c tanh(v / v_s) + c_v v, and dF/dv.
+void dssa_friction(const dssa_hydraulic* c, double v, double out[2]) {
+  if (c->f_coulomb == 0.0) {
+    out[0] = c->c_viscous * v;
+    out[1] = c->c_viscous;
+    return;
+  }
+  double t = tanh(v / c->v_smooth);
+  out[0] = c->f_coulomb * t + c->c_viscous * v;
+  out[1] = c->f_coulomb * (1.0 - t * t) / c->v_smooth + c->c_viscous;
+}
+
+// Rod force, tension positive (eq. 24 with gauge pressures, plus friction);
+// a cavitating chamber pushes with p_vap.
+double dssa_rod_force(const dssa_hydraulic* c, double p_c, double p_r, double v) {
+  double f[2];
+  p_c = fmax(p_c, c->p_vap);
+  p_r = fmax(p_r, c->p_vap);
+  dssa_friction(c, v, f);
+  return (p_r - c->p_atm) * c->a_r - (p_c - c->p_atm) * c->a_p + f[0];
+}
+
+// Content flow e_up Q of a volume flow Q from one chamber to another:
+// (F, dF/dp_from, dF/dp_to).
+static void content_flow(double q, double g, double e_from, double de_from, double e_to,
+                         double de_to, double out[3]) {
+  if (q >= 0.0) {
+    out[0] = e_from * q;
+    out[1] = de_from * q + e_from * g;
+    out[2] = -e_from * g;
+  } else {
+    out[0] = e_to * q;
+    out[1] = e_to * g;
+    out[2] = de_to * q - e_to * g;
+  }
+}
+
+// The residual of the backward-Euler balances and its arrow Jacobian.
+typedef struct {
+  double r_c, r_r, r_a;
+  double j11, j12, j13, j21, j22, j31, j33;
+  double dfx;   // d(F_p)/dx at fixed pressures
+  double ec, er;
+  double sp, sb;
+} residual;
+
+typedef struct {
+  double x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0;
+} step_data;
+
+static void residual_at(const dssa_hydraulic* c, double pc, double pr, double pa,
+                        const step_data* s, double sp, double sb, residual* r) {
+  double pf[4], bf[3], ec[2], er[2], oc[2], orr[2], oa[2], fp[3], fb[3];
+  dssa_piston_flow(c, pr - pc, s->x1, sp, pf);
+  dssa_body_flow(c, pa - pc, sb, bf);
+  dssa_density_ratio(c, pc, ec);
+  dssa_density_ratio(c, pr, er);
+  // the oil leaving a chamber: its density, or at the vapour pressure in a cavity
+  if (pc >= c->p_vap) {
+    oc[0] = ec[0];
+    oc[1] = ec[1];
+  } else {
+    dssa_oil_density_ratio(c, pc, oc);
+  }
+  if (pr >= c->p_vap) {
+    orr[0] = er[0];
+    orr[1] = er[1];
+  } else {
+    dssa_oil_density_ratio(c, pr, orr);
+  }
+  if (bf[0] > 0.0) {  // only if upstream
+    dssa_oil_density_ratio(c, pa, oa);
+  } else {
+    oa[0] = 1.0;
+    oa[1] = 0.0;
+  }
+  content_flow(pf[0], pf[1], orr[0], orr[1], oc[0], oc[1], fp);
+  content_flow(bf[0], bf[1], oa[0], oa[1], oc[0], oc[1], fb);
+  double vg = dssa_gas_volume(c, pa);
+  double dt = s->dt;
+  r->r_c = s->v_c1 * ec[0] - s->m_c0 - dt * (fp[0] + fb[0]);
+  r->r_r = s->v_r1 * er[0] - s->m_r0 + dt * fp[0];
+  r->r_a = s->vg_0 - vg + dt * fb[0];
+  r->j11 = s->v_c1 * ec[1] - dt * (fp[2] + fb[2]);
+  r->j12 = -dt * fp[1];
+  r->j13 = -dt * fb[1];
+  r->j21 = dt * fp[2];
+  r->j22 = s->v_r1 * er[1] + dt * fp[1];
+  r->j31 = dt * fb[2];
+  r->j33 = vg / (c->n_gas * pa) + dt * fb[1];
+  double e_up = pf[0] != 0.0 ? fp[0] / pf[0] : ec[0];
+  r->dfx = e_up * pf[2];
+  r->ec = ec[0];
+  r->er = er[0];
+  r->sp = pf[3];
+  r->sb = bf[2];
+}
+
+// Solve [[j11, j12, j13], [j21, j22, 0], [j31, 0, j33]] y = b in closed form.
+static void solve_arrow(const residual* r, double b1, double b2, double b3, double y[3]) {
+  y[0] = (b1 - r->j12 * b2 / r->j22 - r->j13 * b3 / r->j33)
+         / (r->j11 - r->j12 * r->j21 / r->j22 - r->j13 * r->j31 / r->j33);
+  y[1] = (b2 - r->j21 * y[0]) / r->j22;
+  y[2] = (b3 - r->j31 * y[0]) / r->j33;
+}
+
+void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double pa0,
+                        double x0, double x1, double dt, double gc, double gr, double ga,
+                        double sp, double sb, double out[10]) {
+  double e[2];
+  step_data s;
+  s.x1 = x1;
+  s.dt = dt;
+  double v_c0 = c->a_p * (c->l_c + x0), v_r0 = c->a_r * (c->l_r - x0);
+  s.v_c1 = c->a_p * (c->l_c + x1);
+  s.v_r1 = c->a_r * (c->l_r - x1);
+  dssa_density_ratio(c, pc0, e);
+  s.m_c0 = v_c0 * e[0];
+  dssa_density_ratio(c, pr0, e);
+  s.m_r0 = v_r0 * e[0];
+  s.vg_0 = dssa_gas_volume(c, pa0);
+  double pc = gc, pr = gr, pa = ga;
+  residual r;
+  residual_at(c, pc, pr, pa, &s, sp, sb, &r);
+  sp = r.sp;
+  sb = r.sb;
+  double norm = fabs(r.r_c) + fabs(r.r_r) + fabs(r.r_a);
+  int converged = 0;
+  int it = 0;
+  while (it < MAX_ITER) {
+    it++;
+    double d[3];
+    solve_arrow(&r, -r.r_c, -r.r_r, -r.r_a, d);
+    double full = fmax(fmax(fabs(d[0]), fabs(d[1])), fabs(d[2]));
+    if (full < TOL_PA) {
+      // converged: the last (tiny) Newton step without another residual
+      pc = fmax(pc + d[0], P_MIN);
+      pr = fmax(pr + d[1], P_MIN);
+      pa = fmax(pa + d[2], 1.0);
+      converged = isfinite(pc) && isfinite(pr) && isfinite(pa);
+      break;
+    }
+    // backtrack while the residual grows (valve kinks), but always move
+    double step = 1.0, npc = pc, npr = pr, npa = pa, new_norm = norm;
+    for (int k = 0; k < 12; k++) {
+      npc = fmax(pc + step * d[0], P_MIN);
+      npr = fmax(pr + step * d[1], P_MIN);
+      npa = fmax(pa + step * d[2], 1.0);
+      residual_at(c, npc, npr, npa, &s, sp, sb, &r);
+      sp = r.sp;
+      sb = r.sb;
+      new_norm = fabs(r.r_c) + fabs(r.r_r) + fabs(r.r_a);
+      if (new_norm <= norm) {
+        break;
+      }
+      step *= 0.5;
+    }
+    pc = npc;
+    pr = npr;
+    pa = npa;
+    norm = new_norm;
+  }
+  // sensitivity d(p)/d(x1) = -J^-1 dR/dx1 at the solution
+  double sens[3];
+  solve_arrow(&r, -(c->a_p * r.ec - dt * r.dfx), -(-c->a_r * r.er + dt * r.dfx), 0.0, sens);
+  out[0] = pc;
+  out[1] = pr;
+  out[2] = pa;
+  out[3] = sens[0];
+  out[4] = sens[1];
+  out[5] = sens[2];
+  out[6] = it;
+  out[7] = converged;
+  out[8] = sp;
+  out[9] = sb;
+}
+
+// Commit the step x0 -> x1 and predict the next one, x1 -> x1 + v dt, in
+// place on the workspace w (DSSA_W_*).
+void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1, double v,
+                       double dt) {
+  double gc = w[DSSA_W_PC], gr = w[DSSA_W_PR], ga = w[DSSA_W_PA];
+  if (w[DSSA_W_X_PRED] == w[DSSA_W_X_PRED]) {  // not NaN: a prediction exists
+    double dx = x1 - w[DSSA_W_X_PRED];
+    gc = fmax(w[DSSA_W_PRED] + w[DSSA_W_SENS] * dx, P_MIN);
+    gr = fmax(w[DSSA_W_PRED + 1] + w[DSSA_W_SENS + 1] * dx, P_MIN);
+    ga = fmax(w[DSSA_W_PRED + 2] + w[DSSA_W_SENS + 2] * dx, 1.0);
+  }
+  double a[10], b[10], f[2];
+  dssa_implicit_step(c, w[DSSA_W_PC], w[DSSA_W_PR], w[DSSA_W_PA], x0, x1, dt, gc, gr, ga,
+                     w[DSSA_W_NODE], w[DSSA_W_NODE + 1], a);
+  double pc = a[0], pr = a[1], pa = a[2];
+  w[DSSA_W_NODE] = a[8];
+  w[DSSA_W_NODE + 1] = a[9];
+  double x2 = x1 + v * dt;
+  dssa_implicit_step(c, pc, pr, pa, x1, x2, dt, pc, pr, pa, a[8], a[9], b);
+  double qc = b[0], qr = b[1], qa = b[2];
+  w[DSSA_W_PC] = pc;
+  w[DSSA_W_PR] = pr;
+  w[DSSA_W_PA] = pa;
+  w[DSSA_W_FORCE] = dssa_rod_force(c, pc, pr, v);
+  w[DSSA_W_F_PRED] = dssa_rod_force(c, qc, qr, v);
+  // a cavitating chamber's pressure no longer follows the stroke
+  dssa_friction(c, v, f);
+  w[DSSA_W_TANGENT] = dt * ((qr > c->p_vap ? c->a_r * b[4] : 0.0)
+                            - (qc > c->p_vap ? c->a_p * b[3] : 0.0)) + f[1];
+  w[DSSA_W_CAV] = fmin(pc, pr) < c->p_vap ? 1.0 : 0.0;
+  w[DSSA_W_PRED] = qc;
+  w[DSSA_W_PRED + 1] = qr;
+  w[DSSA_W_PRED + 2] = qa;
+  w[DSSA_W_SENS] = b[3];
+  w[DSSA_W_SENS + 1] = b[4];
+  w[DSSA_W_SENS + 2] = b[5];
+  w[DSSA_W_X_PRED] = x2;
+  w[DSSA_W_STATUS] = (a[7] != 0.0 && b[7] != 0.0) ? 0.0 : 1.0;
+}
+
+//---------------------------------- any damper ----------------------------------------------------
+
+// F = F0 + c v, c = c_rebound (v > 0) or c_compression; a = (c_reb, c_comp, F0).
+static void linear_force(const double* a, double v, double out[2]) {
+  double c = v > 0.0 ? a[0] : a[1];
+  out[0] = a[2] + c * v;
+  out[1] = c;
+}
+
+// Three lines per direction through (0, F0) (seed Fig. 9A);
+// a = (F0, knee1_r, knee2_r, s1_r, s2_r, s3_r, knee1_c, knee2_c, s1_c, s2_c, s3_c).
+static void piecewise_force(const double* a, double v, double out[2]) {
+  int o = v > 0.0 ? 1 : 6;
+  double sign = v > 0.0 ? 1.0 : -1.0;
+  double s = fabs(v);
+  double k1 = a[o], k2 = a[o + 1], s1 = a[o + 2], s2 = a[o + 3], s3 = a[o + 4];
+  if (s < k1) {
+    out[0] = a[0] + sign * s1 * s;
+    out[1] = s1;
+  } else if (s < k2) {
+    out[0] = a[0] + sign * (s1 * k1 + s2 * (s - k1));
+    out[1] = s2;
+  } else {
+    out[0] = a[0] + sign * (s1 * k1 + s2 * (k2 - k1) + s3 * (s - k2));
+    out[1] = s3;
+  }
+}
+
+// Linear interpolation of (tv, tf), the end slopes carried on outside.
+static void table_force(const double* tv, const double* tf, int64_t n, double v,
+                        double out[2]) {
+  // the last i with tv[i] <= v (numpy's searchsorted, side='right', minus one)
+  int64_t lo = 0, hi = n;
+  while (lo < hi) {
+    int64_t mid = (lo + hi) / 2;
+    if (tv[mid] <= v) {
+      lo = mid + 1;
+    } else {
+      hi = mid;
+    }
+  }
+  int64_t i = lo - 1;
+  if (i > n - 2) i = n - 2;
+  if (i < 0) i = 0;
+  double slope = (tf[i + 1] - tf[i]) / (tv[i + 1] - tv[i]);
+  out[0] = tf[i] + slope * (v - tv[i]);
+  out[1] = slope;
+}
+
+void dssa_rest_state(const dssa_damper* d, double* w, double x) {
+  memset(w, 0, DSSA_WORKSPACE * sizeof(double));
+  if (d->kind == DSSA_HYDRAULIC) {
+    // the gas has taken up the rod volume: p = p_g0 (V_g0 / (V_g0 + A_rod x))^n
+    const dssa_hydraulic* c = &d->h;
+    double p0 = c->p_g0 * pow(c->v_g0 / (c->v_g0 + c->a_rod * x), c->n_gas);
+    w[DSSA_W_PC] = w[DSSA_W_PR] = w[DSSA_W_PA] = p0;
+    w[DSSA_W_PRED] = w[DSSA_W_PRED + 1] = w[DSSA_W_PRED + 2] = p0;
+    w[DSSA_W_X_PRED] = NAN;
+  }
+}
+
+dssa_step_result dssa_damper_step(const dssa_damper* d, double* w, double x0, double x1,
+                                  double v, double dt) {
+  dssa_step_result r;
+  double f[2];
+  if (d->kind == DSSA_HYDRAULIC) {
+    dssa_coupled_step(&d->h, w, x0, x1, v, dt);
+    r.force = w[DSSA_W_FORCE];
+    r.force_pred = w[DSSA_W_F_PRED];
+    r.tangent = w[DSSA_W_TANGENT];
+    r.ok = w[DSSA_W_STATUS] == 0.0;
+    return r;
+  }
+  if (d->kind == DSSA_LINEAR) {
+    linear_force(d->a, v, f);
+  } else if (d->kind == DSSA_PIECEWISE) {
+    piecewise_force(d->a, v, f);
+  } else {
+    table_force(d->tv, d->tf, d->ntable, v, f);
+  }
+  r.force = r.force_pred = f[0];
+  r.tangent = f[1];
+  r.ok = 1;
+  return r;
+}
+
+int dssa_damper_step_out(const dssa_damper* d, double* w, double x0, double x1, double v,
+                         double dt, double out[3]) {
+  dssa_step_result r = dssa_damper_step(d, w, x0, x1, v, dt);
+  out[0] = r.force;
+  out[1] = r.force_pred;
+  out[2] = r.tangent;
+  return r.ok;
+}
+
+int dssa_drive_stroke(const dssa_damper* d, const double* x, int64_t n, double dt,
+                      double* force, double* p_c, double* p_r, double* p_a, double* cav,
+                      int64_t* done) {
+  double w[DSSA_WORKSPACE];
+  int hydraulic = d->kind == DSSA_HYDRAULIC;
+  *done = 0;
+  if (n <= 0) return 1;
+  dssa_rest_state(d, w, x[0]);
+  for (int64_t k = 0; k < n; k++) {
+    double x0 = k > 0 ? x[k - 1] : x[0];
+    dssa_step_result r = dssa_damper_step(d, w, x0, x[k], (x[k] - x0) / dt, dt);
+    force[k] = r.force;
+    if (hydraulic) {
+      p_c[k] = fmax(w[DSSA_W_PC], d->h.p_vap);
+      p_r[k] = fmax(w[DSSA_W_PR], d->h.p_vap);
+      p_a[k] = w[DSSA_W_PA];
+      cav[k] = w[DSSA_W_CAV];
+    } else {
+      p_c[k] = p_r[k] = p_a[k] = NAN;
+      cav[k] = 0.0;
+    }
+    *done = k + 1;
+    if (!r.ok) return 0;
+  }
+  return 1;
+}
+
+int dssa_drive_hydraulic(const dssa_hydraulic* c, double* w, const double* x, int64_t n,
+                         double dt, double* force) {
+  int ok = 1;
+  for (int64_t k = 0; k < n; k++) {
+    double x0 = k > 0 ? x[k - 1] : x[0];
+    dssa_coupled_step(c, w, x0, x[k], (x[k] - x0) / dt, dt);
+    force[k] = w[DSSA_W_FORCE];
+    ok = ok && w[DSSA_W_STATUS] == 0.0;
+  }
+  return ok;
+}
+
+void dssa_ds_area_many(const dssa_hydraulic* c, const double* x, int64_t n, double* area) {
+  double out[2];
+  for (int64_t k = 0; k < n; k++) {
+    dssa_ds_area(c, x[k], out);
+    area[k] = out[0];
+  }
+}

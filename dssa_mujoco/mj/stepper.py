@@ -1,0 +1,234 @@
+"""One stepper for every vehicle: MuJoCo steps it, the road moves its corners.
+
+A vehicle is a compiled model with ``dssa.damper`` actuators and corners;
+each corner stands on a tire (a unilateral spring-damper to the road through
+three actuators: force, stiffness, damping, set through their controls) or is
+driven through one input actuator (the rig's base).  ``Stepper`` runs the
+compiled loop of ``_native/dssa_rig.c``: before each step it sets the road's
+input and the explicit half of the linear elements' trapezoidal forces
+(``trapezoidal_model``), calls ``mj_step`` (the dampers step inside it), and
+records the raw state every ``every`` steps.  The vehicle turns those samples
+into its columns; the shared ``MjModel`` is never written, and the loop runs
+without Python's lock, so runs on threads step in parallel.
+
+The step
+--------
+Every linear element (springs, mounts, bush, tire) steps by the trapezoidal
+rule inside MuJoCo's ``implicitfast`` step and the damper by the mean of its
+force at the two ends of the step, implicit in the end-of-step velocity
+(``plugin``): second-order accurate, unconditionally stable for the linear
+part.
+"""
+
+from __future__ import annotations
+
+import copy
+import ctypes
+import enum
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from . import library
+from .plugin import B_W, DamperPlugin
+
+NK = 7      # a corner's constants (dssa_rig.c K_*)
+K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD = range(NK)
+
+
+class Status(enum.IntEnum):
+    """How a run of steps ended (dssa_rig.c RIG_*)."""
+
+    OK = 0
+    BOTTOMED = 1
+    SOLVER = 2
+    DIVERGED = 3
+
+
+@dataclass(frozen=True)
+class Corner:
+    """A corner of a vehicle on its road.
+
+    ``damper``: the name of its damper actuator.  With a tire: ``actuators``
+    are the tire's (force, stiffness, damping) actuators, ``wheel_row`` gives
+    the wheel's height ``wheel_row @ qpos`` (m); the tire's stiffness
+    ``tire_k_N_per_m``, damping ``tire_c_Ns_per_m``, its trapezoidal split
+    (``tire_c_implicit_Ns_per_m``, ``tire_c_explicit_Ns_per_m``) and its
+    static deflection ``tire_deflection_m``.  Without one: ``actuators[0]`` is
+    the input actuator, whose control is ``input_k_N_per_m z + input_c_Ns_per_m v``.
+    """
+
+    damper: str
+    actuators: tuple[int, int, int]
+    has_tire: bool
+    wheel_row: np.ndarray
+    tire_k_N_per_m: float = 0.0
+    tire_c_Ns_per_m: float = 0.0
+    tire_c_implicit_Ns_per_m: float = 0.0
+    tire_c_explicit_Ns_per_m: float = 0.0
+    tire_deflection_m: float = 0.0
+    input_k_N_per_m: float = 0.0
+    input_c_Ns_per_m: float = 0.0
+
+    def constants(self) -> list[float]:
+        return [self.tire_k_N_per_m, self.tire_c_Ns_per_m, self.tire_c_implicit_Ns_per_m,
+                self.tire_c_explicit_Ns_per_m, self.tire_deflection_m, self.input_k_N_per_m,
+                self.input_c_Ns_per_m]
+
+
+class _Rig(ctypes.Structure):
+    _fields_ = [('ncorner', ctypes.c_int64), ('every', ctypes.c_int64),
+                ('nsteps', ctypes.c_int64)] + [
+        (name, ctypes.c_void_p) for name in ('explicit', 'act', 'has_tire', 'k', 'wheel',
+                                             'stroke', 'block', 'zr', 'vr')]
+
+
+def _declare(lib) -> None:
+    lib.dssa_rig_sample_size.restype = ctypes.c_int64
+    lib.dssa_rig_sample_size.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    lib.dssa_rig_run.restype = ctypes.c_int
+    p64 = ctypes.POINTER(ctypes.c_int64)
+    lib.dssa_rig_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+                                 ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p, p64,
+                                 ctypes.c_void_p, p64, p64]
+
+
+def trapezoidal_split(k: float, c: float, h: float) -> tuple[float, float]:
+    """(implicit, explicit) damping of a spring-damper stepped by the
+    trapezoidal rule: its force is ``-k q_n - implicit v_n+1 - explicit v_n``
+    (``trapezoidal_model``)."""
+    return c / 2 + k * h / 4, c / 2 - k * h / 4
+
+
+def trapezoidal_model(m: mujoco.MjModel) -> tuple[mujoco.MjModel, np.ndarray]:
+    """A copy of ``m`` whose linear elements step by the trapezoidal rule.
+
+    MuJoCo's ``implicitfast`` step applies a spring's force at the start of
+    the step and a damper's at its end, ``-k q_n - c v_n+1`` (q_n+1 = q_n +
+    h v_n+1): the damping is evaluated half a step late, which acts like an
+    added mass ``c h / 2`` and makes the step first-order accurate.  The
+    trapezoidal rule (Newmark's average acceleration) evaluates both centred
+    at t_n, ``-k (q_n-1 + 2 q_n + q_n+1) / 4 - c (q_n+1 - q_n-1) / (2 h)``, and
+    is second-order accurate and unconditionally stable.  In MuJoCo's form
+    that is
+
+        -k q_n - (c/2 + k h/4) v_n+1 - (c/2 - k h/4) v_n,
+
+    so each spring-damper (stiff tendon or joint) gets the implicit damping
+    ``c/2 + k h/4`` in the copy, and the loop applies the explicit part as
+    ``qfrc_applied = E v_n`` with the returned ``nv x nv`` matrix ``E``.
+    """
+    h = m.opt.timestep
+    m = copy.copy(m)
+    explicit = np.zeros((m.nv, m.nv))
+    for t in range(m.ntendon):
+        k, c = float(m.tendon_stiffness[t]), float(m.tendon_damping[t])
+        if k == 0.0 and c == 0.0:
+            continue
+        jac = np.zeros(m.nv)
+        adr, num = m.tendon_adr[t], m.tendon_num[t]
+        for i in range(adr, adr + num):
+            if m.wrap_type[i] != mujoco.mjtWrap.mjWRAP_JOINT:
+                raise ValueError('only fixed tendons may have stiffness or damping')
+            jac[m.jnt_dofadr[m.wrap_objid[i]]] += m.wrap_prm[i]
+        m.tendon_damping[t], e = trapezoidal_split(k, c, h)
+        explicit -= e * np.outer(jac, jac)
+    for j in range(m.njnt):
+        k, dof = float(m.jnt_stiffness[j]), m.jnt_dofadr[j]
+        c = float(m.dof_damping[dof])
+        if k == 0.0 and c == 0.0:
+            continue
+        m.dof_damping[dof], e = trapezoidal_split(k, c, h)
+        explicit[dof, dof] -= e
+    return m, explicit
+
+
+@dataclass
+class Samples:
+    """Raw samples of a run of steps, one row per sample.
+
+    ``qpos`` and ``qvel0`` at the step's start, ``qvel1`` at its end; per
+    corner ``tire_ctrl`` (the tire's force control), ``contact`` and
+    ``block`` (the damper's plugin-state block after the step, layout
+    ``plugin.B_*``).
+    """
+
+    qpos: np.ndarray
+    qvel0: np.ndarray
+    qvel1: np.ndarray
+    tire_ctrl: np.ndarray      # (samples, corners)
+    contact: np.ndarray        # (samples, corners), bool
+    block: np.ndarray          # (samples, corners, block size)
+
+    def __len__(self) -> int:
+        return len(self.qpos)
+
+    def workspace(self, corner: int) -> np.ndarray:
+        """The damper's workspace of each sample (``hydraulics.W_*``)."""
+        return self.block[:, corner, B_W:]
+
+
+class Stepper:
+    """The compiled loop of a vehicle on its road (``_native/dssa_rig.c``).
+
+    Args:
+      model: the vehicle's model after ``trapezoidal_model``, with its dampers.
+      explicit: that function's matrix ``E``.
+      corners: the vehicle's corners.
+      zr, vr: road height (m) and rate (m/s) under each corner at each step,
+        shape (corners, steps).
+      every: steps between samples.
+      chunk: the most steps of one ``run``.
+    """
+
+    def __init__(self, model: mujoco.MjModel, explicit: np.ndarray, corners: list[Corner],
+                 zr: np.ndarray, vr: np.ndarray, every: int, chunk: int):
+        lib = library.load()
+        _declare(lib)
+        self.lib = lib
+        self.model = model
+        self.plugin = DamperPlugin(model, {c.damper: None for c in corners})
+        nv = model.nv
+        self.corners = corners
+        self._explicit = np.ascontiguousarray(explicit, dtype=float)
+        self._act = np.array([c.actuators for c in corners], dtype=np.int64)
+        self._has_tire = np.array([c.has_tire for c in corners], dtype=np.int64)
+        self._k = np.array([c.constants() for c in corners], dtype=float)
+        self._wheel = np.array([np.broadcast_to(c.wheel_row, (nv,)) for c in corners], dtype=float)
+        self._stroke = np.array([self.plugin.rows[c.damper] for c in corners], dtype=float)
+        self._block = np.array([self.plugin.blocks[c.damper] for c in corners], dtype=np.int64)
+        self._zr = np.ascontiguousarray(np.atleast_2d(zr), dtype=float)
+        self._vr = np.ascontiguousarray(np.atleast_2d(vr), dtype=float)
+        if self._zr.shape != (len(corners), self._zr.shape[1]) or self._vr.shape != self._zr.shape:
+            raise ValueError(f'road arrays of shape {self._zr.shape} for {len(corners)} corners')
+        self.nsteps = self._zr.shape[1]
+        self.every = every
+        self.rig = _Rig(len(corners), every, self.nsteps, *(a.ctypes.data for a in (
+            self._explicit, self._act, self._has_tire, self._k, self._wheel, self._stroke,
+            self._block, self._zr, self._vr)))
+        self.width = int(lib.dssa_rig_sample_size(model._address, ctypes.byref(self.rig)))
+        self.rows = np.empty(((chunk + every - 1) // every + 1, self.width))
+        self.energy_J = np.zeros(len(corners))
+
+    def run(self, data: mujoco.MjData, n0: int, n1: int) -> tuple[Status, int, int, Samples]:
+        """Steps ``n0 .. n1-1`` (at most ``chunk``): (status, the step it stopped
+        at or n1, the corner whose damper stopped or -1, the samples)."""
+        if n1 - n0 > (len(self.rows) - 1) * self.every:
+            raise ValueError(f'at most {(len(self.rows) - 1) * self.every} steps per run')
+        if not 0 <= n0 <= n1 <= self.nsteps:
+            raise ValueError(f'steps {n0}..{n1} outside the road of {self.nsteps} steps')
+        nrec, stop, corner = ctypes.c_int64(0), ctypes.c_int64(0), ctypes.c_int64(-1)
+        status = self.lib.dssa_rig_run(self.model._address, data._address, ctypes.byref(self.rig),
+                                       n0, n1, self.rows.ctypes.data, ctypes.byref(nrec),
+                                       self.energy_J.ctypes.data, ctypes.byref(stop),
+                                       ctypes.byref(corner))
+        return Status(status), stop.value, corner.value, self.samples(nrec.value)
+
+    def samples(self, n: int) -> Samples:
+        m, nc = self.model, len(self.corners)
+        rows = self.rows[:n]
+        per = rows[:, m.nq + 2 * m.nv:].reshape(n, nc, -1)
+        return Samples(qpos=rows[:, :m.nq], qvel0=rows[:, m.nq:m.nq + m.nv],
+                       qvel1=rows[:, m.nq + m.nv:m.nq + 2 * m.nv], tire_ctrl=per[:, :, 0],
+                       contact=per[:, :, 1] > 0.5, block=per[:, :, 2:])
