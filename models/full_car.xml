@@ -36,8 +36,8 @@
   and per axle the anti-roll bar arb_front, arb_rear: a spring on the left
   minus the right suspension deflection (body above wheel), stiffness the
   bar's roll stiffness over the track squared.
-  Actuators, per corner: <c>_damper on the stroke joint, the damper's force
-  (DamperPlugin drives it); <c>_tire, <c>_tire_stiffness and
+  Actuators, per corner: <c>_damper on the stroke joint, the damper (the
+  engine plugin dssa.damper, instance <c>_damper); <c>_tire, <c>_tire_stiffness and
   <c>_tire_damping on the tendon <c>_tire, a unilateral spring-damper
   against the road under that wheel, set every step by the simulation
   through their controls.  The mocap bodies <c>_road
@@ -75,6 +75,16 @@
     <material name="rubber_mount" rgba="0.2 0.2 0.2 1"/>
   </asset>
 
+  <extension>
+    <plugin plugin="dssa.damper">
+      <!-- The scenario's [damper] tables (per axle) replace these configurations. -->
+      <instance name="fl_damper"><config key="mode" value="dssa"/></instance>
+      <instance name="fr_damper"><config key="mode" value="dssa"/></instance>
+      <instance name="rl_damper"><config key="mode" value="dssa"/></instance>
+      <instance name="rr_damper"><config key="mode" value="dssa"/></instance>
+    </plugin>
+  </extension>
+
   <default>
     <default class="full_car">
       <joint type="slide" axis="0 0 -1"/>
@@ -84,6 +94,11 @@
       <general gaintype="fixed" gainprm="1" biastype="affine" biasprm="0 0 0"/>
       <default class="spring_coil">
         <tendon width="0.03" rgba="0.85 0.75 0.15 0.45"/>
+      </default>
+      <!-- The dampers: dssa.damper plugin actuators whose ctrl carries the damper's
+           implicit tangent to MuJoCo's implicit integrator. -->
+      <default class="dssa_damper">
+        <general gaintype="affine" gainprm="0 0 1" biastype="none"/>
       </default>
     </default>
   </default>
@@ -389,31 +404,34 @@
   </tendon>
 
   <actuator>
-    <!-- <c>_damper: dssa_mujoco.DamperPlugin drives it (DamperPlugin.prepare
-         adds its companion actuator for the damper's implicit tangent).
+    <!-- <c>_damper: MuJoCo's engine plugin dssa.damper on the stroke joint.
          The tire against the road under that wheel, set each step while in
          contact: force = ctrl[<c>_tire] + ctrl[<c>_tire_stiffness] * length
          + ctrl[<c>_tire_damping] * velocity of the tendon <c>_tire (the
          damping term is integrated implicitly). -->
-    <general name="fl_damper" class="full_car" joint="fl_stroke"/>
+    <plugin name="fl_damper" class="dssa_damper" plugin="dssa.damper" instance="fl_damper"
+            joint="fl_stroke"/>
     <general name="fl_tire" class="full_car" tendon="fl_tire" biastype="none"/>
     <general name="fl_tire_stiffness" class="full_car" tendon="fl_tire" biastype="none"
              gaintype="affine" gainprm="0 1 0"/>
     <general name="fl_tire_damping" class="full_car" tendon="fl_tire" biastype="none"
              gaintype="affine" gainprm="0 0 1"/>
-    <general name="fr_damper" class="full_car" joint="fr_stroke"/>
+    <plugin name="fr_damper" class="dssa_damper" plugin="dssa.damper" instance="fr_damper"
+            joint="fr_stroke"/>
     <general name="fr_tire" class="full_car" tendon="fr_tire" biastype="none"/>
     <general name="fr_tire_stiffness" class="full_car" tendon="fr_tire" biastype="none"
              gaintype="affine" gainprm="0 1 0"/>
     <general name="fr_tire_damping" class="full_car" tendon="fr_tire" biastype="none"
              gaintype="affine" gainprm="0 0 1"/>
-    <general name="rl_damper" class="full_car" joint="rl_stroke"/>
+    <plugin name="rl_damper" class="dssa_damper" plugin="dssa.damper" instance="rl_damper"
+            joint="rl_stroke"/>
     <general name="rl_tire" class="full_car" tendon="rl_tire" biastype="none"/>
     <general name="rl_tire_stiffness" class="full_car" tendon="rl_tire" biastype="none"
              gaintype="affine" gainprm="0 1 0"/>
     <general name="rl_tire_damping" class="full_car" tendon="rl_tire" biastype="none"
              gaintype="affine" gainprm="0 0 1"/>
-    <general name="rr_damper" class="full_car" joint="rr_stroke"/>
+    <plugin name="rr_damper" class="dssa_damper" plugin="dssa.damper" instance="rr_damper"
+            joint="rr_stroke"/>
     <general name="rr_tire" class="full_car" tendon="rr_tire" biastype="none"/>
     <general name="rr_tire_stiffness" class="full_car" tendon="rr_tire" biastype="none"
              gaintype="affine" gainprm="0 1 0"/>

@@ -6,7 +6,8 @@
 Runs each bundled road, rig and full-car scenario (the first 4 s of the long
 ones) with the dampers dssa, passive, linear and piecewise, and each dyno
 scenario with dssa and passive; ``compare`` prints the largest relative
-difference per run and column (relative to the column's largest magnitude).
+difference per run and column (relative to the column's largest magnitude;
+columns below 1e-12 everywhere, round-off alone, are left out).
 """
 
 from __future__ import annotations
@@ -67,7 +68,9 @@ def compare(path: str) -> int:
                 print(f'{run}: {k} has {v.shape} samples, was {b.shape}')
                 worst = np.inf
                 continue
-            scale = max(np.nanmax(np.abs(b)) if b.size else 0.0, 1e-300)
+            if not np.isfinite(b).any() or np.nanmax(np.abs(b)) < 1e-12:
+                continue      # an empty or round-off-only column (a symmetric car's roll)
+            scale = np.nanmax(np.abs(b))
             diff = np.abs(np.nan_to_num(v - b)) / scale
             d = float(diff.max()) if diff.size else 0.0
             if d > worst:

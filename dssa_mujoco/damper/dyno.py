@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 
 from .. import params as P
-from ..mj.models import load_spec
+from ..mj.models import load_spec, plain_force_actuator
 from .dampers import make_damper, run_stroke
 
 
@@ -147,6 +147,7 @@ class LoadCell:
     def __init__(self, timestep_s: float):
         spec = load_spec('damper_dyno')
         spec.option.timestep = timestep_s
+        plain_force_actuator(spec, 'damper')     # the force run_stroke gave, applied
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model

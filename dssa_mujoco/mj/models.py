@@ -36,6 +36,22 @@ def load_spec(name: str) -> mujoco.MjSpec:
     return mujoco.MjSpec.from_file(str(model_path(name)))
 
 
+def plain_force_actuator(spec: mujoco.MjSpec, name: str) -> None:
+    """Make the damper actuator ``name`` a plain force actuator (gain 1, force =
+    ctrl) without the engine plugin: for a bench that applies a given force,
+    or a baseline without the damper."""
+    act = spec.actuator(name)
+    if act.plugin.active:
+        instance = spec.plugin(act.plugin.name)
+        act.plugin.active = False
+        if instance is not None and not any(a.plugin.active and a.plugin.name == instance.name
+                                            for a in spec.actuators):
+            spec.delete(instance)
+    act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+    act.gainprm[:3] = (1.0, 0.0, 0.0)
+    act.biastype = mujoco.mjtBias.mjBIAS_NONE
+
+
 def strip_to_mechanics(spec: mujoco.MjSpec) -> None:
     """Leave out what only draws or reports: geoms (none collide, inertias are
     explicit), sites, the drawn spatial tendon, sensors, textures, materials,

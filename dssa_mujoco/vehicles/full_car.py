@@ -6,12 +6,12 @@ inside MuJoCo's ``implicitfast`` step (``simulation.trapezoidal_model``,
 with the explicit half applied as ``qfrc_applied``); each tire is an affine
 actuator on its wheel-height tendon, a unilateral spring-damper against the
 road under that wheel, stepped by the trapezoidal rule
-(``simulation.trapezoidal_split``).  The dampers are ``DamperPlugin``'s: its
-compiled control callback steps each corner's damper inside ``mj_step`` and
+(``simulation.trapezoidal_split``).  The dampers are the engine plugin
+``dssa.damper``: MuJoCo steps each corner's damper inside ``mj_step`` and
 applies ``(F_n + F_pred) / 2 + (c / 2) (v' - v)``, implicit in the
-end-of-step stroke rate.  The loop below sets the tires before each step,
-reads back what the dampers did from their blocks in ``userdata``, and
-records; it runs compiled, calling MuJoCo's ``mj_step`` directly.
+end-of-step stroke rate.  The compiled stepper (``mj.stepper``) sets the
+tires before each step and records the raw state; this module turns it into
+the columns, reading what the dampers did from their ``plugin_state``.
 
 Signs ISO 8855 (x forward, y left, z up): pitch positive nose down, roll
 positive left side up.  Columns (``COLUMNS``): the body's heave, rates and
@@ -30,15 +30,13 @@ import mujoco
 import numpy as np
 
 from .. import errors
-from .._jit import jit
 from ..damper import hydraulics as hy
-from ..damper.dampers import HYDRAULIC, make_damper
+from ..damper.dampers import make_damper
 from ..errors import SimulationError
-from ..mj import _callback as cb
-from ..mj._mjc import mj_step
+from ..mj import plugin as pl
 from ..mj.plugin import DamperPlugin
-from ..mj.simulation import (MAX_EXCURSION, MAX_SPEED, REASONS, Record, sample_every,
-                             trapezoidal_model, trapezoidal_split)
+from ..mj.simulation import REASONS, WARNED, Record, sample_every
+from ..mj.stepper import Corner, Samples, Status, Stepper, trapezoidal_model, trapezoidal_split
 from ..progress import Progress
 from .full_car_model import CG, DRIVER, FullCar, build
 from .full_car_params import AXLE_OF, CORNERS
@@ -53,138 +51,8 @@ CORNER_COLUMNS = ('road_m', 'road_vel_mps', 'wheel_z_m', 'wheel_vel_mps', 'tube_
                   'top_mount_force_N', 'cavitating')
 HYDRAULIC_COLUMNS = ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2')
 COLUMNS = BODY_COLUMNS + tuple(f'{c}_{k}' for c in CORNERS for k in CORNER_COLUMNS)
-NB, NC = len(BODY_COLUMNS), len(CORNER_COLUMNS)
-(R_ROAD, R_ROAD_V, R_WHEEL, R_WHEEL_V, R_TUBE, R_TUBE_V, R_PISTON, R_PISTON_V, R_BODY,
- R_BODY_V, R_DEFL, R_STROKE, R_VEL, R_FORCE, R_TIRE, R_PC, R_PR, R_PA, R_AREA, R_TOP,
- R_CAV) = range(NC)
-# Per-corner constants of the loop.
-K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KW, K_CW, K_TOP0 = range(8)
-# ``idx``: qpos addresses of heave, pitch, roll.
-I_HEAVE, I_PITCH, I_ROLL = range(3)
-OK, BOTTOMED, SOLVER, DIVERGED, WARNED = range(5)
-PLUGIN_STATUS = {cb.BOTTOMED: BOTTOMED, cb.SOLVER: SOLVER}
-
-
-@jit
-def _dot(row, x):
-    s = 0.0
-    for j in range(len(x)):
-        s += row[j] * x[j]
-    return s
-
-
-@jit
-def _loop(mp, dp, n0, n1, every, idx, act_tire, blocks, kinds, carrs, k, qpos, qvel, qfrc,
-          ctrl, userdata, zr, vr, heights, explicit, scratch, rec, state):
-    """Steps n0 .. n1-1, compiled; returns (status, steps done).
-
-    ``act_tire[i]`` are corner i's tire actuators (force, stiffness,
-    damping: their controls are set, the model is never written);
-    ``heights`` (``FullCar.heights``) maps joint coordinates to the heights of
-    each corner's wheel, tube, piston and body and of the centre of mass and
-    driver's seat; ``k[i]`` are corner i's constants ``K_*``; ``blocks[i]``
-    the offset of its damper's block in ``userdata``; ``explicit`` the
-    explicit half of the linear elements (``trapezoidal_model``).
-    ``scratch`` (4, max(nv, rows)) holds the start-of-step velocities and the
-    heights and rates; ``state`` = (samples written, corner that stopped,
-    then each corner's dissipated energy, the step).
-    """
-    nv = len(qvel)
-    nh = heights.shape[0]
-    dt = state[6]
-    v0, z, vz0, vz1 = scratch[0, :nv], scratch[1, :nh], scratch[2, :nh], scratch[3, :nh]
-    s = int(state[0])
-    contact = np.zeros(4, dtype=np.bool_)
-    pitch = roll = 0.0
-    for n in range(n0, n1):
-        for i in range(4):
-            w = heights[4 * i]
-            zw, vw = _dot(w, qpos), _dot(w, qvel)
-            kt, ct = k[i, K_KT], k[i, K_CT]
-            z_road, v_road = zr[i, n], vr[i, n]
-            a = act_tire[i]
-            contact[i] = kt * (z_road - zw + k[i, K_DELTA0]) + ct * (v_road - vw) > 0.0
-            if contact[i]:
-                ctrl[a[0]] = kt * (z_road + k[i, K_DELTA0]) + ct * v_road - k[i, K_CT_E] * vw
-                ctrl[a[1]] = -kt
-                ctrl[a[2]] = -k[i, K_CT_I]
-            else:
-                ctrl[a[0]] = ctrl[a[1]] = ctrl[a[2]] = 0.0
-        for j in range(nv):
-            v0[j] = qvel[j]
-        for j in range(nv):
-            qfrc[j] = _dot(explicit[j], v0)
-        record = n % every == 0
-        if record:
-            for r in range(nh):
-                z[r] = _dot(heights[r], qpos)
-            pitch, roll = qpos[idx[I_PITCH]], qpos[idx[I_ROLL]]
-        mj_step(mp, dp)
-        for i in range(4):
-            b = blocks[i]
-            st = userdata[b + cb.B_STATUS]
-            if st != cb.LIVE:
-                state[0] = s
-                state[1] = i
-                return (BOTTOMED if st == cb.BOTTOMED else SOLVER), n
-        for j in range(nv):
-            if not (abs(qvel[j]) < MAX_SPEED and abs(qpos[j]) < MAX_EXCURSION):
-                state[0] = s
-                return DIVERGED, n
-        for i in range(4):
-            b = blocks[i]
-            v1 = _dot(heights[4 * i + 2], qvel) - _dot(heights[4 * i + 1], qvel)
-            f = userdata[b + cb.B_F0] + 0.5 * userdata[b + cb.B_C] * (v1 - userdata[b + cb.B_V])
-            state[2 + i] += f * v1 * dt
-        if record:
-            for r in range(nh):
-                vz0[r] = _dot(heights[r], v0)
-                vz1[r] = _dot(heights[r], qvel)
-            row = rec[s]
-            row[0] = n * dt
-            row[1] = z[CG]
-            row[2] = 0.5 * (vz0[CG] + vz1[CG])
-            row[3] = (vz1[CG] - vz0[CG]) / dt
-            row[4] = pitch
-            row[5] = roll
-            row[6] = 0.5 * (v0[idx[I_PITCH]] + qvel[idx[I_PITCH]])
-            row[7] = 0.5 * (v0[idx[I_ROLL]] + qvel[idx[I_ROLL]])
-            row[8] = z[DRIVER]
-            row[9] = (vz1[DRIVER] - vz0[DRIVER]) / dt
-            for i in range(4):
-                o = NB + NC * i
-                h = 4 * i
-                b = blocks[i]
-                row[o + R_ROAD] = zr[i, n]
-                row[o + R_ROAD_V] = vr[i, n]
-                for part in range(4):     # wheel, tube, piston, body
-                    row[o + R_WHEEL + 2 * part] = z[h + part]
-                    row[o + R_WHEEL_V + 2 * part] = 0.5 * (vz0[h + part] + vz1[h + part])
-                row[o + R_DEFL] = z[h + 3] - z[h]
-                x = userdata[b + cb.B_X]
-                v_end = vz1[h + 2] - vz1[h + 1]
-                row[o + R_STROKE] = x
-                row[o + R_VEL] = 0.5 * (userdata[b + cb.B_V] + v_end)
-                row[o + R_FORCE] = (userdata[b + cb.B_F0]
-                                    + 0.5 * userdata[b + cb.B_C] * (v_end - userdata[b + cb.B_V]))
-                row[o + R_TIRE] = ((ctrl[act_tire[i, 0]] - k[i, K_KT] * z[h]
-                                    - k[i, K_CT_I] * vz1[h]) if contact[i] else 0.0)
-                if kinds[i] == HYDRAULIC:
-                    wk = b + cb.B_W
-                    p_vap = carrs[i][0].p_vap
-                    row[o + R_PC] = max(userdata[wk + hy.W_PC], p_vap)
-                    row[o + R_PR] = max(userdata[wk + hy.W_PR], p_vap)
-                    row[o + R_PA] = userdata[wk + hy.W_PA]
-                    row[o + R_AREA] = hy.ds_area(carrs[i][0], x)[0]
-                    row[o + R_CAV] = userdata[wk + hy.W_CAV]
-                else:
-                    row[o + R_CAV] = 0.0
-                vb, vp = row[o + R_BODY_V], row[o + R_PISTON_V]
-                row[o + R_TOP] = (k[i, K_TOP0] + k[i, K_KW] * (z[h + 2] - z[h + 3])
-                                  + k[i, K_CW] * (vp - vb))
-            s += 1
-    state[0] = s
-    return OK, n1
+PARTS = ('wheel', 'tube', 'piston', 'body')     # each corner's rows of ``FullCar.heights``
+CHUNK_STEPS = 10000
 
 
 def corner_dampers(scn) -> dict:
@@ -241,30 +109,84 @@ def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None) ->
     """
     dt = scn.scenario.timestep_s
     dampers = corner_dampers(scn)
-    car = build(scn.vehicle, {c: d.static_force() for c, d in dampers.items()}, dt)
+    car = build(scn.vehicle, {c: d.static_force() for c, d in dampers.items()}, dt,
+                dampers=dampers)
     n_steps = int(round(scn.scenario.duration_s / dt))
     zr, vr = road_inputs(scn, n_steps, dt)
     return run(car, dampers, zr, vr, dt, sample_every(dt, scn.output.sample_hz),
                progress=progress, on_chunk=on_chunk, should_stop=should_stop)
 
 
-def _constants(car: FullCar, dt: float) -> np.ndarray:
-    k = np.zeros((4, 8))
+def corners(car: FullCar, dt: float) -> list[Corner]:
+    """The car's four corners on the road: each wheel on its tire."""
+    out = []
     for i, c in enumerate(CORNERS):
         p = car.params.corner(c)
-        k[i, K_KT], k[i, K_CT] = p.tire_k_N_per_m, p.tire_c_Ns_per_m
-        k[i, K_CT_I], k[i, K_CT_E] = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)
-        k[i, K_DELTA0] = car.loads[c].tire_N / p.tire_k_N_per_m
-        k[i, K_KW] = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
-        k[i, K_CW] = p.washer_upper_c_Ns_per_m + p.washer_lower_c_Ns_per_m
-        k[i, K_TOP0] = -car.loads[c].washers_N
-    return k
+        implicit, explicit = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)
+        out.append(Corner(f'{c}_damper', tuple(int(a) for a in car.act_tire[i]), True,
+                          car.heights[4 * i], tire_k_N_per_m=p.tire_k_N_per_m,
+                          tire_c_Ns_per_m=p.tire_c_Ns_per_m, tire_c_implicit_Ns_per_m=implicit,
+                          tire_c_explicit_Ns_per_m=explicit,
+                          tire_deflection_m=car.loads[c].tire_N / p.tire_k_N_per_m))
+    return out
 
 
-def _columns(rec: np.ndarray) -> dict:
-    cols = {name: rec[:, i].copy() for i, name in enumerate(COLUMNS)}
+def columns(s: Samples, steps: np.ndarray, car: FullCar, dampers: dict, zr: np.ndarray,
+            vr: np.ndarray, dt: float) -> dict[str, np.ndarray]:
+    """The recorded columns (``COLUMNS``) of the samples at ``steps``: positions
+    at each step's start, velocities the mean over the steps before and after,
+    accelerations their difference (as the quarter car's)."""
+    h = car.heights
+    z, vz0, vz1 = s.qpos @ h.T, s.qvel0 @ h.T, s.qvel1 @ h.T
+    q_pitch, q_roll = car.q['pitch'], car.q['roll']
+    n = len(s)
+    col = {'t_s': steps * dt, 'body_z_m': z[:, CG], 'body_vel_mps': 0.5 * (vz0[:, CG] + vz1[:, CG]),
+           'body_acc_mps2': (vz1[:, CG] - vz0[:, CG]) / dt,
+           'body_pitch_rad': s.qpos[:, q_pitch], 'body_roll_rad': s.qpos[:, q_roll],
+           'body_pitch_rate_radps': 0.5 * (s.qvel0[:, q_pitch] + s.qvel1[:, q_pitch]),
+           'body_roll_rate_radps': 0.5 * (s.qvel0[:, q_roll] + s.qvel1[:, q_roll]),
+           'driver_z_m': z[:, DRIVER], 'driver_acc_mps2': (vz1[:, DRIVER] - vz0[:, DRIVER]) / dt}
+    for i, c in enumerate(CORNERS):
+        p, damper = car.params.corner(c), dampers[c]
+        r = 4 * i
+        out = {'road_m': zr[i, steps], 'road_vel_mps': vr[i, steps]}
+        for j, part in enumerate(PARTS):
+            out[f'{part}_z_m'] = z[:, r + j]
+            out[f'{part}_vel_mps'] = 0.5 * (vz0[:, r + j] + vz1[:, r + j])
+        out['susp_defl_m'] = z[:, r + 3] - z[:, r]
+        b = s.block[:, i]
+        x, v = b[:, pl.B_X], b[:, pl.B_V]
+        v_end = vz1[:, r + 2] - vz1[:, r + 1]
+        out['damper_stroke_m'] = x
+        out['damper_vel_mps'] = 0.5 * (v + v_end)
+        out['damper_force_N'] = b[:, pl.B_F0] + 0.5 * b[:, pl.B_C] * (v_end - v)
+        c_i = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)[0]
+        out['tire_force_N'] = np.where(
+            s.contact[:, i], s.tire_ctrl[:, i] - p.tire_k_N_per_m * z[:, r] - c_i * vz1[:, r], 0.0)
+        w = b[:, pl.B_W:]
+        if damper.hydraulic:
+            p_vap = damper.params.vapour_pressure_Pa
+            out['p_comp_Pa'] = np.maximum(w[:, hy.W_PC], p_vap)
+            out['p_reb_Pa'] = np.maximum(w[:, hy.W_PR], p_vap)
+            out['p_res_Pa'] = w[:, hy.W_PA]
+            out['ds_orifice_area_m2'] = hy.ds_areas(damper.constants, x)
+            out['cavitating'] = w[:, hy.W_CAV] > 0.5
+        else:
+            for k in HYDRAULIC_COLUMNS:
+                out[k] = np.full(n, np.nan)
+            out['cavitating'] = np.zeros(n, dtype=bool)
+        k_w = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
+        c_w = p.washer_upper_c_Ns_per_m + p.washer_lower_c_Ns_per_m
+        out['top_mount_force_N'] = (-car.loads[c].washers_N + k_w * (z[:, r + 2] - z[:, r + 3])
+                                    + c_w * (out['piston_vel_mps'] - out['body_vel_mps']))
+        col.update({f'{c}_{k}': out[k] for k in CORNER_COLUMNS})
+    return {k: col[k] for k in COLUMNS}
+
+
+def _empty() -> dict:
+    cols = {name: np.empty(0) for name in COLUMNS}
     for c in CORNERS:
-        cols[f'{c}_cavitating'] = cols[f'{c}_cavitating'] > 0.5
+        cols[f'{c}_cavitating'] = np.empty(0, dtype=bool)
     return cols
 
 
@@ -272,60 +194,59 @@ def run(car: FullCar, dampers: dict, zr: np.ndarray, vr: np.ndarray, dt: float,
         every: int = 1, *, progress: bool = False, on_chunk=None, should_stop=None) -> Record:
     """Step the car over the road under each wheel, ``zr`` and ``vr`` of shape (4, steps).
 
-    ``dampers``: corner -> ``dampers.Damper``, driven by ``DamperPlugin``.
+    ``dampers``: corner -> ``dampers.Damper``; the car is rebuilt with them if
+    it was compiled with others.
     """
+    names = {c: f'{c}_damper' for c in CORNERS}
+    try:
+        DamperPlugin(car.model, {names[c]: dampers[c] for c in CORNERS})
+    except ValueError:
+        car = build(car.params, {c: dampers[c].static_force() for c in CORNERS}, dt,
+                    dampers=dampers)
     m, explicit = trapezoidal_model(car.model)
-    names = [f'{c}_damper' for c in CORNERS]
-    plugin = DamperPlugin(m, {f'{c}_damper': dampers[c] for c in CORNERS})
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
     n_steps = zr.shape[1]
-    chunk = 10000 if on_chunk else max(1000, n_steps // 100)
-    chunk = max(every, chunk - chunk % every)
-    n_rows = ((chunk if on_chunk else n_steps) + every - 1) // every + 1
-    rec = np.full((n_rows, len(COLUMNS)), np.nan)
-    idx = np.array([car.q['heave'], car.q['pitch'], car.q['roll']], dtype=np.int64)
-    blocks = np.array([plugin.blocks[n] for n in names], dtype=np.int64)
-    kinds = np.array([dampers[c].kind for c in CORNERS], dtype=np.int64)
-    carrs = tuple(dampers[c].constants for c in CORNERS)
-    k = _constants(car, dt)
-    state = np.zeros(7)
-    state[6] = dt
     zr = np.ascontiguousarray(zr, dtype=float)
     vr = np.ascontiguousarray(vr, dtype=float)
-    heights = np.ascontiguousarray(car.heights)
-    scratch = np.zeros((4, max(m.nv, heights.shape[0])))
-    args = (every, idx, car.act_tire, blocks, kinds, carrs, k, d.qpos, d.qvel, d.qfrc_applied,
-            d.ctrl, d.userdata, zr, vr, heights, explicit, scratch)
-    # Compile (or load from the cache) outside the timed loop.
-    _loop(m._address, d._address, 0, 0, *args, rec[:0], state.copy())
+    stepper = Stepper(m, explicit, corners(car, dt), zr, vr, every, CHUNK_STEPS)
+    parts: list[dict] = []
     failure = None
     n = 0
     wall = 0.0
-    with plugin.installed(), Progress(n_steps, 'simulating', enabled=progress) as bar:
+    with Progress(n_steps, 'simulating', enabled=progress) as bar:
         while n < n_steps:
+            n0 = n
             t0 = time.perf_counter()
-            status, n = _loop(m._address, d._address, n, min(n + chunk, n_steps), *args, rec,
-                              state)
+            status, n, corner, samples = stepper.run(d, n0, min(n0 + CHUNK_STEPS, n_steps))
             wall += time.perf_counter() - t0
-            if status == OK and d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-                status = WARNED
-            if status != OK:
-                failure = SimulationError(n * dt, _reason(status, plugin, d, names, state))
+            first = -(-n0 // every) * every
+            steps = np.arange(first, first + every * len(samples), every)
+            chunk = columns(samples, steps, car, dampers, zr, vr, dt)
             if on_chunk is not None:
-                on_chunk(_columns(rec[:int(state[0])]))
-                state[0] = 0
+                on_chunk(chunk)
+            else:
+                parts.append(chunk)
+            if status in (Status.BOTTOMED, Status.SOLVER):
+                name = names[CORNERS[corner]]
+                failure = SimulationError(n * dt, f'{name[:2]} damper: '
+                                                  f'{stepper.plugin.status(d, name)}')
+            elif status != Status.OK:
+                failure = SimulationError(n * dt, REASONS[status])
+            elif d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+                failure = SimulationError(n * dt, WARNED)
             if failure is not None:
                 break
             bar.update(n)
             if should_stop is not None and n < n_steps and should_stop():
-                interrupted = getattr(errors, 'Interrupted', None)
-                failure = (interrupted(n * dt) if interrupted is not None
-                           else SimulationError(n * dt, 'interrupted'))
+                failure = errors.Interrupted(n * dt)
                 break
-    columns = _columns(rec[:int(state[0])]) if on_chunk is None else _columns(rec[:0])
-    energy = {c: float(state[2 + i]) for i, c in enumerate(CORNERS)}
-    return Record(columns, dt, dt * every, n_steps if failure is None else n, wall, failure,
+    if on_chunk is not None or not parts:
+        cols = _empty()
+    else:
+        cols = {k: np.concatenate([p[k] for p in parts]) for k in COLUMNS}
+    energy = {c: float(stepper.energy_J[i]) for i, c in enumerate(CORNERS)}
+    return Record(cols, dt, dt * every, n_steps if failure is None else n, wall, failure,
                   static={'tire_N': {c: car.loads[c].tire_N for c in CORNERS},
                           'damper_N': dict(car.damper_N),
                           'spring_N': {c: car.loads[c].spring_N for c in CORNERS},
@@ -333,13 +254,6 @@ def run(car: FullCar, dampers: dict, zr: np.ndarray, vr: np.ndarray, dt: float,
                           'bush_N': {c: car.loads[c].bush_N for c in CORNERS},
                           'damper_energy_J': energy},
                   damper_energy_J=sum(energy.values()))
-
-
-def _reason(status: int, plugin, d, names, state) -> str:
-    if status in (BOTTOMED, SOLVER):
-        name = names[int(state[1])]
-        return f'{name[:2]} damper: {plugin.status(d, name)}'
-    return REASONS[status]
 
 
 def corner_columns(columns: dict, corner: str) -> dict:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..mj.models import _set_tendon, load_spec, strip_to_mechanics
+from ..mj.models import _set_tendon, load_spec, plain_force_actuator, strip_to_mechanics
 from .full_car_params import CORNERS, FullCarParams
 from .vehicle import static_loads
 
@@ -65,15 +65,17 @@ def _mechanics_xml() -> str:
 
 
 def build(v: FullCarParams, damper_tension_N: dict, timestep_s: float, *,
-          plugin: bool = True) -> 'FullCar':
+          dampers: dict | None = None, plugin: bool = True) -> 'FullCar':
     """Compile the full car's mechanics in static equilibrium.
 
     Args:
       v: the full car's parameters.
       damper_tension_N: static rod force (the gas force) of each corner's damper.
       timestep_s: physics step.
-      plugin: prepare the damper actuators ``<c>_damper`` for ``DamperPlugin``
-        (``DamperPlugin.prepare``); False leaves them affine actuators.
+      dampers: corner -> its damper (anything ``DamperPlugin.prepare`` takes);
+        default: the model file's own (the DSSA).
+      plugin: False makes the damper actuators ``<c>_damper`` plain force
+        actuators (gain 1) without the engine plugin, for benchmarks.
     """
     spec = mujoco.MjSpec.from_string(_mechanics_xml())
     spec.option.timestep = timestep_s
@@ -110,9 +112,12 @@ def build(v: FullCarParams, damper_tension_N: dict, timestep_s: float, *,
         t = spec.tendon(f'arb_{axle}')
         t.stiffness[0] = v.anti_roll_k_N_per_m(axle)
         t.springlength[:] = (0.0, 0.0)
-    if plugin:
+    if not plugin:
+        for c in CORNERS:
+            plain_force_actuator(spec, f'{c}_damper')
+    elif dampers is not None:
         from ..mj.plugin import DamperPlugin
-        DamperPlugin.prepare(spec, [f'{c}_damper' for c in CORNERS])
+        DamperPlugin.prepare(spec, {f'{c}_damper': dampers[c] for c in CORNERS})
     model = spec.compile()
     return FullCar(model, v, loads, dict(damper_tension_N))
 
