@@ -1,6 +1,6 @@
 <!--
-  Two corners of an axle, written for the DamperPlugin example (not a model of
-  the dssa_mujoco scenarios).
+  Two corners of an axle that carry their dampers: a model file of a user's own
+  (not one of the dssa_mujoco scenarios).
 
   chassis   half of a 1600 kg car's body on the axle: heave (slide) and roll
             (hinge) relative to the world
@@ -11,8 +11,8 @@
             tire's stiffness)
   springs   the suspension joints' stiffness; springref preloads them so the
             pose written here carries the chassis' weight
-  dampers   the motors damper_left and damper_right on the suspension joints:
-            DamperPlugin drives them (DamperPlugin.prepare adds what it needs)
+  dampers   damper_left (the DSSA) and damper_right (a passive twin tube) on
+            the suspension joints: MuJoCo's engine plugin dssa.damper
 
   Each stroke is one joint between the chassis and its wheel, so it lies on
   one kinematic chain and MuJoCo's implicit step sees its rate (docs/plugin.md).
@@ -26,7 +26,25 @@
     <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
   </visual>
 
+  <!-- The dampers: MuJoCo's engine plugin dssa.damper, one instance per corner
+       (loaded by `import dssa_mujoco`, or mujoco.mj_loadPluginLibrary with
+       dssa_mujoco.plugin_library()). -->
+  <extension>
+    <plugin plugin="dssa.damper">
+      <instance name="left">
+        <config key="mode" value="dssa"/>
+      </instance>
+      <instance name="right">
+        <config key="mode" value="passive"/>
+      </instance>
+    </plugin>
+  </extension>
+
   <default>
+    <!-- The damper's ctrl carries its implicit tangent to implicitfast. -->
+    <default class="dssa_damper">
+      <general gaintype="affine" gainprm="0 0 1"/>
+    </default>
     <default class="suspension">
       <joint type="slide" axis="0 0 -1" stiffness="40000" springref="0.0883" range="-0.12 0.1"/>
     </default>
@@ -61,7 +79,9 @@
   </worldbody>
 
   <actuator>
-    <motor name="damper_left" joint="suspension_left"/>
-    <motor name="damper_right" joint="suspension_right"/>
+    <plugin name="damper_left" class="dssa_damper" plugin="dssa.damper" instance="left"
+            joint="suspension_left"/>
+    <plugin name="damper_right" class="dssa_damper" plugin="dssa.damper" instance="right"
+            joint="suspension_right"/>
   </actuator>
 </mujoco>

@@ -1,15 +1,18 @@
-"""The DSSA in a model of your own: two corners of an axle, DamperPlugin on both dampers.
+"""The DSSA in a model of your own: two corners of an axle whose model file carries its dampers.
 
     python examples/two_corner_dssa.py [--out damper_force.png] [--viewer]
 
 The model (``two_corner.xml``, next to this file) is not one of the
 project's: a chassis with heave and roll, two wheels on suspension slide
-joints, sphere tires on the ground.  ``DamperPlugin.prepare`` readies its two
-damper motors, the plugin puts the displacement-sensitive damper on the left
-and a conventional passive one on the right.  The chassis is dropped 40 mm
-and rolled; a headless loop records each damper's force and plots it.  With
-``--viewer`` and a display, ``mujoco.viewer.launch_passive`` shows the same
-model driven by the same callback in real time (skipped without a display).
+joints, sphere tires on the ground.  It declares its two dampers as MuJoCo's
+engine plugin ``dssa.damper``: the displacement-sensitive damper on the left
+and a conventional passive one on the right.  ``import dssa_mujoco`` loads
+the plugin; MuJoCo runs the dampers inside ``mj_step``, and ``DamperPlugin``
+only reads them.  The chassis is dropped 40 mm and rolled; a headless loop
+records each damper's force and plots it.  With ``--viewer`` and a display,
+``mujoco.viewer.launch_passive`` shows the same model in real time (skipped
+without a display); so does ``python -m mujoco.viewer --mjcf=two_corner.xml``
+with the plugin library in MuJoCo's plugin folder (docs/plugin.md).
 """
 
 from __future__ import annotations
@@ -22,16 +25,14 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from dssa_mujoco import DamperPlugin
+from dssa_mujoco import DamperPlugin    # also loads the engine plugin dssa.damper
 
 MODEL = Path(__file__).with_name('two_corner.xml')
 DAMPERS = {'damper_left': 'dssa', 'damper_right': 'passive'}
 
 
 def load() -> tuple[mujoco.MjModel, DamperPlugin]:
-    spec = mujoco.MjSpec.from_file(str(MODEL))
-    DamperPlugin.prepare(spec, list(DAMPERS))
-    model = spec.compile()
+    model = mujoco.MjModel.from_xml_path(str(MODEL))   # the file declares its dampers
     return model, DamperPlugin(model, DAMPERS)
 
 
@@ -50,11 +51,10 @@ def headless(model, plugin, duration_s: float = 3.0) -> dict[str, np.ndarray]:
     n = int(round(duration_s / model.opt.timestep))
     out = {'t_s': np.arange(n) * model.opt.timestep}
     out |= {name: np.empty(n) for name in DAMPERS}
-    with plugin.installed():
-        for k in range(n):
-            mujoco.mj_step(model, data)
-            for name, r in plugin.read(data).items():
-                out[name][k] = r['force_N']
+    for k in range(n):
+        mujoco.mj_step(model, data)
+        for name, r in plugin.read(data).items():
+            out[name][k] = r['force_N']
     return out
 
 
@@ -79,7 +79,7 @@ def view(model, plugin, duration_s: float = 10.0) -> None:
     """The same model in MuJoCo's viewer, in real time."""
     import mujoco.viewer
     data = start(model, plugin)
-    with plugin.installed(), mujoco.viewer.launch_passive(model, data) as viewer:
+    with mujoco.viewer.launch_passive(model, data) as viewer:
         wall0 = time.perf_counter()
         while viewer.is_running() and data.time < duration_s:
             mujoco.mj_step(model, data)

@@ -19,8 +19,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import signal
 
-from .._jit import jit
 from . import iso2631, spectra
 
 
@@ -97,21 +97,6 @@ def wk_sos(fs: float) -> np.ndarray:
     return np.array([bilinear_biquad(b, a, fs) for b, a in sections])
 
 
-@jit
-def _sosfilt(sos, x, zi, y):
-    """Cascade of biquads, direct form II transposed; ``zi`` (sections, 2)
-    is the state, updated in place."""
-    for n in range(x.shape[0]):
-        v = x[n]
-        for i in range(sos.shape[0]):
-            b0, b1, b2, a1, a2 = sos[i, 0], sos[i, 1], sos[i, 2], sos[i, 4], sos[i, 5]
-            out = b0 * v + zi[i, 0]
-            zi[i, 0] = b1 * v - a1 * out + zi[i, 1]
-            zi[i, 1] = b2 * v - a2 * out
-            v = out
-        y[n] = v
-
-
 class WkFilter:
     """Wk-weighted acceleration a_w(t), chunk by chunk (zero initial state)."""
 
@@ -120,9 +105,8 @@ class WkFilter:
         self.zi = np.zeros((self.sos.shape[0], 2))
 
     def __call__(self, a: np.ndarray) -> np.ndarray:
-        a = np.ascontiguousarray(a, dtype=float)
-        y = np.empty_like(a)
-        _sosfilt(self.sos, a, self.zi, y)
+        # SciPy's cascade of biquads (direct form II transposed), state carried over
+        y, self.zi = signal.sosfilt(self.sos, np.asarray(a, dtype=float), zi=self.zi)
         return y
 
 

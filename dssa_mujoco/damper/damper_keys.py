@@ -118,6 +118,8 @@ def from_config(config: dict[str, str], source: str) -> DamperParams:
     inverse; the table mode's points are not part of ``DamperParams``)."""
     from ..params import load
     table: dict = {'mode': config.get('mode', 'dssa')}
+    if table['mode'] == 'table':   # its points are in the configuration, maybe no file
+        table['table'] = {'path': config.get('table.path', '(the points in the model)')}
     for key in keys():
         if key.name not in config:
             continue

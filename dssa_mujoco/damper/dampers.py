@@ -39,6 +39,30 @@ NAN = float('nan')
 HYDRAULIC, LINEAR, PIECEWISE, TABLE = range(4)
 
 
+def _law(kind: int, a, v: float) -> tuple[float, float]:
+    """(F, dF/dv) of an algebraic force law of the C core."""
+    record = np.zeros(1, dtype=_core.DAMPER)
+    record[0]['kind'] = kind
+    a = np.asarray(a, dtype=float)
+    record[0]['a'][:len(a)] = a
+    w, out = np.zeros(hy.WORKSPACE), _core.doubles(3)
+    _core.lib.dssa_damper_step_out(record.ctypes.data, _core.ptr(w), 0.0, 0.0, v, 1.0, out)
+    return out[0], out[2]
+
+
+def linear_force(a, v):
+    """a = (c_rebound, c_compression, F0): F = F0 + c v, and dF/dv."""
+    return _law(LINEAR, a, v)
+
+
+def piecewise_force(a, v):
+    """a = (F0, knee1_r, knee2_r, s1_r, s2_r, s3_r, knee1_c, knee2_c, s1_c, s2_c, s3_c).
+
+    Continuous, three slopes per direction through (0, F0) (seed Fig. 9A).
+    """
+    return _law(PIECEWISE, a, v)
+
+
 class Damper:
     """Any damper mode: the C core's ``dssa_damper`` record and what it came from.
 

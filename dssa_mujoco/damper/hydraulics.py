@@ -102,12 +102,15 @@ class State(NamedTuple):
     p_res: float
 
 
-def _c(carr) -> int:
-    """The address of a constants record (a one-element ``CONSTANTS`` array)."""
+def _c(carr):
+    """A constants record (a one-element ``CONSTANTS`` array, or one record of
+    it) as a C pointer argument that keeps it alive through the call."""
+    if isinstance(carr, np.void) and carr.dtype == CONSTANTS:
+        carr = np.array([carr], dtype=CONSTANTS)
     if not (isinstance(carr, np.ndarray) and carr.dtype == CONSTANTS and carr.flags.c_contiguous):
         raise TypeError('hydraulic constants must be a one-element array of dtype CONSTANTS '
                         '(HydraulicParams.constants)')
-    return carr.ctypes.data
+    return carr.ctypes
 
 
 def _call(name: str, n: int, *args) -> tuple:
@@ -178,7 +181,7 @@ def gas_volume(carr, p_a):
 
 def chamber_volumes(carr, x):
     """(V_c, V_r) at stroke x, m^3."""
-    c = carr[0]
+    c = carr[0] if isinstance(carr, np.ndarray) else carr
     return float(c['a_p'] * (c['l_c'] + x)), float(c['a_r'] * (c['l_r'] - x))
 
 
