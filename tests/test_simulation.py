@@ -1,5 +1,7 @@
 """The MuJoCo quarter car and rig: equilibrium, convergence, linear theory."""
 
+import copy
+
 import mujoco
 import numpy as np
 import pytest
@@ -144,17 +146,23 @@ def test_same_seed_same_bytes(tmp_path):
 
 
 def _mujoco_linearisation(vehicle, c):
-    m = vehicle.model
+    # The damper actuator without its plugin: an affine gain, force
+    # ctrl (g0 - c v) with ctrl = 1, its static force g0 and tangent c; the
+    # tire's stiffness and damping travel in the controls of their
+    # affine-gain actuators, as in the simulation.
+    m = copy.copy(vehicle.model)
+    a = vehicle.act_damper
+    m.actuator_plugin[a] = -1
+    m.actuator_gaintype[a] = mujoco.mjtGain.mjGAIN_AFFINE
+    m.actuator_gainprm[a, :3] = (-vehicle.loads.washers_N + vehicle.params.piston_mass_kg * 9.81,
+                                 0.0, -c)
     d = mujoco.MjData(m)
-    # The damper's tangent and the tire's stiffness and damping travel in
-    # the controls of their affine-gain actuators, as in the simulation.
-    d.ctrl[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, 'damper:dssa_tangent')] = -c
     if vehicle.has_tire:
         p = vehicle.params
         d.ctrl[vehicle.act_tire_k] = -p.tire_k_N_per_m
         d.ctrl[vehicle.act_tire_c] = -p.tire_c_Ns_per_m
         d.ctrl[vehicle.act_input] = vehicle.loads.tire_N
-    d.ctrl[vehicle.act_damper] = -vehicle.loads.washers_N + vehicle.params.piston_mass_kg * 9.81
+    d.ctrl[a] = 1.0
     mujoco.mj_forward(m, d)
     M = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, M)

@@ -105,8 +105,11 @@ class WkFilter:
         self.zi = np.zeros((self.sos.shape[0], 2))
 
     def __call__(self, a: np.ndarray) -> np.ndarray:
+        a = np.asarray(a, dtype=float)
+        if a.size == 0:
+            return a.copy()
         # SciPy's cascade of biquads (direct form II transposed), state carried over
-        y, self.zi = signal.sosfilt(self.sos, np.asarray(a, dtype=float), zi=self.zi)
+        y, self.zi = signal.sosfilt(self.sos, a, zi=self.zi)
         return y
 
 

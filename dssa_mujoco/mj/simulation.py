@@ -252,13 +252,11 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     parts: list[dict] = []
     failure = None
     n = 0
-    wall = 0.0
     with Progress(n_steps, 'simulating', enabled=progress) as bar:
+        wall0 = time.perf_counter()
         while n < n_steps:
             n0 = n
-            t0 = time.perf_counter()
             status, n, _, samples = stepper.run(d, n0, min(n0 + CHUNK_STEPS, n_steps))
-            wall += time.perf_counter() - t0
             first = -(-n0 // every) * every
             steps = np.arange(first, first + every * len(samples), every)
             chunk = columns(samples, steps, vehicle, damper, zr, vr, dt)
@@ -278,6 +276,7 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
             if should_stop is not None and n < n_steps and should_stop():
                 failure = Interrupted(n * dt)
                 break
+        wall = time.perf_counter() - wall0
     if on_chunk is not None or not parts:
         cols = _empty()
     else:

@@ -227,8 +227,8 @@ class Stepper:
 
     def samples(self, n: int) -> Samples:
         m, nc = self.model, len(self.corners)
-        rows = self.rows[:n]
-        per = rows[:, m.nq + 2 * m.nv:].reshape(n, nc, -1)
+        rows = self.rows[:n].copy()     # the buffer is the next run's
+        per = rows[:, m.nq + 2 * m.nv:].reshape(n, nc, (self.width - m.nq - 2 * m.nv) // nc)
         return Samples(qpos=rows[:, :m.nq], qvel0=rows[:, m.nq:m.nq + m.nv],
                        qvel1=rows[:, m.nq + m.nv:m.nq + 2 * m.nv], tire_ctrl=per[:, :, 0],
                        contact=per[:, :, 1] > 0.5, block=per[:, :, 2:])
