@@ -1,38 +1,31 @@
-"""Speed of the damper as a MuJoCo control callback, measured in one process.
+"""Speed of the damper as MuJoCo's engine plugin dssa.damper, measured in one process.
 
     python bench/bench_plugin.py [--repeat 5] [--batch 8]
 
 Prints medians and ratios (only ratios within one run mean anything):
 
 1. 60 s of the ISO class C road at 60 km/h against the quarter car with a
-   linear tendon damper and no callback (the cheapest damper MuJoCo has),
+   linear tendon damper and no plugin (the cheapest damper MuJoCo has),
    stepped by ``mujoco.rollout`` on one thread: the project's recorded run
-   (``simulation.simulate``, the DSSA on its plugin inside) and the car with
-   the DSSA on a ``DamperPlugin`` in ``mujoco.rollout``: target at most 1.5x
-   each; the linear damper on the plugin shows what the callback itself
-   costs;
+   (``simulation.simulate``, the DSSA in the engine) and the car with the
+   DSSA plugin in ``mujoco.rollout``: target at most 1.5x each; the linear
+   damper on the plugin shows what the plugin itself costs;
 2. batched: ``mujoco.rollout`` of several variants on all cores with the
    plugin, in steps per second, against the bare car's batched rollout on
-   the same threads: target at least 0.8 of its throughput;
-3. the interpreted fallback (``DSSA_NO_JIT=1``, a Python callable that MuJoCo
-   calls with the interpreter's lock) on a short run, for reference.
+   the same threads: target at least 0.8 of its throughput.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 import statistics
-import subprocess
-import sys
 import time
 
 import mujoco
 import numpy as np
 from mujoco import rollout
 
-from dssa_mujoco import DamperPlugin
 from dssa_mujoco.damper.dampers import make_damper
 from dssa_mujoco.mj.models import build
 from dssa_mujoco.mj.simulation import simulate
@@ -54,10 +47,10 @@ def quarter_car(scn, damping):
     """The quarter car, tire force and stiffness precomputed as controls.
 
     Returns (model, initial state, controls); ``damping`` is the damper
-    tendon's (0: the plugin's damper alone)."""
+    tendon's (0: the plugin's damper alone; else no plugin)."""
     damper = make_damper(scn.damper)
     v = build('quarter_car', scn.vehicle, damper.static_force() if not damping else 0.0,
-              scn.scenario.timestep_s)
+              scn.scenario.timestep_s, damper=damper, plugin=not damping)
     m = v.model
     m.tendon_damping[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, 'damper')] = damping
     p = scn.vehicle
@@ -75,17 +68,6 @@ def quarter_car(scn, damping):
     return m, state0, ctrl, damper
 
 
-def fallback_us_per_step(steps: int) -> float:
-    """Microseconds per step of the plugin car with ``DSSA_NO_JIT=1`` (a subprocess)."""
-    code = (f'import sys; sys.argv = ["x", "--fallback", "{steps}"]; '
-            'sys.path.insert(0, "bench"); import bench_plugin; bench_plugin.main()')
-    env = dict(os.environ, DSSA_NO_JIT='1')
-    out = subprocess.run([sys.executable, '-c', code], env=env, check=True, text=True,
-                         capture_output=True, cwd=os.path.dirname(os.path.dirname(
-                             os.path.abspath(__file__)))).stdout
-    return float(out.split()[-1])
-
-
 def report(name, value, target, ok):
     print(f'  {name:58s} {value:>10s}   target {target:12s} {"met" if ok else "NOT MET"}')
     return ok
@@ -95,27 +77,17 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument('--repeat', type=int, default=5)
     ap.add_argument('--batch', type=int, default=8)
-    ap.add_argument('--fallback', type=int, default=0, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     scn, _ = load_scenario('iso8608_C_60kmh')
-    if a.fallback:     # inside the DSSA_NO_JIT subprocess of fallback_us_per_step
-        short, _ = load_scenario('iso8608_C_60kmh', overrides=[
-            f'scenario.duration_s={a.fallback * scn.scenario.timestep_s}'])
-        m, s0, ctrl, damper = quarter_car(short, 0.0)
-        plugin = DamperPlugin(m, {'damper': damper})
-        with plugin.installed():
-            wall = median_time(lambda: rollout.rollout(m, mujoco.MjData(m), s0, ctrl[None]), 1)
-        print(1e6 * wall / ctrl.shape[0])
-        return 0
     threads = os.cpu_count() or 1
     results = []
-    print(f'dssa_mujoco DamperPlugin speed, {threads} cores, MuJoCo {mujoco.__version__}, '
+    print(f'dssa_mujoco engine plugin speed, {threads} cores, MuJoCo {mujoco.__version__}, '
           f'medians of {a.repeat} rounds (each round runs every variant once)')
     bare_m, bare_s0, bare_ctrl, _ = quarter_car(scn, C_LINEAR)
     cars = {'bare': (bare_m, bare_s0, bare_ctrl, None)}
     for mode in ('linear', 'dssa'):
         m, s0, ctrl, damper = quarter_car(scn.with_damper_mode(mode), 0.0)
-        cars[mode] = (m, s0, ctrl, DamperPlugin(m, {'damper': damper}))
+        cars[mode] = (m, s0, ctrl, damper)
     steps = bare_ctrl.shape[0]
     n = a.batch
     q = mujoco.mj_name2id(bare_m, mujoco.mjtObj.mjOBJ_JOINT, 'wheel_z')
@@ -134,21 +106,17 @@ def main(argv=None) -> int:
     many = {k: [] for k in cars}
     recorded = []
     scn_dssa = scn.with_damper_mode('dssa')
-    simulate(scn_dssa)     # compile and warm caches
-    plugins = [car[3] for car in cars.values() if car[3] is not None]
-    with contextlib.ExitStack() as stack:
-        for plugin in plugins:
-            stack.enter_context(plugin.installed())
-        for k, (m, s0, ctrl, _) in cars.items():     # warm up
-            rollout.rollout(m, mujoco.MjData(m), s0, ctrl[None, :10])
-        for _ in range(a.repeat):
-            for k, (m, s0, ctrl, _) in cars.items():
-                d = mujoco.MjData(m)
-                one[k].append(median_time(lambda: rollout.rollout(m, d, s0, ctrl[None]), 1))
-                bm, datas, states, ctrls = batches[k]
-                many[k].append(median_time(lambda: rollout.rollout(bm, datas, states, ctrls),
-                                           1))
-            recorded.append(simulate(scn_dssa).wall_s)
+    simulate(scn_dssa)     # warm caches
+    for k, (m, s0, ctrl, _) in cars.items():     # warm up
+        rollout.rollout(m, mujoco.MjData(m), s0, ctrl[None, :10])
+    for _ in range(a.repeat):
+        for k, (m, s0, ctrl, _) in cars.items():
+            d = mujoco.MjData(m)
+            one[k].append(median_time(lambda: rollout.rollout(m, d, s0, ctrl[None]), 1))
+            bm, datas, states, ctrls = batches[k]
+            many[k].append(median_time(lambda: rollout.rollout(bm, datas, states, ctrls),
+                                       1))
+        recorded.append(simulate(scn_dssa).wall_s)
     one = {k: statistics.median(v) for k, v in one.items()}
     many = {k: statistics.median(v) for k, v in many.items()}
     recorded = statistics.median(recorded)
@@ -174,12 +142,6 @@ def main(argv=None) -> int:
                           rate['dssa'] / rate['bare'] >= 0.8))
     print(f'  {"batched throughput, linear damper on the plugin / bare":58s} '
           f'{rate["linear"] / rate["bare"]:>10.2f}')
-    dssa = one['dssa']
-
-    # 3. The interpreted fallback, for reference.
-    fallback = fallback_us_per_step(2000)
-    print(f'3. DSSA_NO_JIT=1 fallback (Python callable): {fallback:.0f} us/step, '
-          f'{fallback / (1e6 * dssa / steps):.0f}x the compiled callback')
     print(f'{sum(results)} of {len(results)} targets met')
     return 0
 

@@ -341,10 +341,14 @@ def test_installed_is_a_harmless_context():
     np.testing.assert_array_equal(plain, inside)
 
 
-def test_a_process_that_never_imports_dssa_mujoco_runs_the_bundled_quarter_car():
+@pytest.mark.parametrize('load', ['mujoco.mj_loadPluginLibrary(sys.argv[1])', 'pass'])
+def test_a_process_of_mujoco_alone_runs_the_bundled_quarter_car(load):
+    """With the library's path, or with nothing: ``import mujoco`` loads the
+    plugin through the package's mujoco.plugins entry point (as for
+    ``python -m mujoco.viewer``)."""
     script = textwrap.dedent(f"""
         import sys, mujoco, numpy as np
-        mujoco.mj_loadPluginLibrary(sys.argv[1])
+        {load}
         m = mujoco.MjModel.from_xml_path({str(ROOT / 'models' / 'quarter_car.xml')!r})
         d = mujoco.MjData(m)
         d.qvel[:] = 0.2
@@ -352,7 +356,6 @@ def test_a_process_that_never_imports_dssa_mujoco_runs_the_bundled_quarter_car()
         for _ in range(100):
             mujoco.mj_step(m, d)
             forces.append(d.actuator_force[0])
-        assert 'dssa_mujoco' not in sys.modules
         print(float(np.abs(forces).max()))
         """)
     out = subprocess.run([sys.executable, '-c', script, dssa_mujoco.plugin_library()],

@@ -580,3 +580,142 @@ void dssa_ds_area_many(const dssa_hydraulic* c, const double* x, int64_t n, doub
     area[k] = out[0];
   }
 }
+
+//---------------------------------- quasi-static state --------------------------------------------
+
+// Brent's root finder on [xa, xb] (the algorithm of SciPy's brentq): a root of
+// f, or NAN if f does not change sign.
+typedef double (*scalar_fn)(double x, const void* ctx);
+
+static double brent(scalar_fn f, const void* ctx, double xa, double xb, double xtol,
+                    double rtol, int iterations) {
+  double xpre = xa, xcur = xb, xblk = 0.0, fblk = 0.0, spre = 0.0, scur = 0.0;
+  double fpre = f(xpre, ctx), fcur = f(xcur, ctx);
+  if (fpre == 0.0) return xpre;
+  if (fcur == 0.0) return xcur;
+  if (signbit(fpre) == signbit(fcur)) return NAN;
+  for (int i = 0; i < iterations; i++) {
+    if (fpre != 0.0 && fcur != 0.0 && signbit(fpre) != signbit(fcur)) {
+      xblk = xpre;
+      fblk = fpre;
+      spre = scur = xcur - xpre;
+    }
+    if (fabs(fblk) < fabs(fcur)) {
+      xpre = xcur;
+      xcur = xblk;
+      xblk = xpre;
+      fpre = fcur;
+      fcur = fblk;
+      fblk = fpre;
+    }
+    double delta = (xtol + rtol * fabs(xcur)) / 2;
+    double sbis = (xblk - xcur) / 2;
+    if (fcur == 0.0 || fabs(sbis) < delta) return xcur;
+    if (fabs(spre) > delta && fabs(fcur) < fabs(fpre)) {
+      double stry;
+      if (xpre == xblk) {  // interpolate
+        stry = -fcur * (xcur - xpre) / (fcur - fpre);
+      } else {             // extrapolate
+        double dpre = (fpre - fcur) / (xpre - xcur);
+        double dblk = (fblk - fcur) / (xblk - xcur);
+        stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre));
+      }
+      if (2 * fabs(stry) < fmin(fabs(spre), 3 * fabs(sbis) - delta)) {
+        spre = scur;  // a good short step
+        scur = stry;
+      } else {
+        spre = sbis;  // bisect
+        scur = sbis;
+      }
+    } else {
+      spre = sbis;
+      scur = sbis;
+    }
+    xpre = xcur;
+    fpre = fcur;
+    xcur += fabs(scur) > delta ? scur : (sbis > 0 ? delta : -delta);
+    fcur = f(xcur, ctx);
+  }
+  return xcur;
+}
+
+typedef struct {
+  const dssa_hydraulic* c;
+  double x, q, v, p_a, p_vap;
+} steady_ctx;
+
+static double oil_e(const dssa_hydraulic* c, double p) {
+  double e[2];
+  dssa_oil_density_ratio(c, p, e);
+  return e[0];
+}
+
+static double body_minus(double dp, const void* ctx) {
+  const steady_ctx* s = ctx;
+  double out[3];
+  dssa_body_flow(s->c, dp, -1.0, out);
+  return out[0] - s->q;
+}
+
+static double piston_minus(double dp, const void* ctx) {
+  const steady_ctx* s = ctx;
+  double out[4];
+  dssa_piston_flow(s->c, dp, s->x, -1.0, out);
+  return out[0] - s->q;
+}
+
+// The compression chamber's balance when the rebound chamber cavitates.
+static double cavity_balance(double pc, const void* ctx) {
+  const steady_ctx* s = ctx;
+  double pf[4], bf[3];
+  dssa_piston_flow(s->c, s->p_vap - pc, s->x, -1.0, pf);
+  dssa_body_flow(s->c, s->p_a - pc, -1.0, bf);
+  double fp = pf[0] * (pf[0] > 0 ? oil_e(s->c, s->p_vap) : oil_e(s->c, pc));
+  double fb = bf[0] * (bf[0] > 0 ? oil_e(s->c, s->p_a) : oil_e(s->c, pc));
+  return fp + fb - s->c->a_p * s->v * oil_e(s->c, pc);
+}
+
+// Quasi-static pressures at stroke velocity v and stroke x (the Python
+// package's hydraulics.steady_state documents the balances).
+void dssa_steady_state(const dssa_hydraulic* c, double v, double x, double out[3]) {
+  const double XTOL = 1e-9, RTOL = 1e-14, LO = -1e9, HI = 1e9;
+  const int ITER = 500;
+  double p_vap = c->p_vap, a_p = c->a_p, a_r = c->a_r, e[2];
+  double p_a = c->p_g0 * pow(c->v_g0 / (c->v_g0 + c->a_rod * x), c->n_gas);
+  double v_c = c->a_p * (c->l_c + x), v_r = c->a_r * (c->l_r - x);
+  double p0 = c->p_g0;
+  dssa_density_ratio(c, p0, e);
+  double content0 = c->a_p * (c->l_c + 0.0) * e[0] + c->a_r * (c->l_r - 0.0) * e[0]
+                    - dssa_gas_volume(c, p0);
+  steady_ctx s = {c, x, 0.0, v, p_a, p_vap};
+  double p_c = p_a, p_r = p_a;
+  for (int it = 0; it < 50; it++) {
+    double e_c = oil_e(c, p_c), e_r = oil_e(c, p_r), e_a = oil_e(c, p_a);
+    double q_p = a_r * v * e_r / (v > 0 ? e_r : e_c);
+    double f_b = v * (a_p * e_c - a_r * e_r);
+    double q_b = f_b / (f_b > 0 ? e_a : e_c);
+    s.p_a = p_a;
+    s.q = q_b;
+    double new_c = p_a - brent(body_minus, &s, LO, HI, XTOL, RTOL, ITER);
+    if (new_c < p_vap) new_c = p_vap;  // the compression chamber cavitates
+    s.q = q_p;
+    double new_r = new_c + brent(piston_minus, &s, LO, HI, XTOL, RTOL, ITER);
+    if (new_r < p_vap) {               // the rebound chamber cavitates
+      new_r = p_vap;
+      new_c = brent(cavity_balance, &s, p_vap, 1e9, XTOL, RTOL, ITER);
+    }
+    double ec[2], er[2];
+    dssa_density_ratio(c, fmax(new_c, p_vap), ec);
+    dssa_density_ratio(c, fmax(new_r, p_vap), er);
+    double v_g = v_c * ec[0] + v_r * er[0] - content0;
+    double new_a = c->p_g0 * pow(c->v_g0 / v_g, c->n_gas);
+    int done = fabs(new_c - p_c) + fabs(new_r - p_r) + fabs(new_a - p_a) < 1e-6;
+    p_c = new_c;
+    p_r = new_r;
+    p_a = new_a;
+    if (done) break;
+  }
+  out[0] = p_c;
+  out[1] = p_r;
+  out[2] = p_a;
+}

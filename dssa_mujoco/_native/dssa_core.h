@@ -140,6 +140,9 @@ DSSA_API void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, d
 DSSA_API int dssa_drive_hydraulic(const dssa_hydraulic* c, double* w, const double* x,
                                   int64_t n, double dt, double* force);
 
+// Quasi-static pressures (p_c, p_r, p_a) at stroke velocity v and stroke x.
+DSSA_API void dssa_steady_state(const dssa_hydraulic* c, double v, double x, double out[3]);
+
 // Any damper.
 DSSA_API void dssa_rest_state(const dssa_damper* d, double* w, double x);
 DSSA_API dssa_step_result dssa_damper_step(const dssa_damper* d, double* w, double x0,

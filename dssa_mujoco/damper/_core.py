@@ -71,6 +71,7 @@ _SIGNATURES = {
     'dssa_implicit_step': ([_V] + [_F] * 11 + [_D], None),
     'dssa_coupled_step': ([_V, _D, _F, _F, _F, _F], None),
     'dssa_drive_hydraulic': ([_V, _D, _D, _I64, _F, _D], ctypes.c_int),
+    'dssa_steady_state': ([_V, _F, _F, _D], None),
     'dssa_rest_state': ([_V, _D, _F], None),
     'dssa_damper_step_out': ([_V, _D, _F, _F, _F, _F, _D], ctypes.c_int),
     'dssa_drive_stroke': ([_V, _D, _I64, _F, _D, _D, _D, _D, _D,

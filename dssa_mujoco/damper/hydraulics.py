@@ -325,12 +325,6 @@ def fluid_content(carr, s: State, x: float) -> float:
             - gas_volume(carr, s[2]))
 
 
-def _invert(fun, q: float) -> float:
-    """dp with fun(dp) == q for a monotonically increasing flow law."""
-    from scipy.optimize import brentq
-    return brentq(lambda dp: fun(dp) - q, -1e9, 1e9, xtol=1e-9, rtol=1e-14, maxiter=500)
-
-
 def steady_state(carr, v: float, x: float = 0.0) -> State:
     """Quasi-static pressures at stroke velocity v and stroke x.
 
@@ -354,47 +348,10 @@ def steady_state(carr, v: float, x: float = 0.0) -> State:
     for full chambers, and the force does not depend on it.)  Each valve law is
     inverted for its pressure drop (a monotone one-dimensional root); the
     densities are found by fixed-point iteration (they differ from the
-    reference by ``dp / K``).
+    reference by ``dp / K``).  The C core solves it (``dssa_steady_state``,
+    Brent's method on each valve law as SciPy's ``brentq``).
     """
-    c = carr[0]
-    p_vap = float(c['p_vap'])
-    p_a = static_pressure(carr, x)
-    a_p, a_r = float(c['a_p']), float(c['a_r'])
-    v_c, v_r = chamber_volumes(carr, x)
-    p0 = float(c['p_g0'])
-    content0 = fluid_content(carr, State(p0, p0, p0), 0.0)
-    e = lambda p: float(oil_density_ratio(carr, p)[0])  # noqa: E731
-    piston = lambda dp: piston_flow(carr, dp, x)[0]  # noqa: E731
-    body = lambda dp: body_flow(carr, dp)[0]  # noqa: E731
-    p_c = p_r = p_a
-    for _ in range(50):
-        e_c, e_r, e_a = e(p_c), e(p_r), e(p_a)
-        # Rebound chamber: content flow A_r v e_r through the piston.
-        q_p = a_r * v * e_r / (e_r if v > 0 else e_c)
-        f_b = v * (a_p * e_c - a_r * e_r)
-        q_b = f_b / (e_a if f_b > 0 else e_c)
-        new_c = p_a - _invert(body, q_b)
-        if new_c < p_vap:                 # the compression chamber cavitates
-            new_c = p_vap
-        new_r = new_c + _invert(piston, q_p)
-        if new_r < p_vap:                 # the rebound chamber cavitates
-            new_r = p_vap
-
-            def balance(pc):
-                qp, qb = piston(p_vap - pc), body(p_a - pc)
-                fp = qp * (e(p_vap) if qp > 0 else e(pc))
-                fb = qb * (e(p_a) if qb > 0 else e(pc))
-                return fp + fb - a_p * v * e(pc)
-            from scipy.optimize import brentq
-            new_c = brentq(balance, p_vap, 1e9, xtol=1e-9, rtol=1e-14, maxiter=500)
-        v_g = (v_c * density_ratio(carr, max(new_c, p_vap))[0]
-               + v_r * density_ratio(carr, max(new_r, p_vap))[0] - content0)
-        new_a = float(c['p_g0'] * (c['v_g0'] / v_g) ** c['n_gas'])
-        done = abs(new_c - p_c) + abs(new_r - p_r) + abs(new_a - p_a) < 1e-6
-        p_c, p_r, p_a = new_c, new_r, new_a
-        if done:
-            break
-    return State(p_c, p_r, p_a)
+    return State(*_call('dssa_steady_state', 3, _c(carr), v, x))
 
 
 def steady_force(carr, v: float, x: float = 0.0) -> float:

@@ -1,9 +1,10 @@
-"""The MuJoCo side: the damper plugin, the models and the coupled step.
+"""The MuJoCo side: the engine plugin, the models and the stepper.
 
-``plugin`` is ``DamperPlugin`` (also ``dssa_mujoco.DamperPlugin``), which puts
-any damper of the ``damper`` layer on actuators of a MuJoCo model through the
-compiled control callback of ``_callback``; ``_mjc`` calls MuJoCo's C step
-directly; ``models`` builds the bundled MJCF models with a scenario's
-parameters; ``simulation`` is the coupled step of MuJoCo, damper and road
-input that records one run.
+``library`` finds and loads the engine plugin ``dssa.damper`` (the compiled
+core's shared library); ``plugin`` is ``DamperPlugin`` (also
+``dssa_mujoco.DamperPlugin``), the Python front that adds the plugin to an
+``MjSpec`` and reads each damper's state; ``models`` builds the bundled MJCF
+models with a scenario's parameters; ``stepper`` is the compiled loop that
+steps a vehicle on its road, and ``simulation`` records one run of the
+quarter car or the rig with it.
 """

@@ -77,7 +77,7 @@ def _mechanics_xml(name: str) -> str:
 
 
 def build(name: str, v: VehicleParams, damper_tension_N: float,
-          timestep_s: float, *, damper=None) -> 'Vehicle':
+          timestep_s: float, *, damper=None, plugin: bool = True) -> 'Vehicle':
     """Compile model ``name``'s mechanics in static equilibrium for these parameters.
 
     Args:
@@ -87,6 +87,8 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
       timestep_s: physics step.
       damper: the damper of the actuator ``damper`` (anything
         ``DamperPlugin.prepare`` takes); default: the model file's own.
+      plugin: False makes the actuator ``damper`` a plain force actuator
+        without the engine plugin, for benchmarks.
     """
     spec = mujoco.MjSpec.from_string(_mechanics_xml(name))
     spec.option.timestep = timestep_s
@@ -111,7 +113,9 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
         j.stiffness[0] = v.bush_k_N_per_m
         j.damping[0] = v.bush_c_Ns_per_m
         j.springref = loads.bush_N / v.bush_k_N_per_m
-    if damper is not None:
+    if not plugin:
+        plain_force_actuator(spec, 'damper')
+    elif damper is not None:
         DamperPlugin.prepare(spec, {'damper': damper})
     model = spec.compile()
     return Vehicle(name, model, v, loads)
