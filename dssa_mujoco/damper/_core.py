@@ -12,11 +12,8 @@ ctypes releases Python's lock around each call.
 from __future__ import annotations
 
 import ctypes
-from pathlib import Path
 
 import numpy as np
-
-NATIVE = Path(__file__).resolve().parent.parent / '_native'
 
 _VALVE = ('f8', 5)   # a valve law, dssa_core.h DSSA_P_CR ... DSSA_R_FULL
 
@@ -38,14 +35,7 @@ DAMPER = np.dtype([('kind', 'i8'), ('h', CONSTANTS), ('a', 'f8', 11), ('ntable',
                    ('tv', 'u8'), ('tf', 'u8')])
 
 
-def library_path(stem: str) -> Path:
-    """The built library ``stem`` (``_core`` or ``_plugin``) of the package."""
-    found = sorted(NATIVE.glob(f'{stem}.*.so')) + sorted(NATIVE.glob(f'{stem}*.dylib')) + sorted(
-        NATIVE.glob(f'{stem}*.pyd'))
-    if not found:
-        raise ImportError(f'the compiled core {stem} is not built in {NATIVE}: install the '
-                          "package with pip (pip install -e .), which compiles it")
-    return found[0]
+from .._native import library_path  # noqa: E402  (the built libraries)
 
 
 _D = ctypes.POINTER(ctypes.c_double)
