@@ -272,6 +272,27 @@ def to_table(obj) -> dict:
     return out
 
 
+def numeric_leaves(obj, prefix: str = '', skip=()):
+    """(dotted key, values, field metadata) of every number and tuple of
+    numbers of a parameter object, in declaration order, sub-tables
+    included; ``skip``: top-level keys to leave out.  The order of the C
+    core's parameter vector (``damper.damper_keys``)."""
+    hints = _type_hints(type(obj))
+    for f in dataclasses.fields(obj):
+        key, tp = key_of(f), hints[f.name]
+        value = getattr(obj, f.name)
+        if not prefix and key in skip:
+            continue
+        if dataclasses.is_dataclass(tp):
+            yield from numeric_leaves(value, f'{prefix}{key}.')
+        elif typing.get_origin(tp) is tuple:
+            yield f'{prefix}{key}', tuple(value), f.metadata
+        elif tp is float:
+            yield f'{prefix}{key}', (value,), f.metadata
+        else:
+            raise TypeError(f'{prefix}{key}: not a number, {tp!r}')
+
+
 def valid_keys(cls, prefix: str = '') -> list[str]:
     """Every dotted leaf key of a parameter class."""
     keys = []

@@ -166,7 +166,11 @@ DSSA_API void dssa_param_defaults(double* values);
 // flags which passive.* keys were given); returns 0, or -1 with a message.
 DSSA_API int dssa_build_damper(int mode, const double* values, const uint8_t* given,
                                dssa_damper* out, char* error, int error_size);
-// The passive mode's hydraulic parameters: passive.* where given, else hydraulic.*.
+// The hydraulic constants of a hydraulic mode from the block of the
+// hydraulic.* values alone (in the order of dssa_keys.h); 0, or -1 with a message.
+DSSA_API int dssa_hydraulic_constants(int mode, const double* hydraulic, dssa_hydraulic* out,
+                                      char* error, int error_size);
+// Checks a parameter vector (passive.* not given take the hydraulic.* values).
 DSSA_API int dssa_check_params(int mode, const double* values, const uint8_t* given,
                                char* error, int error_size);
 

@@ -32,12 +32,14 @@ static int fail(char* error, int size, const char* key, double value, const char
   return -1;
 }
 
-// Each value within its valid range.
-static int check_ranges(const double* v, char* error, int size) {
+// Each value of the keys [first, first + count) of the vector within its
+// valid range; v holds those values from index `first`.
+static int check_ranges(const double* v, int first, int count, char* error, int size) {
   for (int i = 0; i < DSSA_NKEY; i++) {
     const dssa_key_info* k = &dssa_keys[i];
+    if (k->index < first || k->index >= first + count) continue;
     for (int j = 0; j < k->count; j++) {
-      double x = v[k->index + j];
+      double x = v[k->index - first + j];
       char why[96];
       if (!isfinite(x)) {
         return fail(error, size, k->name, x, "must be finite");
@@ -126,7 +128,7 @@ int dssa_check_params(int mode, const double* values, const uint8_t* given, char
     int p = DSSA_K_PASSIVE_PISTON_DIAMETER_M + i;
     if (!given || !given[p]) v[p] = v[DSSA_K_HYDRAULIC_PISTON_DIAMETER_M + i];
   }
-  if (check_ranges(v, error, size)) return -1;
+  if (check_ranges(v, 0, DSSA_NPARAM, error, size)) return -1;
   if (check_hydraulic(v + DSSA_K_HYDRAULIC_PISTON_DIAMETER_M, "hydraulic", error, size)) {
     return -1;
   }
@@ -218,6 +220,20 @@ static void hydraulic_constants(const double* h, int mode, dssa_hydraulic* c) {
     *assembly[i].port = a_port;
     *assembly[i].open_dp = shared[0] + a_port * (q[0] * q[0]);
   }
+}
+
+int dssa_hydraulic_constants(int mode, const double* h, dssa_hydraulic* out, char* error,
+                             int size) {
+  if (mode != DSSA_MODE_DSSA && mode != DSSA_MODE_PASSIVE && mode != DSSA_MODE_SOFT
+      && mode != DSSA_MODE_HARD) {
+    return fail(error, size, "mode", mode, "is not a hydraulic mode");
+  }
+  if (check_ranges(h, DSSA_K_HYDRAULIC_PISTON_DIAMETER_M, NHYDRAULIC, error, size)
+      || check_hydraulic(h, "hydraulic", error, size)) {
+    return -1;
+  }
+  hydraulic_constants(h, mode, out);
+  return 0;
 }
 
 int dssa_build_damper(int mode, const double* values, const uint8_t* given, dssa_damper* out,

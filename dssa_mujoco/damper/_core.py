@@ -68,6 +68,8 @@ _SIGNATURES = {
                            ctypes.POINTER(_I64)], ctypes.c_int),
     'dssa_param_count': ([], ctypes.c_int),
     'dssa_param_defaults': ([_D], None),
+    'dssa_hydraulic_constants': ([ctypes.c_int, _D, _V, ctypes.c_char_p, ctypes.c_int],
+                                 ctypes.c_int),
     'dssa_build_damper': ([ctypes.c_int, _D, _V, _V, ctypes.c_char_p, ctypes.c_int],
                           ctypes.c_int),
 }

@@ -17,7 +17,7 @@ import typing
 
 import numpy as np
 
-from ..params import key_of, to_table
+from ..params import numeric_leaves, to_table
 from .damper_params import DamperParams, HydraulicParams
 
 SKIP = ('mode', 'passive', 'table')   # not numbers of the core
@@ -35,29 +35,12 @@ class Key:
     meta: typing.Mapping
 
 
-def _leaves(default, prefix=''):
-    hints = typing.get_type_hints(type(default))
-    for f in dataclasses.fields(default):
-        key, tp = key_of(f), hints[f.name]
-        value = getattr(default, f.name)
-        if not prefix and key in SKIP:
-            continue
-        if dataclasses.is_dataclass(tp):
-            yield from _leaves(value, f'{prefix}{key}.')
-        elif typing.get_origin(tp) is tuple:
-            yield f'{prefix}{key}', tuple(value), f.metadata
-        elif tp is float:
-            yield f'{prefix}{key}', (value,), f.metadata
-        else:
-            raise TypeError(f'{prefix}{key}: the C core takes numbers only, not {tp!r}')
-
-
 @functools.cache
 def keys() -> tuple[Key, ...]:
     """Every key of the vector, in order."""
     out, index = [], 0
-    leaves = list(_leaves(DamperParams()))
-    leaves += [(f'passive.{k}', d, m) for k, d, m in _leaves(HydraulicParams())]
+    leaves = list(numeric_leaves(DamperParams(), skip=SKIP))
+    leaves += [(f'passive.{k}', d, m) for k, d, m in numeric_leaves(HydraulicParams())]
     for name, defaults, meta in leaves:
         out.append(Key(name, index, len(defaults), defaults, meta))
         index += len(defaults)
@@ -92,11 +75,6 @@ def vector(p: DamperParams) -> tuple[np.ndarray, np.ndarray]:
             value = table[key.name]
         values[key.index:key.index + key.count] = value
     return values, given
-
-
-def hydraulic_vector(h: HydraulicParams) -> np.ndarray:
-    """The vector of a damper whose ``hydraulic`` table is ``h``."""
-    return vector(DamperParams(hydraulic=h))[0]
 
 
 def config(p: DamperParams) -> dict[str, str]:

@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..params import bounds, load, merge, non_negative, positive, to_table
+from ..params import bounds, load, merge, non_negative, numeric_leaves, positive, to_table
+from . import _core
 
 MODES = ('dssa', 'passive', 'soft', 'hard', 'linear', 'piecewise', 'table')
 HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
@@ -173,15 +174,13 @@ class HydraulicParams:
         """
         if mode not in HYDRAULIC_MODES:
             raise ValueError(f'mode must be one of {HYDRAULIC_MODES}, got {mode!r}')
-        from . import _core
-        from .damper_keys import hydraulic_vector
-        record = np.zeros(1, dtype=_core.DAMPER)
-        values = hydraulic_vector(self)
+        values = np.array([v for _, vs, _ in numeric_leaves(self) for v in vs])
+        carr = np.zeros(1, dtype=_core.CONSTANTS)
         error = ctypes.create_string_buffer(512)
-        if _core.lib.dssa_build_damper(MODES.index(mode), _core.ptr(values), None,
-                                       _core.address(record), error, len(error)):
-            raise ValueError(f'damper.hydraulic: {error.value.decode()}')
-        return record['h'].copy()
+        if _core.lib.dssa_hydraulic_constants(MODES.index(mode), _core.ptr(values),
+                                              carr.ctypes.data, error, len(error)):
+            raise ValueError(f'damper.{error.value.decode()}')
+        return carr
 
 
 @dataclass(frozen=True)
