@@ -88,6 +88,17 @@ def parser() -> argparse.ArgumentParser:
                    help='Dask scheduler to run on instead, e.g. tcp://host:8786')
     _common(p, scenario=False)
 
+    p = sub.add_parser('optimize', help='design the damper: a Pareto front from a study file',
+                       description='Run (or continue) a design study: variables, objectives '
+                                   'and constraints of a study file, chosen by Optuna, run '
+                                   'on all cores or a Dask cluster (see the README).')
+    p.add_argument('study', metavar='STUDY.toml', help='the study file')
+    p.add_argument('--workers', type=int, default=0,
+                   help='local processes (default: one per core)')
+    p.add_argument('--scheduler', metavar='ADDRESS',
+                   help='Dask scheduler to run on instead, e.g. tcp://host:8786')
+    _common(p, scenario=False)
+
     p = sub.add_parser('fit', help='fit a damper model to measured dyno data',
                        description='Fit a damper model to a measured time series or '
                                    'characteristic; writes fitted.toml for --params.')
@@ -259,6 +270,15 @@ def cmd_sweep(args) -> int:
     return 1 if failed else 0
 
 
+def cmd_optimize(args) -> int:
+    from .optimize import optimize
+    out, line = optimize(args.study, args.out, workers=args.workers, scheduler=args.scheduler,
+                         force=args.force, quiet=args.quiet, should_stop=args.should_stop)
+    _say(args, line)
+    _emit(out / 'report.html')
+    return 0 if (out / 'best.toml').exists() else 1
+
+
 def cmd_fit(args) -> int:
     from ..damper import fit
     from . import outputs
@@ -306,12 +326,13 @@ def cmd_scenarios(args) -> int:
 
 
 COMMANDS = {'run': cmd_run, 'compare': cmd_compare, 'render': cmd_render, 'dyno': cmd_dyno,
-            'fit': cmd_fit, 'sweep': cmd_sweep, 'validate': cmd_validate,
+            'fit': cmd_fit, 'sweep': cmd_sweep, 'optimize': cmd_optimize,
+            'validate': cmd_validate,
             'scenarios': cmd_scenarios}
 
 
 # Commands whose long loops poll a stop request (SIGINT / SIGTERM, interrupts.py).
-STOPPABLE = ('run', 'sweep')
+STOPPABLE = ('run', 'sweep', 'optimize')
 
 
 def execute(command, args) -> int:

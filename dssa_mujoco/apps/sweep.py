@@ -197,24 +197,29 @@ class WorkerDied(RuntimeError):
     """The process running a variant died without a result."""
 
 
-def run_variant(base: str, overrides: list[str]) -> dict:
-    """Simulate one variant and return its metrics (runs in a worker; the
-    metrics are accumulated as it runs, no rows are held)."""
+def run_metrics(base: str, overrides: list[str]) -> dict:
+    """Simulate one variant and return every number of its ``metrics.json``
+    (runs in a worker; the metrics are accumulated as it runs, no rows are
+    held).  A run that stops early raises ``RuntimeError`` with the reason."""
     from ..analysis.metrics import RunMetrics
     from ..mj.simulation import simulate
     from .runner import LoopTime, sample_dt_s
     scn, _ = load_scenario(base, overrides=overrides)
     if scn.scenario.kind == 'full_car':      # the worst corner's values (full_car_run)
-        from .full_car_run import run_metrics
-        m = run_metrics(scn)
-        return {k: m.get(k) for k in METRIC_KEYS}
+        from .full_car_run import run_metrics as full_car_metrics
+        return full_car_metrics(scn)
     acc = RunMetrics(scn, sample_dt_s(scn))
     timed = LoopTime(acc.add)
     rec = simulate(scn, on_chunk=timed)
     rec.wall_s = timed.loop_wall_s(rec)
     if not rec.complete:
         raise RuntimeError(rec.error)
-    m = acc.finalize(rec)
+    return acc.finalize(rec)
+
+
+def run_variant(base: str, overrides: list[str]) -> dict:
+    """The sweep's metrics (``METRIC_KEYS``) of one variant (``run_metrics``)."""
+    m = run_metrics(base, overrides)
     return {k: m.get(k) for k in METRIC_KEYS}
 
 
