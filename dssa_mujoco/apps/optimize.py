@@ -286,7 +286,7 @@ def run_study(study: Study, out: Path, *, workers: int = 0, scheduler: str | Non
                             record(trial, number, values, None, result)
                         else:
                             record(trial, number, values, result, None)
-                        pool.shutdown(wait=False, cancel_futures=True)
+                        pool.shutdown(wait=False)
                         pool, _ = executor(workers, None)
                         for other in list(pending):     # lost with the pool: again
                             t2, n2, v2 = pending.pop(other)
@@ -299,10 +299,12 @@ def run_study(study: Study, out: Path, *, workers: int = 0, scheduler: str | Non
                     else:
                         record(trial, number, values, result, None)
         finally:
+            for f in pending:
+                f.cancel()
             if stop():
                 for p in list((getattr(pool, '_processes', None) or {}).values()):
                     p.terminate()
-            pool.shutdown(wait=not stop(), cancel_futures=True)
+            pool.shutdown(wait=not stop())
             if client is not None:
                 client.close()
     write_trials(path, study, trials)

@@ -232,7 +232,10 @@ def _scenarios(s: dict, path: Path) -> tuple[tuple[str, float], ...]:
         ref = item['scenario']
         candidate = path.parent / ref
         ref = str(candidate) if candidate.suffix == '.toml' and candidate.exists() else ref
-        resolve_path(ref)        # an unknown scenario is an input error now
+        try:
+            resolve_path(ref)    # an unknown scenario is an input error now
+        except InputError as e:
+            raise InputError(f'{path}: {where} = {item["scenario"]!r}: {e}') from None
         out.append((ref, weight))
     return tuple(out)
 
