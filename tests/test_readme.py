@@ -85,6 +85,12 @@ def short_sweep(text: str) -> str:
     return re.sub(r'= \[([^,\]]+), ([^,\]]+),[^\]]*\]', r'= [\1, \2]', text)
 
 
+def short_study(text: str) -> str:
+    """A study file with four trials of 2 s runs."""
+    text = re.sub(r'budget = [0-9]+', 'budget = 4', text)
+    return re.sub(r'("scenario.duration_s" = )[0-9.]+', r'\g<1>2.0', text)
+
+
 def test_the_using_it_examples_run(tmp_path, monkeypatch, capsys):
     """Each command through ``main`` (what the ``dssa`` script calls), in one
     process to spare the start-up of each."""
@@ -96,6 +102,9 @@ def test_the_using_it_examples_run(tmp_path, monkeypatch, capsys):
     (tmp_path / 'sweeps').mkdir()
     for sweep in (ROOT / 'sweeps').glob('*.toml'):
         (tmp_path / 'sweeps' / sweep.name).write_text(short_sweep(sweep.read_text()))
+    (tmp_path / 'studies').mkdir()
+    for study in (ROOT / 'studies').glob('*.toml'):
+        (tmp_path / 'studies' / study.name).write_text(short_study(study.read_text()))
     monkeypatch.chdir(tmp_path)
     for line in commands:
         args = shorter(shlex.split(line)[1:])
@@ -110,3 +119,5 @@ def test_the_using_it_examples_run(tmp_path, monkeypatch, capsys):
     assert (tmp_path / 'runs' / 'mine' / 'metrics.json').is_file()
     results = next((tmp_path / 'runs').glob('sweep_orifice_grid_*')) / 'results.csv'
     assert len(results.read_text().splitlines()) == 1 + 4
+    trials = next((tmp_path / 'runs').glob('study_soft_zone*')) / 'trials.csv'
+    assert len(trials.read_text().splitlines()) == 1 + 4

@@ -23,9 +23,10 @@ SHOWN = ('body_acc_wk_rms_mps2', 'tire_force_dyn_rms_N', 'susp_defl_max_m',
          'damper_stroke_max_m', 'damper_stroke_min_m', 'damper_force_max_N')
 
 
-def _fixed_line(study: Study, start: dict) -> np.ndarray | None:
+def _fixed_line(study: Study, start: dict, out: Path) -> np.ndarray | None:
     """The two objectives of the fixed dampers between soft and hard on the
-    first scenario, or None where they cannot be run (not a quarter car)."""
+    first scenario (also written to ``fixed_dampers.csv``), or None where
+    they cannot be run (not a quarter car)."""
     from ..analysis.tradeoff import run_blends
     if len(study.objectives) < 2:
         return None
@@ -35,9 +36,14 @@ def _fixed_line(study: Study, start: dict) -> np.ndarray | None:
     except Exception:  # noqa: BLE001 - a reference line, not a result
         return None
     names = [o.metric for o in study.objectives[:2]]
-    rows = [[m.get(n) for n in names] for _, m in sorted(blends.items())]
+    rows = [[s, *(m.get(n) for n in names)] for s, m in sorted(blends.items())]
     rows = [r for r in rows if all(isinstance(v, (int, float)) for v in r)]
-    return np.array(rows) if rows else None
+    if not rows:
+        return None
+    outputs.write_text(out / 'fixed_dampers.csv', '\n'.join(
+        [','.join(['orifice_fraction', *names])] + [','.join(repr(float(v)) for v in r)
+                                                    for r in rows]) + '\n')
+    return np.array(rows)[:, 1:]
 
 
 def figure(study: Study, trials: list[Trial], on_front: list[Trial], chosen: Trial | None,
@@ -55,7 +61,7 @@ def figure(study: Study, trials: list[Trial], on_front: list[Trial], chosen: Tri
         feasible=feasible, on_front=mask,
         start=None if start is None else np.array(start.objective_vector(study)),
         chosen=None if chosen is None else np.array(chosen.objective_vector(study)),
-        fixed_line=_fixed_line(study, trials[0].values) if trials else None,
+        fixed_line=_fixed_line(study, trials[0].values, out) if trials else None,
         title=f'{study.name}: {len(trials)} trials, {len(on_front)} on the front')
 
 
