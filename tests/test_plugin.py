@@ -1,7 +1,6 @@
 """The damper as MuJoCo's engine plugin dssa.damper, and its Python front DamperPlugin."""
 
 import math
-import os
 import shutil
 import subprocess
 import sys
@@ -445,3 +444,13 @@ def test_the_example_runs_headless(tmp_path):
     assert not np.array_equal(series['damper_left'], series['damper_right'])
     ex.plot(series, tmp_path / 'force.png')
     assert (tmp_path / 'force.png').stat().st_size > 0
+
+
+def test_a_prepared_spec_written_as_mjcf_keeps_its_dampers_and_their_tangent():
+    spec = mujoco.MjSpec.from_string(sliders(['a']))
+    DamperPlugin.prepare(spec, {'a': {'mode': 'linear', 'linear': {'c_rebound_Ns_per_m': 2500.0}}})
+    direct = spec.compile()
+    again = mujoco.MjModel.from_xml_string(spec.to_xml())
+    assert again.actuator_gaintype[0] == mujoco.mjtGain.mjGAIN_AFFINE
+    np.testing.assert_array_equal(run(direct, 200)[0], run(again, 200)[0])
+    assert DamperPlugin(again).dampers['a'].params.c_rebound_Ns_per_m == 2500.0

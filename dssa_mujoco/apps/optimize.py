@@ -33,7 +33,6 @@ its status; a worker that dies loses its own trial only.
 from __future__ import annotations
 
 import csv
-import math
 import os
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -133,15 +132,7 @@ def header(study: Study) -> list[str]:
             + list(_metric_names(study)) + ['feasible', 'wall_s'])
 
 
-def _cell(v) -> str:
-    if v is None:
-        return ''
-    if isinstance(v, bool):
-        return 'true' if v else 'false'
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ''
-    s = str(v)
-    return '"' + s.replace('"', "'") + '"' if (',' in s or '"' in s or '\n' in s) else s
+_cell = outputs.csv_cell      # floats by repr: a resumed study reads its designs back exactly
 
 
 def write_trials(path: Path, study: Study, trials: list[Trial]) -> None:

@@ -10,6 +10,7 @@ its rows in memory and a stopped one keeps what it simulated.
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from contextlib import contextmanager
@@ -217,6 +218,20 @@ def csv_text(columns: dict[str, np.ndarray], order=None) -> str:
         text = '\n'.join([lines[0]] + [','.join('' if v == 'nan' else v for v in ln.split(','))
                                        if 'nan' in ln else ln for ln in lines[1:]])
     return text
+
+
+def csv_cell(v, float_format=repr) -> str:
+    """One CSV cell of a results table: empty for None and non-finite floats,
+    ``true``/``false``, floats by ``float_format`` (``repr``: read back exactly),
+    text quoted where it holds a comma, a quote or a newline."""
+    if v is None:
+        return ''
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    if isinstance(v, float):
+        return float_format(v) if math.isfinite(v) else ''
+    s = str(v)
+    return '"' + s.replace('"', "'") + '"' if (',' in s or '"' in s or '\n' in s) else s
 
 
 def write_csv(path: Path, columns: dict[str, np.ndarray], order=None) -> None:

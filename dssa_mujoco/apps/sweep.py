@@ -47,7 +47,6 @@ import csv
 import hashlib
 import itertools
 import json
-import math
 import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -242,14 +241,7 @@ def _write_results(path: Path, sweep: Sweep, rows: dict[str, dict]) -> None:
 
 
 def _cell(v) -> str:
-    if v is None:
-        return ''
-    if isinstance(v, bool):
-        return 'true' if v else 'false'
-    if isinstance(v, float):
-        return '' if not math.isfinite(v) else f'{v:.10g}'
-    s = str(v)
-    return '"' + s.replace('"', "'") + '"' if (',' in s or '"' in s) else s
+    return outputs.csv_cell(v, '{:.10g}'.format)
 
 
 def executor(workers: int, scheduler: str | None):

@@ -81,7 +81,6 @@ by ``HydraulicParams.constants``), passed as a one-element array.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -319,7 +318,6 @@ def fluid_content(carr, s: State, x: float) -> float:
     this sum changes only if oil is created or lost: the model's conserved
     quantity (up to the constant reservoir volume).
     """
-    c = carr[0]
     v_c, v_r = chamber_volumes(carr, x)
     return (v_c * density_ratio(carr, s[0])[0] + v_r * density_ratio(carr, s[1])[0]
             - gas_volume(carr, s[2]))

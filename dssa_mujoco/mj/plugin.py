@@ -47,11 +47,12 @@ import numpy as np
 from .. import params as P
 from ..damper import damper_keys
 from ..damper.damper_params import MODES, DamperParams
-from ..damper.dampers import Damper, make_damper, read_table
+from ..damper.dampers import Damper, make_damper
 from ..errors import InputError
 from . import library
 
 INSTANCE_PREFIX = 'dssa:'           # the plugin instance of actuator NAME is 'dssa:NAME'
+DEFAULT_CLASS = 'dssa_damper'       # the MJCF default class of the damper actuators
 INTEGRATORS = (int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST),
                int(mujoco.mjtIntegrator.mjINT_IMPLICIT))
 READ_KEYS = ('stroke_m', 'vel_mps', 'force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa',
@@ -260,6 +261,10 @@ class DamperPlugin:
         if ride_keyframe is not None and spec.key(ride_keyframe) is None:
             raise ValueError(f'ride_keyframe {ride_keyframe!r} is not a keyframe of the spec')
         spec.activate_plugin(library.PLUGIN_NAME)
+        # The class that keeps the affine gain when the spec is written as MJCF
+        # (MuJoCo writes no gain attributes for a plugin actuator).
+        cls = spec.find_default(DEFAULT_CLASS) or spec.add_default(DEFAULT_CLASS, spec.default)
+        _set_damper_actuator(cls.actuator)
         for name, config in dampers.items():
             act = spec.actuator(name)
             if act is None:
@@ -280,6 +285,7 @@ class DamperPlugin:
             act.plugin.plugin_name = library.PLUGIN_NAME
             act.plugin.name = instance
             act.plugin.active = True
+            act.classname = cls
             _set_damper_actuator(act)
 
     @contextlib.contextmanager

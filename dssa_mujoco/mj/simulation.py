@@ -45,7 +45,7 @@ from ..damper.dampers import make_damper
 from ..errors import Interrupted, SimulationError
 from ..progress import Progress
 from . import plugin as pl
-from .models import PARTS, Vehicle, build
+from .models import Vehicle, build
 from .plugin import DamperPlugin
 from .stepper import Corner, Samples, Status, Stepper, trapezoidal_model, trapezoidal_split
 
@@ -151,6 +151,21 @@ def corner(vehicle: Vehicle, dt: float) -> Corner:
                   input_k_N_per_m=p.bush_k_N_per_m, input_c_Ns_per_m=p.bush_c_Ns_per_m)
 
 
+def hydraulic_columns(block: np.ndarray, damper) -> dict[str, np.ndarray]:
+    """The pressures (a cavity at vapour pressure), the orifice's area and the
+    cavitation flag of each sample, from the damper's plugin-state blocks
+    (samples x block, ``plugin.B_*``); NaN and False without hydraulics."""
+    n = len(block)
+    if not damper.hydraulic:
+        return dict.fromkeys(HYDRAULIC_COLUMNS, np.full(n, np.nan)) | {
+            'cavitating': np.zeros(n, dtype=bool)}
+    w, p_vap = block[:, pl.B_W:], damper.params.vapour_pressure_Pa
+    return {'p_comp_Pa': np.maximum(w[:, hy.W_PC], p_vap),
+            'p_reb_Pa': np.maximum(w[:, hy.W_PR], p_vap), 'p_res_Pa': w[:, hy.W_PA],
+            'ds_orifice_area_m2': hy.ds_areas(damper.constants, block[:, pl.B_X]),
+            'cavitating': w[:, hy.W_CAV] > 0.5}
+
+
 def columns(s: Samples, steps: np.ndarray, vehicle: Vehicle, damper, zr: np.ndarray,
             vr: np.ndarray, dt: float) -> dict[str, np.ndarray]:
     """The recorded columns (``COLUMNS``) of the samples at ``steps``.
@@ -189,18 +204,7 @@ def columns(s: Samples, steps: np.ndarray, vehicle: Vehicle, damper, zr: np.ndar
     else:
         col['wheel_z_m'] = col['tire_force_N'] = col['wheel_vel_mps'] = nan
         col['susp_defl_m'] = z[:, BODY] - zr[steps]
-    w = b[:, pl.B_W:]
-    if damper.hydraulic:
-        p_vap = damper.params.vapour_pressure_Pa
-        col['p_comp_Pa'] = np.maximum(w[:, hy.W_PC], p_vap)
-        col['p_reb_Pa'] = np.maximum(w[:, hy.W_PR], p_vap)
-        col['p_res_Pa'] = w[:, hy.W_PA]
-        col['ds_orifice_area_m2'] = hy.ds_areas(damper.constants, x)
-        col['cavitating'] = w[:, hy.W_CAV] > 0.5
-    else:
-        for k in HYDRAULIC_COLUMNS:
-            col[k] = nan
-        col['cavitating'] = np.zeros(n, dtype=bool)
+    col.update(hydraulic_columns(b, damper))
     vb, vp = 0.5 * (vz0[:, BODY] + vz1[:, BODY]), 0.5 * (vz0[:, PISTON] + vz1[:, PISTON])
     k_w = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
     c_w = p.washer_upper_c_Ns_per_m + p.washer_lower_c_Ns_per_m

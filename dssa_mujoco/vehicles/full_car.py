@@ -30,12 +30,11 @@ import mujoco
 import numpy as np
 
 from .. import errors
-from ..damper import hydraulics as hy
 from ..damper.dampers import make_damper
 from ..errors import SimulationError
 from ..mj import plugin as pl
 from ..mj.plugin import DamperPlugin
-from ..mj.simulation import REASONS, WARNED, Record, sample_every
+from ..mj.simulation import REASONS, WARNED, Record, hydraulic_columns, sample_every
 from ..mj.stepper import Corner, Samples, Status, Stepper, trapezoidal_model, trapezoidal_split
 from ..progress import Progress
 from .full_car_model import CG, DRIVER, FullCar, build
@@ -139,7 +138,6 @@ def columns(s: Samples, steps: np.ndarray, car: FullCar, dampers: dict, zr: np.n
     h = car.heights
     z, vz0, vz1 = s.qpos @ h.T, s.qvel0 @ h.T, s.qvel1 @ h.T
     q_pitch, q_roll = car.q['pitch'], car.q['roll']
-    n = len(s)
     col = {'t_s': steps * dt, 'body_z_m': z[:, CG], 'body_vel_mps': 0.5 * (vz0[:, CG] + vz1[:, CG]),
            'body_acc_mps2': (vz1[:, CG] - vz0[:, CG]) / dt,
            'body_pitch_rad': s.qpos[:, q_pitch], 'body_roll_rad': s.qpos[:, q_roll],
@@ -163,18 +161,7 @@ def columns(s: Samples, steps: np.ndarray, car: FullCar, dampers: dict, zr: np.n
         c_i = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)[0]
         out['tire_force_N'] = np.where(
             s.contact[:, i], s.tire_ctrl[:, i] - p.tire_k_N_per_m * z[:, r] - c_i * vz1[:, r], 0.0)
-        w = b[:, pl.B_W:]
-        if damper.hydraulic:
-            p_vap = damper.params.vapour_pressure_Pa
-            out['p_comp_Pa'] = np.maximum(w[:, hy.W_PC], p_vap)
-            out['p_reb_Pa'] = np.maximum(w[:, hy.W_PR], p_vap)
-            out['p_res_Pa'] = w[:, hy.W_PA]
-            out['ds_orifice_area_m2'] = hy.ds_areas(damper.constants, x)
-            out['cavitating'] = w[:, hy.W_CAV] > 0.5
-        else:
-            for k in HYDRAULIC_COLUMNS:
-                out[k] = np.full(n, np.nan)
-            out['cavitating'] = np.zeros(n, dtype=bool)
+        out.update(hydraulic_columns(b, damper))
         k_w = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
         c_w = p.washer_upper_c_Ns_per_m + p.washer_lower_c_Ns_per_m
         out['top_mount_force_N'] = (-car.loads[c].washers_N + k_w * (z[:, r + 2] - z[:, r + 3])
