@@ -24,7 +24,7 @@ def timed_run(scenario: str, out: str, cache: str) -> float:
     env = dict(os.environ, PYTHONPYCACHEPREFIX=cache)
     t = time.perf_counter()
     subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'run', scenario, '--out', out,
-                    '--force', '--quiet'], env=env, check=True)
+                    '--force', '--quiet'], env=env, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 _loaded: list = []
+_core: list = []
 
 
 def library_path(stem: str) -> Path:
@@ -24,6 +25,31 @@ def library_path(stem: str) -> Path:
         raise ImportError(f'the compiled core {stem} is not built in {HERE}: install the '
                           'package with pip (pip install -e .), which compiles it')
     return found[0]
+
+
+def sosfilt(sos, x, zi):
+    """``scipy.signal.sosfilt(sos, x, zi=zi)`` (``zi`` updated in place), in C:
+    the package's filters run in every run, and importing ``scipy.signal``
+    costs more than a second."""
+    import numpy as np
+    sos = np.ascontiguousarray(sos, dtype=float)
+    x = np.ascontiguousarray(x, dtype=float)
+    if zi.dtype != np.float64 or not zi.flags.c_contiguous or zi.shape != (len(sos), 2):
+        raise ValueError(f'zi must be a contiguous float array of shape ({len(sos)}, 2)')
+    y = np.empty_like(x)
+    _core_lib().dssa_sosfilt(sos.ctypes.data, len(sos), x.ctypes.data, len(x), zi.ctypes.data,
+                             y.ctypes.data)
+    return y
+
+
+def _core_lib():
+    if not _core:
+        lib = ctypes.CDLL(str(library_path('_core')))
+        lib.dssa_sosfilt.argtypes = [ctypes.c_void_p, ctypes.c_int64, ctypes.c_void_p,
+                                     ctypes.c_int64, ctypes.c_void_p, ctypes.c_void_p]
+        lib.dssa_sosfilt.restype = None
+        _core.append(lib)
+    return _core[0]
 
 
 def load_plugin() -> None:

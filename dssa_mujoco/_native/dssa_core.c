@@ -719,3 +719,21 @@ void dssa_steady_state(const dssa_hydraulic* c, double v, double x, double out[3
   out[1] = p_r;
   out[2] = p_a;
 }
+
+//---------------------------------- signal filtering ----------------------------------------------
+
+void dssa_sosfilt(const double* sos, int64_t nsec, const double* x, int64_t n, double* zi,
+                  double* y) {
+  // a cascade of biquads, direct form II transposed; zi (nsec x 2) carries the state
+  for (int64_t k = 0; k < n; k++) {
+    double v = x[k];
+    for (int64_t i = 0; i < nsec; i++) {
+      const double* s = sos + 6 * i;  // b0 b1 b2 a0 a1 a2, a0 = 1
+      double out = s[0] * v + zi[2 * i];
+      zi[2 * i] = s[1] * v - s[4] * out + zi[2 * i + 1];
+      zi[2 * i + 1] = s[2] * v - s[5] * out;
+      v = out;
+    }
+    y[k] = v;
+  }
+}

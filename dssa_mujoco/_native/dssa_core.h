@@ -158,6 +158,11 @@ DSSA_API int dssa_drive_stroke(const dssa_damper* d, const double* x, int64_t n,
                                double* force, double* p_c, double* p_r, double* p_a,
                                double* cav, int64_t* done);
 
+// A cascade of biquads (rows b0 b1 b2 1 a1 a2), direct form II transposed,
+// over x[0..n) into y; zi (nsec x 2) is the state, updated in place.
+DSSA_API void dssa_sosfilt(const double* sos, int64_t nsec, const double* x, int64_t n,
+                           double* zi, double* y);
+
 // Parameters (dssa_params.c): a parameter vector of DSSA_NPARAM values in the
 // order of dssa_keys.h.
 DSSA_API int dssa_param_count(void);

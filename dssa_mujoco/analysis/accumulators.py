@@ -19,8 +19,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
 
+from .._native import sosfilt
 from . import iso2631, spectra
 
 
@@ -105,12 +105,7 @@ class WkFilter:
         self.zi = np.zeros((self.sos.shape[0], 2))
 
     def __call__(self, a: np.ndarray) -> np.ndarray:
-        a = np.asarray(a, dtype=float)
-        if a.size == 0:
-            return a.copy()
-        # SciPy's cascade of biquads (direct form II transposed), state carried over
-        y, self.zi = signal.sosfilt(self.sos, a, zi=self.zi)
-        return y
+        return sosfilt(self.sos, a, self.zi)      # the state carries over
 
 
 class WelchSpectra:
