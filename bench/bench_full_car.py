@@ -5,7 +5,7 @@
 The ISO 8608 class C road at 60 km/h (isotropic tracks) at the default step:
 
 1. the real-time factor of the full car with four DSSA dampers through
-   ``DamperPlugin`` (the simulation loop alone, as ``metrics.json``'s
+   the engine plugin (the simulation loop alone, as ``metrics.json``'s
    ``wall_s``): target at least 40x;
 2. its ratio against the same car with linear joint dampers in bare MuJoCo
    (``dof_damping`` on the four stroke joints, the tires as linear tendon
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
     print(f'full car, {a.duration:g} s of the ISO C road at 60 km/h, '
           f'{1000 * scn.scenario.timestep_s:g} ms step, MuJoCo {mujoco.__version__}, '
           f'medians of {a.repeat}')
-    print(f'  four DSSA through DamperPlugin  {dssa:.3f} s  ({1e6 * dssa / steps:.1f} us/step)')
+    print(f'  four DSSA through the plugin    {dssa:.3f} s  ({1e6 * dssa / steps:.1f} us/step)')
     print(f'  four linear through the plugin  {linear:.3f} s  ({1e6 * linear / steps:.1f} us/step)')
     print(f'  bare MuJoCo, linear joint dampers (rollout)  {floor:.3f} s  '
           f'({1e6 * floor / steps:.1f} us/step)')

@@ -131,7 +131,7 @@ def main(argv=None) -> int:
     results.append(report('DSSA plugin in mujoco.rollout / bare',
                           f'{one["dssa"] / one["bare"]:.2f}x', '<= 1.5x',
                           one['dssa'] / one['bare'] <= 1.5))
-    print(f'  {"linear damper on the plugin / bare (the callback itself)":58s} '
+    print(f'  {"linear damper on the plugin / bare (the plugin itself)":58s} '
           f'{one["linear"] / one["bare"]:>9.2f}x')
     rate = {k: n * steps / v / 1e3 for k, v in many.items()}
     print(f'2. {n} variants x 60 s, mujoco.rollout on {threads} threads: bare '
