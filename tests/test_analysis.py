@@ -104,6 +104,7 @@ def iso_comparison(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_compare_writes_folders_table_and_report(iso_comparison):
     out = iso_comparison
     for mode in ('passive', 'dssa'):
@@ -118,6 +119,7 @@ def test_compare_writes_folders_table_and_report(iso_comparison):
         assert (out / 'plots' / f'{p}.png').exists()
 
 
+@pytest.mark.slow
 def test_seed_claims_on_a_random_road(iso_comparison):
     """What the seed claims, and what this model finds (docs and report say which)."""
     from dssa_mujoco.apps.outputs import read_csv

@@ -163,6 +163,7 @@ def test_compare_defaults_to_the_four_damping_modes():
     assert parser().parse_args(['compare', 'flat']).dampers == 'passive,soft,hard,dssa'
 
 
+@pytest.mark.slow
 def test_a_run_whose_reader_went_away_keeps_its_results(tmp_path):
     out = tmp_path / 'r'
     p = subprocess.Popen([sys.executable, '-m', 'dssa_mujoco', 'run', 'flat', '--quiet',

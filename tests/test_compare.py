@@ -154,6 +154,7 @@ def _metrics(out, mode):
     return json.loads((out / mode / 'metrics.json').read_text())
 
 
+@pytest.mark.slow
 def test_main_job_claims_recomputed_from_the_written_runs(main_job):
     rows = {r['claim']: r for r in csv.DictReader((main_job / 'claims.csv').open())}
     assert list(rows) == list(C.CLAIMS)
@@ -181,6 +182,7 @@ def test_main_job_claims_recomputed_from_the_written_runs(main_job):
         'soft/passive']) > 1.0
 
 
+@pytest.mark.slow
 def test_main_job_tradeoff_blends_lie_between_soft_and_hard(main_job):
     rows = list(csv.DictReader((main_job / 'tradeoff.csv').open()))
     pts = {r['label']: (float(r['tire_force_dyn_rms_N']), float(r['body_acc_wk_rms_mps2']))
@@ -204,6 +206,7 @@ def test_main_job_tradeoff_blends_lie_between_soft_and_hard(main_job):
     assert f'{100 * (y / wk_line - 1):+.2f} %' in html
 
 
+@pytest.mark.slow
 def test_main_job_report_leads_with_passive_against_dssa(main_job):
     html = (main_job / 'report.html').read_text()
     assert '<h1>iso8608_C_60kmh: passive vs dssa vs soft vs hard</h1>' in html
@@ -215,6 +218,7 @@ def test_main_job_report_leads_with_passive_against_dssa(main_job):
         assert (main_job / 'plots' / f'{p}.png').stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_dssa_is_softer_in_the_soft_zone_at_a_fixed_velocity(main_job):
     """What the displacement-sensitivity plot shows, as numbers: in rebound at
     0.1 +- 0.02 m/s the DSSA's force in the soft zone is below passive's, and in
@@ -233,6 +237,7 @@ def test_dssa_is_softer_in_the_soft_zone_at_a_fixed_velocity(main_job):
     assert force['dssa'][1] == pytest.approx(force['passive'][1], rel=0.1)
 
 
+@pytest.mark.slow
 def test_two_modes_write_no_claims_and_clear_stale_ones(tmp_path):
     scn, _ = load_scenario('bump_30kmh')
     out = tmp_path / 'c'
@@ -246,6 +251,7 @@ def test_two_modes_write_no_claims_and_clear_stale_ones(tmp_path):
     assert 'Comfort against road holding' not in html
 
 
+@pytest.mark.slow
 def test_a_rig_has_no_unsprung_mass_to_judge_claims_on(tmp_path):
     scn, _ = load_scenario('rig_sine')
     out = compare(scn, out=tmp_path / 'c', quiet=True, workers=1)

@@ -138,6 +138,7 @@ SIX = [(0.104, 658), (0.312, 1224), (0.832, 2652), (-0.104, -895), (-0.312, -111
        (-0.832, -1751)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('model', ['linear', 'piecewise'])
 def test_six_point_data_sheet_is_fitted_and_reproduced_on_the_bench(tmp_path, model):
     data = _sheet(tmp_path, SIX)
@@ -198,6 +199,7 @@ def test_hydraulic_fit_of_a_characteristic_cannot_identify_an_orifice():
     assert r.rel_rms_residual < 0.05
 
 
+@pytest.mark.slow
 def test_the_dynos_characteristic_csv_is_fit_input(tmp_path):
     out = tmp_path / 'd'
     assert main(['dyno', 'dyno_sine_series', '--damper', 'hard', '--out', str(out), '--quiet',
@@ -269,6 +271,7 @@ def bench_loops(tmp_path_factory):
     return paths
 
 
+@pytest.mark.slow
 def test_hydraulic_fit_recovers_a_dssa_from_its_loops(bench_loops):
     r = fit.fit(fit.read_data(bench_loops['dssa']), 'hydraulic')
     assert r.damper.mode == 'dssa' and r.notes['orifice'].startswith('identified')
@@ -278,6 +281,7 @@ def test_hydraulic_fit_recovers_a_dssa_from_its_loops(bench_loops):
         assert got[name] == pytest.approx(want[name], rel=0.015), name
 
 
+@pytest.mark.slow
 def test_hydraulic_fit_of_passive_loops_invents_no_orifice(bench_loops):
     r = fit.fit(fit.read_data(bench_loops['passive']), 'hydraulic')
     assert r.damper.mode == 'passive'
@@ -285,6 +289,7 @@ def test_hydraulic_fit_of_passive_loops_invents_no_orifice(bench_loops):
     assert r.rel_rms_residual < 0.005
 
 
+@pytest.mark.slow
 def test_hydraulic_fit_of_a_random_test(tmp_path):
     """A time series without a frequency (the seed's 2-30 Hz random stroke) is
     simulated at the steps its stroke's top frequency needs."""

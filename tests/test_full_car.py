@@ -310,6 +310,7 @@ def compared(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_compare_writes_the_full_car_report(compared):
     import csv
     import json

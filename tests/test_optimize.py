@@ -87,6 +87,7 @@ def wk_of(c: float) -> float:
     return m['body_acc_wk_rms_mps2']
 
 
+@pytest.mark.slow
 def test_one_tied_coefficient_finds_the_known_optimum_and_a_second_call_runs_nothing(tmp_path):
     """The best linear damper for comfort: the optimiser's best against a
     bounded scalar minimisation of the same objective, within 1 %."""
@@ -112,6 +113,7 @@ def _dominated(a, b):
     return all(x <= y for x, y in zip(b, a)) and any(x < y for x, y in zip(b, a))
 
 
+@pytest.mark.slow
 def test_the_front_is_the_feasible_non_dominated_set_and_its_designs_reproduce(tmp_path):
     study = tmp_path / 'two.toml'
     study.write_text(TWO.format(travel=0.022))
@@ -164,6 +166,7 @@ def test_a_failed_trial_is_a_row_and_the_study_goes_on(tmp_path):
     assert all(r['feasible'] == 'false' for r in table if r['status'] == 'failed')
 
 
+@pytest.mark.slow
 def test_the_dask_path_gives_a_study(tmp_path):
     import distributed
     path = tmp_path / 'two.toml'

@@ -32,6 +32,7 @@ def late_error(folder, what):
     return str(path)
 
 
+@pytest.mark.slow
 def test_force_replaces_the_folder_contents(tmp_path, capsys):
     out = tmp_path / 'run'
     assert main(['run', 'bump_30kmh', '--out', str(out)] + SHORT) == 0
@@ -113,6 +114,7 @@ def test_a_folder_locked_by_a_live_process_is_refused_a_stale_lock_taken(tmp_pat
     assert (out / 'metrics.json').is_file()
 
 
+@pytest.mark.slow
 def test_two_runs_into_one_folder_the_second_refuses(tmp_path):
     out = tmp_path / 'run'
     first = subprocess.Popen([sys.executable, '-m', 'dssa_mujoco', 'run', 'bump_30kmh', '--out',
@@ -168,6 +170,7 @@ def test_parquet_holds_the_same_rows_as_the_run(tmp_path):
         outputs.read_run_table(tmp_path / 'pq', ['t_s', 'nope'])
 
 
+@pytest.mark.slow
 def test_compare_reads_parquet_runs(tmp_path, monkeypatch):
     pytest.importorskip('pyarrow')
     from dssa_mujoco.apps import runner
@@ -190,6 +193,7 @@ def test_parquet_without_pyarrow_is_an_input_error(tmp_path, monkeypatch):
         outputs.check_format('xlsx')
 
 
+@pytest.mark.slow
 def test_an_absurd_duration_is_refused_up_front_with_the_estimate(tmp_path):
     out = tmp_path / 'huge'
     r = subprocess.run([sys.executable, '-m', 'dssa_mujoco', 'run', 'iso8608_C_60kmh', '--set',
@@ -221,6 +225,7 @@ def test_the_size_estimate_is_the_size_written_and_refuses_a_full_disk(tmp_path,
         runner.check_fits(scn)
 
 
+@pytest.mark.slow
 def test_a_full_car_run_too_big_for_the_disk_is_refused_with_its_own_row_size(tmp_path):
     from dssa_mujoco.vehicles.full_car import COLUMNS as FULL_CAR_COLUMNS
     out = tmp_path / 'huge'

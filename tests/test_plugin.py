@@ -397,6 +397,7 @@ def rms(x):
     return float(np.sqrt(np.mean(np.square(x))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('mode', ['dssa', 'passive'])
 def test_the_quarter_car_through_the_plugin_agrees_with_an_independent_integration(mode):
     """The project's quarter car (its damper the engine plugin inside

@@ -229,6 +229,7 @@ def dssa(*args, cwd):
                           text=True, cwd=cwd, timeout=300)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('override', [
     'scenario.seed=-5', 'scenario.duration_s=1e300', 'scenario.duration_s=-1',
     'vehicle.body_mass_kg=nan', 'road.speed_mps=-inf', 'output.sample_hz=0',
@@ -248,6 +249,7 @@ def test_invalid_values_through_the_command_line(override, tmp_path):
     ['road.type="step"', 'road.height_m=-0.08', 'road.start_m=0.5', 'road.speed_mps=30',
      'damper.mode="soft"', 'scenario.duration_s=0.4', 'output.sample_hz=100'],
 ])
+@pytest.mark.slow
 def test_valid_scenarios_through_the_command_line(sets, tmp_path):
     args = [a for s in sets for a in ('--set', s)]
     r = dssa('run', 'flat', '--quiet', '--out', str(tmp_path / 'r'), *args, cwd=tmp_path)

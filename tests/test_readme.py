@@ -91,6 +91,7 @@ def short_study(text: str) -> str:
     return re.sub(r'("scenario.duration_s" = )[0-9.]+', r'\g<1>2.0', text)
 
 
+@pytest.mark.slow
 def test_the_using_it_examples_run(tmp_path, monkeypatch, capsys):
     """Each command through ``main`` (what the ``dssa`` script calls), in one
     process to spare the start-up of each."""

@@ -17,6 +17,7 @@ def rms(x):
     return float(np.sqrt(np.mean(np.square(x))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('mode', ['dssa', 'passive'])
 def test_agrees_with_solve_ivp_on_a_short_road(mode):
     scn, _ = load_scenario('iso8608_C_60kmh', overrides=[

@@ -33,6 +33,7 @@ def bump_runs(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_single_run_video(bump_runs):
     run = bump_runs / 'dssa'
     path = _render_or_skip(run, fps=20, size='320x240', start=0.2, end=1.0)
@@ -44,6 +45,7 @@ def test_single_run_video(bump_runs):
     assert np.abs(frames[-1].astype(int) - frames[0].astype(int)).mean() > 0.5
 
 
+@pytest.mark.slow
 def test_side_by_side_has_both_panels(bump_runs):
     # 480 px wide holds one 480 px tile a row: the two runs stack, the frame grows
     path = _render_or_skip(bump_runs, fps=10, size='480x240', start=0.4, end=0.8,

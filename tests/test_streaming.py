@@ -179,6 +179,7 @@ def test_a_run_stopped_at_step_zero_gives_null_metrics():
     json.dumps(m, allow_nan=False)       # writable as metrics.json
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('signum', ['SIGINT', 'SIGTERM'])
 def test_an_interrupted_run_writes_what_it_simulated_and_exits_130(tmp_path, signum):
     import signal
@@ -253,6 +254,7 @@ def test_wall_s_leaves_out_what_the_chunk_callback_spends():
     assert slow.loop_wall_s(rec) == pytest.approx(rec.wall_s - slow.spent_s)
 
 
+@pytest.mark.slow
 def test_streamed_full_car_folder_equals_the_run_in_memory(tmp_path):
     """Every key of the full car's metrics, from the accumulators fed chunk
     by chunk, equals the whole-record formulas: the quarter car's metrics on
@@ -290,6 +292,7 @@ def test_streamed_full_car_folder_equals_the_run_in_memory(tmp_path):
         F.output_columns(c, scn), full_car.COLUMNS)
 
 
+@pytest.mark.slow
 def test_a_stopped_full_car_run_writes_what_it_streamed(tmp_path):
     from dssa_mujoco.errors import Interrupted
     scn, _ = load_scenario('full_car_iso8608_C_60kmh', overrides=['scenario.duration_s=60.0'])

@@ -50,6 +50,7 @@ def test_bad_variant_is_rejected_before_running(tmp_path):
         SW.load_sweep(tmp_path / 'b.toml')
 
 
+@pytest.mark.slow
 def test_sweep_runs_resumes_and_keeps_going_after_a_failure(tmp_path):
     # a 0.6 m bump bottoms the damper out: those two variants fail
     text = GRID.replace('"vehicle.body_mass_kg" = [350.0, 450.0]', '"road.height_m" = [0.05, 0.6]')
@@ -72,6 +73,7 @@ def test_sweep_runs_resumes_and_keeps_going_after_a_failure(tmp_path):
     assert (out / 'plots' / 'pareto.png').exists()
 
 
+@pytest.mark.slow
 def test_results_do_not_depend_on_workers_or_on_dask(tmp_path):
     (tmp_path / 'g.toml').write_text(GRID)
     import distributed
@@ -124,6 +126,7 @@ def test_a_variant_whose_worker_dies_fails_and_the_sweep_goes_on(tmp_path):
     assert all(float(r['body_acc_rms_mps2']) > 0 for r in by_mass[450.0])
 
 
+@pytest.mark.slow
 def test_a_dask_worker_killed_mid_sweep_loses_no_finished_rows(tmp_path):
     import os
     import signal
@@ -172,6 +175,7 @@ kind = "grid"
 '''
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path):
     import signal
     import subprocess

@@ -37,6 +37,7 @@ def by_name(checks):
     return {c.name: c for c in checks}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('name', SCENARIOS)
 def test_bundled_scenarios_pass_validation(name, tmp_path, capsys):
     short = [] if name.startswith('dyno') else ['--set', 'scenario.duration_s=4.0']
@@ -58,6 +59,7 @@ def test_bundled_scenarios_pass_validation(name, tmp_path, capsys):
     assert 'pass' in (out / 'validation.html').read_text()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('name', sorted(CARS))
 def test_realistic_cars_pass_validation(name):
     checks = V.validate(car(name))
@@ -65,6 +67,7 @@ def test_realistic_cars_pass_validation(name):
     assert by_name(checks)['linear limit'].value < 2e-4
 
 
+@pytest.mark.slow
 def test_linear_limit_explains_the_old_stepped_sine_error():
     """The old check set |simulated| against the steady-state theory; the free
     transient the fade-in starts had not died out in its window, which at 3 Hz,
@@ -98,6 +101,7 @@ def test_time_response_matches_the_frequency_response():
     assert abs(got - want) / abs(want) < 3e-5
 
 
+@pytest.mark.slow
 def test_a_coarse_step_fails_with_a_one_line_summary(tmp_path, capsys):
     code = main(['validate', 'bump_30kmh', '--out', str(tmp_path / 'v'), '--quiet',
                  '--set', 'scenario.timestep_s=0.005', '--set', 'scenario.duration_s=3.0'])
@@ -146,6 +150,7 @@ def test_a_non_dissipative_element_fails_the_energy_balance(monkeypatch):
     assert not c.passed and c.value > 10 * c.tolerance
 
 
+@pytest.mark.slow
 def test_a_wrong_element_in_the_model_fails_the_linear_limit(monkeypatch):
     scn = car('SUV')
 
@@ -156,6 +161,7 @@ def test_a_wrong_element_in_the_model_fails_the_linear_limit(monkeypatch):
     assert not c.passed and c.value > 3 * c.tolerance
 
 
+@pytest.mark.slow
 def test_output_states_values_against_tolerances_and_skips_what_does_not_apply(tmp_path):
     scn = load_scenario('rig_sine', overrides=['scenario.duration_s=3.0'])[0]
     checks = V.validate(scn)
