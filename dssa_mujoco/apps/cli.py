@@ -271,12 +271,32 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_optimize(args) -> int:
-    from .optimize import optimize
-    out, line = optimize(args.study, args.out, workers=args.workers, scheduler=args.scheduler,
-                         force=args.force, quiet=args.quiet, should_stop=args.should_stop)
+    from pathlib import Path
+
+    from . import optimize as OP, outputs
+    from .optimize_report import report, summary_line
+    from .study import load_study
+    study = load_study(args.study)
+    if args.workers < 0:
+        raise InputError(f'--workers {args.workers}: must be positive')
+    out = Path(args.out) if args.out else None
+    resume = out is not None and (out / 'trials.csv').is_file() and not args.force
+    out = outputs.prepare_dir(out, force=args.force and not resume, reuse=resume,
+                              default_name=f'study_{study.name}')
+    OP.read_trials(out / 'trials.csv', study)     # another study's folder: refused now
+    try:
+        trials = OP.run_study(study, out, workers=args.workers, scheduler=args.scheduler,
+                              quiet=args.quiet, should_stop=args.should_stop)
+    except OP.StudyInterrupted:
+        OP.write_results(study, OP.read_trials(out / 'trials.csv', study), out)
+        raise
+    chosen, on_front = OP.write_results(study, trials, out)
+    _, how = OP.best(study, on_front)
+    line = summary_line(study, trials, on_front, chosen)
+    report(study, trials, on_front, chosen, how, out, line)
     _say(args, line)
     _emit(out / 'report.html')
-    return 0 if (out / 'best.toml').exists() else 1
+    return 0 if chosen is not None else 1
 
 
 def cmd_fit(args) -> int:

@@ -380,31 +380,3 @@ def write_results(study: Study, trials: list[Trial], out: Path) -> tuple[Trial |
                     f'dssa run {scen} --params best.toml')))
     return chosen, on_front
 
-
-def optimize(study_path, out=None, *, workers: int = 0, scheduler: str | None = None,
-             force: bool = False, quiet: bool = False, should_stop=None) -> tuple[Path, str]:
-    """The command: run (or continue) a study and write its results; returns
-    (its folder, the summary line)."""
-    from .optimize_report import report, summary_line
-    from .study import load_study
-    study = load_study(study_path)
-    if workers < 0:
-        raise InputError(f'--workers {workers}: must be positive')
-    out = Path(out) if out else None
-    resume = out is not None and (out / 'trials.csv').is_file() and not force
-    out = outputs.prepare_dir(out, force=force and not resume, reuse=resume,
-                              default_name=f'study_{study.name}')
-    if resume:
-        read_trials(out / 'trials.csv', study)     # another study's folder: refused now
-    try:
-        trials = run_study(study, out, workers=workers, scheduler=scheduler, quiet=quiet,
-                           should_stop=should_stop)
-    except StudyInterrupted:
-        trials = read_trials(out / 'trials.csv', study)
-        chosen, on_front = write_results(study, trials, out)
-        raise
-    chosen, on_front = write_results(study, trials, out)
-    _, how = best(study, on_front)
-    line = summary_line(study, trials, on_front, chosen)
-    report(study, trials, on_front, chosen, how, out, line)
-    return out, line
