@@ -24,7 +24,8 @@ from setuptools.command.build_py import build_py
 
 NATIVE = 'dssa_mujoco/_native'
 CORE = [f'{NATIVE}/dssa_core.c', f'{NATIVE}/dssa_params.c']
-FLAGS = ['-O2', '-std=c11', '-fvisibility=hidden', '-ffp-contract=off', '-D_GNU_SOURCE']
+FLAGS = ['-O3', '-std=c11', '-fvisibility=hidden', '-fno-semantic-interposition', '-ffp-contract=off',
+         '-D_GNU_SOURCE']
 
 
 def mujoco_paths():

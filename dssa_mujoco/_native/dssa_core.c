@@ -219,6 +219,8 @@ void dssa_oil_density_ratio(const dssa_hydraulic* c, double p, double out[2]) {
 
 // Gas volume at reservoir pressure p_a (polytropic law), m^3.
 double dssa_gas_volume(const dssa_hydraulic* c, double p_a) {
+  // isothermal gas (n = 1, the default) without pow: pow(x, 1) is x exactly
+  if (c->n_gas == 1.0) return c->v_g0 * (c->p_g0 / p_a);
   return c->v_g0 * pow(c->p_g0 / p_a, 1.0 / c->n_gas);
 }
 
