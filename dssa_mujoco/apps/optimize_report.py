@@ -74,13 +74,19 @@ def _characteristic(study: Study, designs: dict, out: Path) -> Path | None:
     """Force-velocity and force-stroke diagrams of the designs' dampers."""
     curves, strokes = {}, {}
     for label, (values, extra) in designs.items():
-        try:
-            damper = make_damper(_scenario_of(study, values, extra).damper)
-        except Exception:  # noqa: BLE001 - e.g. a full car's axle dampers
-            return None
-        curves[label] = (CURVE_V, np.array([damper.steady_force(v) for v in CURVE_V]))
-        strokes[label] = (STROKE_X, np.array([damper.steady_force(0.1, x) for x in STROKE_X]),
-                          np.array([damper.steady_force(-0.1, x) for x in STROKE_X]))
+        scn = _scenario_of(study, values, extra)
+        # a vehicle with dampers per axle (the full car) shows each axle's
+        tables = ({f'{label} {a}': d for a, d in scn.axle_dampers.items()}
+                  if scn.axle_dampers else {label: scn.damper})
+        for name, table in tables.items():
+            try:
+                damper = make_damper(table, base_dir=scn.base_dir)
+            except Exception:  # noqa: BLE001 - a diagram, not a result
+                return None
+            curves[name] = (CURVE_V, np.array([damper.steady_force(v) for v in CURVE_V]))
+            strokes[name] = (STROKE_X,
+                             np.array([damper.steady_force(0.1, x) for x in STROKE_X]),
+                             np.array([damper.steady_force(-0.1, x) for x in STROKE_X]))
     return plots_study.characteristic(out / 'characteristic.png', curves, strokes,
                                       f'{study.name}: the chosen damper')
 
