@@ -243,3 +243,35 @@ def test_a_stopped_study_keeps_its_trials_and_continues(tmp_path):
     again = rows(tmp_path / 'trials.csv')
     assert again[:len(kept)] == kept           # the finished ones, untouched
     assert sorted(int(r['trial']) for r in again) == list(range(study.budget))
+
+
+@pytest.mark.slow
+def test_a_full_car_study_varies_its_axles(tmp_path):
+    path = tmp_path / 'fc.toml'
+    path.write_text('''
+[study]
+name = "fc"
+scenario = "full_car_bump_30kmh"
+budget = 3
+seed = 1
+[study.set]
+"scenario.duration_s" = 1.5
+[[variable]]
+key = "damper.front.hydraulic.orifice.width_m"
+low = 0.5e-3
+high = 3e-3
+[[variable]]
+key = "damper.rear.hydraulic.orifice.width_m"
+low = 0.5e-3
+high = 3e-3
+[[objective]]
+metric = "driver_acc_wk_rms_mps2"
+goal = "min"
+''')
+    out = tmp_path / 'out'
+    assert main(['optimize', str(path), '--out', str(out), '--workers', '2', '--quiet']) == 0
+    trials = rows(out / 'trials.csv')
+    assert [r['status'] for r in trials] == ['ok'] * 3
+    assert len({r['driver_acc_wk_rms_mps2'] for r in trials}) > 1    # the axles matter
+    best = tomllib.loads((out / 'best.toml').read_text())['damper']
+    assert set(best) == {'front', 'rear'}
