@@ -13,6 +13,13 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f'{self.prog}: {message}')
 
 
+def _executor_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument('--workers', type=int, default=0,
+                   help='local processes (default: one per core)')
+    p.add_argument('--scheduler', metavar='ADDRESS',
+                   help='Dask scheduler to run on instead, e.g. tcp://host:8786')
+
+
 def _common(p: argparse.ArgumentParser, *, out: bool = True, scenario: bool = True) -> None:
     if scenario:
         p.add_argument('--params', action='append', default=[], metavar='FILE',
@@ -82,10 +89,7 @@ def parser() -> argparse.ArgumentParser:
                        description='Run a sweep file: a base scenario and a grid, list or '
                                    'Latin hypercube of overrides (see the README).')
     p.add_argument('sweep', metavar='SWEEP.toml', help='the sweep file')
-    p.add_argument('--workers', type=int, default=0,
-                   help='local processes (default: one per core)')
-    p.add_argument('--scheduler', metavar='ADDRESS',
-                   help='Dask scheduler to run on instead, e.g. tcp://host:8786')
+    _executor_args(p)
     _common(p, scenario=False)
 
     p = sub.add_parser('optimize', help='design the damper: a Pareto front from a study file',
@@ -93,10 +97,7 @@ def parser() -> argparse.ArgumentParser:
                                    'and constraints of a study file, chosen by Optuna, run '
                                    'on all cores or a Dask cluster (see the README).')
     p.add_argument('study', metavar='STUDY.toml', help='the study file')
-    p.add_argument('--workers', type=int, default=0,
-                   help='local processes (default: one per core)')
-    p.add_argument('--scheduler', metavar='ADDRESS',
-                   help='Dask scheduler to run on instead, e.g. tcp://host:8786')
+    _executor_args(p)
     _common(p, scenario=False)
 
     p = sub.add_parser('fit', help='fit a damper model to measured dyno data',

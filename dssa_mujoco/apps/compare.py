@@ -239,14 +239,7 @@ def _road_words(scn) -> str:
 
 def _csv_rows(rows: dict) -> str:
     def fmt(v):
-        if v is None:
-            return ''
-        if isinstance(v, bool):
-            return 'true' if v else 'false'
-        if isinstance(v, float):
-            return f'{v:.10g}'
-        s = str(v)
-        return f'"{s}"' if ',' in s else s
+        return outputs.csv_cell(v, '{:.10g}'.format)
     keys = list(rows)
     n = len(rows[keys[0]])
     lines = [','.join(keys)] + [','.join(fmt(rows[k][i]) for k in keys) for i in range(n)]
