@@ -384,12 +384,24 @@ static int init(const mjModel* m, mjData* d, int id) {
     release(inst);
     return -1;
   }
+  // warnings once per process (a rollout makes many data of one model)
+  static int warned_explicit = 0, warned_hinge = 0;
   for (int j = 0; j < inst->nact; j++) {
-    if (!inst->implicit[j]) {
-      const char* name = mj_id2name(m, mjOBJ_ACTUATOR, inst->act[j]);
+    int a = inst->act[j];
+    const char* name = mj_id2name(m, mjOBJ_ACTUATOR, a);
+    if (!inst->implicit[j] && !warned_explicit) {
+      warned_explicit = 1;
       mju_warning("dssa.damper actuator '%s': without gaintype=\"affine\" gainprm=\"0 0 1\" "
                   "the damper's tangent cannot reach the implicit integrator; it is coupled "
                   "explicitly (see the plugin's documentation)", name ? name : "");
+    }
+    int target = m->actuator_trnid[2 * a];
+    if (m->actuator_trntype[a] == mjTRN_JOINT && m->jnt_type[target] == mjJNT_HINGE
+        && m->actuator_gear[6 * a] == 1.0 && !warned_hinge) {
+      warned_hinge = 1;
+      mju_warning("dssa.damper actuator '%s': on a hinge the stroke is the angle times gear "
+                  "(m/rad); with gear 1 an angle in radians is taken as metres of stroke: give "
+                  "gear the lever arm from the hinge to the damper", name ? name : "");
     }
   }
   d->plugin_data[id] = (uintptr_t)inst;
