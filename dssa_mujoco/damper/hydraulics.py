@@ -149,18 +149,13 @@ def body_flow(carr, dp, s_guess=-1.0):
     return _call('dssa_body_flow', 3, _c(carr), dp, s_guess)
 
 
-# Below the vapour pressure a chamber holds vapour as well as oil: its
-# content per chamber volume falls by this much per Pa, so a cavity of 10 %
-# of the chamber sits only 1 kPa below the vapour pressure, whatever K
-# (dssa_core.c).
-CAVITY_COMPLIANCE_PER_PA = 1e-4
-
-
 def density_ratio(carr, p):
     """Oil content per chamber volume, e(p) = rho(p) / rho0, and de/dp.
 
     ``exp((p - p_ref) / K)`` above the vapour pressure; below it, a steep
-    linear continuation that stands for the vapour cavity (cavitation).
+    linear continuation that stands for the vapour cavity (cavitation): the
+    content falls by 1e-4 of the chamber per Pa, so a cavity of 10 % of the
+    chamber sits only 1 kPa below the vapour pressure, whatever K.
     """
     return _call('dssa_density_ratio', 2, _c(carr), p)
 
@@ -195,10 +190,6 @@ def rod_force(carr, p_c, p_r, v):
     A cavitating chamber (p below the vapour pressure) pushes with p_vap.
     """
     return _lib.dssa_rod_force(_c(carr), p_c, p_r, v)
-
-
-MAX_ITER = 60
-TOL_PA = 1e-3
 
 
 def implicit_step(carr, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga, sp=-1.0, sb=-1.0):
