@@ -266,7 +266,8 @@ def to_table(obj) -> dict:
         elif isinstance(value, tuple):
             out[key_of(f)] = list(value)
         elif isinstance(value, dict):
-            out[key_of(f)] = merge({}, value)
+            out[key_of(f)] = {k: to_table(v) if dataclasses.is_dataclass(v) else v
+                              for k, v in merge({}, value).items()}
         else:
             out[key_of(f)] = value
     return out

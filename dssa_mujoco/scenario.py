@@ -15,161 +15,40 @@ from __future__ import annotations
 
 import difflib
 import tomllib
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import params as P
-from .damper.damper_params import DamperParams
-from .damper.dyno import DynoParams
 from .errors import InputError
 from .resources import scenarios_dir
-from .vehicles.roads import ROAD_TYPES, Profile, load_road, profile
-from .vehicles.vehicle import VehicleParams
+from .scenario_tables import OutputParams, Scenario, ScenarioInfo
+from .vehicles import kinds
+from .vehicles.roads import ROAD_TYPES
 
-KINDS = ('road', 'rig', 'dyno', 'full_car')
-SEED_MAX = 2 ** 63 - 1
-MODEL_OF_KIND = {'road': 'quarter_car', 'rig': 'absorber_rig', 'dyno': 'damper_dyno',
-                 'full_car': 'full_car'}
-
-
-@dataclass(frozen=True)
-class ScenarioInfo:
-    name: str = 'scenario'
-    description: str = ''
-    kind: str = field(default='road', metadata={'choices': KINDS})
-    # Up to a year of simulated time; what fits on disk is the outputs' concern.
-    duration_s: float = field(default=10.0, metadata=P.bounds(gt=0.0, le=3.2e7))
-    # 1 ms: every metric of every bundled scenario within 1 % of a 10x finer
-    # step (`dssa validate`, docs/quarter_car.md).
-    timestep_s: float = field(default=0.001, metadata=P.bounds(ge=1e-6, le=0.005))
-    # NumPy's generators take seeds >= 0.
-    seed: int = field(default=1, metadata=P.bounds(ge=0, le=SEED_MAX))
-
-    def problems(self):
-        if self.duration_s < 2 * self.timestep_s:
-            yield 'duration_s', (f'{self.duration_s!r} must be at least two steps '
-                                 f'(timestep_s = {self.timestep_s!r})')
-
-
-@dataclass(frozen=True)
-class OutputParams:
-    # Samples per second in timeseries.csv: every physics step up to this rate.
-    sample_hz: float = field(default=2000.0, metadata=P.bounds(ge=1.0, le=1e6))
-    # timeseries.csv, or timeseries.parquet (needs the parquet extra: pyarrow).
-    format: str = field(default='csv', metadata={'choices': ('csv', 'parquet')})
-    video: bool = False
-    fps: int = field(default=30, metadata=P.bounds(gt=0, le=240))
-    size: str = '960x540'
-
-    def problems(self):
-        try:
-            w, h = (int(v) for v in self.size.lower().split('x'))
-            assert 16 <= w <= 7680 and 16 <= h <= 4320
-        except (ValueError, AssertionError):
-            yield 'size', (f'{self.size!r} must be WIDTHxHEIGHT, from 16x16 to 7680x4320, '
-                           'e.g. "960x540"')
-
-
-@dataclass(frozen=True)
-class Scenario:
-    scenario: ScenarioInfo
-    road: object
-    vehicle: VehicleParams
-    damper: DamperParams
-    output: OutputParams
-    dyno: DynoParams = field(default_factory=DynoParams)
-    base_dir: Path | None = None   # for relative paths inside the file
-    # full car: {'front': DamperParams, 'rear': DamperParams} ([damper.front], [damper.rear])
-    axle_dampers: dict = field(default_factory=dict)
-
-    @property
-    def model_name(self) -> str:
-        return MODEL_OF_KIND[self.scenario.kind]
-
-    def to_table(self) -> dict:
-        t = {'scenario': P.to_table(self.scenario)}
-        if self.scenario.kind == 'dyno':
-            t['dyno'] = P.to_table(self.dyno)
-        else:
-            t['road'] = P.to_table(self.road)
-            t['vehicle'] = P.to_table(self.vehicle)
-        t['damper'] = P.to_table(self.damper)
-        for axle, d in self.axle_dampers.items():
-            t['damper'][axle] = P.to_table(d)
-        t['output'] = P.to_table(self.output)
-        return t
-
-    def road_profile(self, duration_s: float | None = None) -> Profile:
-        """The height under the tire (for the rig: the base motion), enveloped
-        over the tire's contact patch when it has one."""
-        contact = self.vehicle.tire_contact_length_m if self.scenario.kind == 'road' else 0.0
-        return profile(self.road, seed=self.scenario.seed, base_dir=self.base_dir,
-                       duration_s=self.scenario.duration_s if duration_s is None else duration_s,
-                       contact_length_m=contact)
-
-    def with_damper_mode(self, mode: str) -> 'Scenario':
-        import dataclasses
-        return dataclasses.replace(self, damper=dataclasses.replace(self.damper, mode=mode),
-                                   axle_dampers={a: dataclasses.replace(d, mode=mode)
-                                                 for a, d in self.axle_dampers.items()})
-
-
-SECTIONS = ('scenario', 'road', 'vehicle', 'damper', 'output', 'dyno')
-
-
-def _section(table: dict, name: str, source) -> dict:
-    value = table.get(name, {})
-    if not isinstance(value, dict):
-        raise InputError(f'{P.source_for(source, name)}: {name} = {value!r} must be a table')
-    return value
+__all__ = ['OutputParams', 'Scenario', 'ScenarioInfo', 'build', 'load_scenario', 'bundled',
+           'resolve_path', 'read_toml', 'dumps', 'plausibility_notes']
 
 
 def build(table: dict, source, base_dir: Path | None = None,
           default_name: str = 'scenario') -> Scenario:
-    """Validate a complete scenario table.
+    """Validate a complete scenario table: its kind (``[scenario] kind``, a
+    kind of ``vehicles.kinds``) reads the rest.
 
     ``source`` names where the values came from: a string, or a callable
     giving it per dotted key (``Origins``).
     """
-    if isinstance(table.get('scenario'), dict) and table['scenario'].get('kind') == 'full_car':
-        from .vehicles.full_car_params import build_scenario
-        return build_scenario(table, source, base_dir, default_name)
-    for key in table:
-        if key not in SECTIONS:
-            raise P.unknown_key_error(key, SECTIONS, '', source)
-    info = dict(_section(table, 'scenario', source))
-    info.setdefault('name', default_name)
-    road = _section(table, 'road', source)
-    kind = road.get('type', 'flat')
-    if kind not in ROAD_TYPES:
-        raise InputError(f'{P.source_for(source, "road.type")}: road.type = {kind!r} must be '
-                         f'one of {", ".join(map(repr, ROAD_TYPES))}')
-    scn = Scenario(
-        scenario=P.load(ScenarioInfo, info, where='scenario', source=source),
-        road=load_road(road, source),
-        vehicle=P.load(VehicleParams, _section(table, 'vehicle', source), where='vehicle',
-                       source=source),
-        damper=P.load(DamperParams, _section(table, 'damper', source), where='damper',
-                      source=source),
-        output=P.load(OutputParams, _section(table, 'output', source), where='output',
-                      source=source),
-        dyno=P.load(DynoParams, _section(table, 'dyno', source), where='dyno', source=source),
-        base_dir=base_dir)
-    info, out = scn.scenario, scn.output
-    if info.kind != 'dyno' and info.duration_s < 2 * max(info.timestep_s, 1 / out.sample_hz):
-        raise InputError(f'{P.source_for(source, "scenario.duration_s")}: scenario.duration_s = '
-                         f'{info.duration_s!r} holds fewer than two output samples at '
-                         f'output.sample_hz = {out.sample_hz!r}')
-    return scn
+    info = table.get('scenario', {})
+    if not isinstance(info, dict):
+        raise InputError(f'{P.source_for(source, "scenario")}: scenario = {info!r} must be a '
+                         'table')
+    kind = kinds.get(info.get('kind', 'road'), source)
+    return kind.load(table, source, base_dir, default_name)
 
 
 def plausibility_notes(s: Scenario) -> list[str]:
     """Values of the sections a run of this kind uses that are far outside
     what vehicles have, one line each, naming the key and the likely unit."""
-    sections = (('scenario', s.scenario), ('damper', s.damper), ('output', s.output))
-    sections += ((('dyno', s.dyno),) if s.scenario.kind == 'dyno' else
-                 (('road', s.road), ('vehicle', s.vehicle)))
-    return [note for where, obj in sections for note in P.plausibility_notes(obj, where)]
+    return [note for where, obj in kinds.kind_of(s).plausibility_sections(s)
+            for note in P.plausibility_notes(obj, where)]
 
 
 class Origins:
@@ -328,17 +207,14 @@ def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str |
 
 def _check_override_key(table: dict, key: str, source: str) -> None:
     """An override must name a leaf key; suggest the closest valid ones."""
-    valid = set(P.valid_keys(ScenarioInfo, 'scenario') + P.valid_keys(VehicleParams, 'vehicle')
-                + P.valid_keys(DamperParams, 'damper') + P.valid_keys(OutputParams, 'output')
-                + P.valid_keys(DynoParams, 'dyno'))
+    info = table.get('scenario', {})
+    kind = kinds.get(info.get('kind', 'road') if isinstance(info, dict) else 'road', source)
+    valid = kind.valid_keys(table)
     road = table.get('road', {})
     road_type = road.get('type', 'flat') if isinstance(road, dict) else 'flat'
-    types = ROAD_TYPES
-    if table.get('scenario', {}).get('kind') == 'full_car':
-        from .vehicles.full_car_params import valid_keys
-        from .vehicles.roads import TWO_TRACK_ROAD_TYPES as types
-        valid = (valid - set(P.valid_keys(VehicleParams, 'vehicle'))) | set(valid_keys())
-    valid |= set(P.valid_keys(types.get(road_type, types['flat']), 'road'))
+    types = kind.road_types
+    if 'road' in kind.sections:
+        valid |= set(P.valid_keys(types.get(road_type, types['flat']), 'road'))
     if key not in valid:
         close = difflib.get_close_matches(key, sorted(valid), n=3, cutoff=0.6)
         hint = f' (closest: {", ".join(close)})' if close else ''

@@ -1,22 +1,28 @@
 // The stepping loop of a vehicle on its road: MuJoCo's mj_step, with the
 // road's input set before each step and the raw state recorded.
 //
-// A vehicle has corners.  Each corner either stands on a tire (a unilateral
+// A vehicle has corners.  Each corner stands on a tire (a unilateral
 // spring-damper between the road and the wheel, through three actuators whose
-// controls are its force, stiffness and damping) or is driven by the road
-// through one input actuator (the rig's base).  Before each step:
+// controls are its force, stiffness and damping), is driven by the road
+// through one input actuator (the rig's base), or stands on a post (a mocap
+// body that the road moves vertically; the model's own contacts and tendons
+// carry the wheel).  Before each step:
 //
 //   tire:   contact = kt (z_r - z_w + delta0) + ct (v_r - v_w) > 0;
 //           ctrl[force] = kt (z_r + delta0) + ct v_r - ct_e v_w,
 //           ctrl[stiffness] = -kt, ctrl[damping] = -ct_i    (zero without contact)
 //   input:  ctrl[input] = kd z_r + cd v_r
+//   post:   mocap_pos[post].z = z0 + z_r
 //
 // with the wheel's height z_w = row . qpos and rate v_w = row . qvel; and
 // qfrc_applied = E qvel, the explicit half of the linear elements' trapezoidal
 // forces (dssa_mujoco.mj.stepper).  The dampers step inside mj_step (the
 // dssa.damper plugin).  Every `every` steps a sample is recorded: qpos and
 // qvel before the step, qvel after it, and per corner the tire's force
-// control, the contact flag and the damper's plugin-state block after it.
+// control (a post: the vertical load it carries, post_load), the contact flag
+// and the damper's plugin-state block after it; and per site its height, from
+// its height z0 in the ride pose, and its vertical velocity before and after
+// the step (the site's Jacobian at the step's start).
 //
 // Nothing is written into the model.
 
@@ -29,7 +35,9 @@
 
 enum { RIG_OK, RIG_BOTTOMED, RIG_SOLVER, RIG_DIVERGED };
 // A corner's constants.
-enum { K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD, NK };
+enum { K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD, K_Z0, NK };
+// What a corner stands on.
+enum { C_TIRE, C_INPUT, C_POST };
 // A damper's block of plugin_state (dssa_plugin.c): the status field.
 enum { B_STATUS = 7, B_BLOCK = 8 + DSSA_WORKSPACE };
 
@@ -41,14 +49,18 @@ typedef struct {
   int64_t every;            // steps between samples
   int64_t nsteps;           // length of the road arrays
   const double* explicit_;  // nv x nv
-  const int64_t* act;       // ncorner x 3: tire force, stiffness, damping (or input, -1, -1)
-  const int64_t* has_tire;  // ncorner
+  const int64_t* act;       // ncorner x 3: tire force, stiffness, damping actuators;
+                            // input actuator, -1, -1; post's mocap index, body, -1
+  const int64_t* type;      // ncorner: C_*
   const double* k;          // ncorner x NK
   const double* wheel;      // ncorner x nv: the wheel's height row
   const double* stroke;     // ncorner x nv: the damper's stroke-rate row
   const int64_t* block;     // ncorner: offset of the damper's block in plugin_state
   const double* zr;         // ncorner x nsteps: road height under each corner, m
   const double* vr;         // ncorner x nsteps: its rate, m/s
+  int64_t nsite;
+  const int64_t* site;      // nsite: sites whose height is recorded
+  const double* site_z0;    // nsite: their heights in the ride pose, m
 } dssa_rig;
 
 static double dot(const double* a, const double* x, int n) {
@@ -58,7 +70,50 @@ static double dot(const double* a, const double* x, int n) {
 }
 
 DSSA_API int64_t dssa_rig_sample_size(const mjModel* m, const dssa_rig* rig) {
-  return m->nq + 2 * m->nv + rig->ncorner * (2 + B_BLOCK);
+  return m->nq + 2 * m->nv + rig->ncorner * (2 + B_BLOCK) + 3 * rig->nsite;
+}
+
+// Tension of tendon t, N: its spring beyond the dead band [lo, hi] of its
+// spring length, and its damper (MuJoCo's passive tendon force, negated).
+static double tendon_tension(const mjModel* m, const mjData* d, int t) {
+  double length = d->ten_length[t], lo = m->tendon_lengthspring[2 * t];
+  double hi = m->tendon_lengthspring[2 * t + 1], k = m->tendon_stiffness[t];
+  double spring = length > hi ? k * (length - hi) : length < lo ? k * (length - lo) : 0.0;
+  return spring + m->tendon_damping[t] * d->ten_velocity[t];
+}
+
+// The vertical load (N, downward positive) that body `post` carries from the
+// model's contacts and from the springs and dampers of the spatial tendons
+// that end at one of its sites, at the positions of the last mj_forward.
+DSSA_API double dssa_post_load(const mjModel* m, const mjData* d, int post) {
+  double up = 0.0;     // vertical force on the post
+  for (int t = 0; t < m->ntendon; t++) {
+    int adr = m->tendon_adr[t], num = m->tendon_num[t];
+    int wadr = d->ten_wrapadr[t], wnum = d->ten_wrapnum[t];
+    if (num < 2 || wnum < 2 || m->wrap_type[adr] != mjWRAP_SITE) continue;
+    if (m->tendon_stiffness[t] == 0.0 && m->tendon_damping[t] == 0.0) continue;
+    double tension = tendon_tension(m, d, t);
+    for (int end = 0; end < 2; end++) {
+      int w = end ? adr + num - 1 : adr;
+      if (m->wrap_type[w] != mjWRAP_SITE || m->site_bodyid[m->wrap_objid[w]] != post) continue;
+      const double* at = d->wrap_xpos + 3 * (end ? wadr + wnum - 1 : wadr);
+      const double* next = d->wrap_xpos + 3 * (end ? wadr + wnum - 2 : wadr + 1);
+      double dx[3] = {next[0] - at[0], next[1] - at[1], next[2] - at[2]};
+      double length = mju_norm3(dx);
+      if (length > 0.0) up += tension * dx[2] / length;   // the tendon pulls toward next
+    }
+  }
+  for (int i = 0; i < d->ncon; i++) {
+    const mjContact* c = d->contact + i;
+    int b1 = m->geom_bodyid[c->geom[0]], b2 = m->geom_bodyid[c->geom[1]];
+    if (b1 != post && b2 != post) continue;
+    double f[6], z = 0.0;
+    mj_contactForce(m, d, i, f);
+    for (int k = 0; k < 3; k++) z += f[k] * c->frame[3 * k + 2];   // world z of the force on geom 2
+    if (b2 == post) up += z;
+    if (b1 == post) up -= z;
+  }
+  return -up;
 }
 
 // Steps n0 .. n1-1.  rec receives the samples (dssa_rig_sample_size each),
@@ -71,7 +126,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
   int nq = m->nq, nv = m->nv;
   double dt = m->opt.timestep;
   int64_t nc = rig->ncorner, width = dssa_rig_sample_size(m, rig);
-  double v0[nv > 0 ? nv : 1];
+  double v0[nv > 0 ? nv : 1], jac[3 * (nv > 0 ? nv : 1)];
   int contact[nc > 0 ? nc : 1];
   double* row = rec + *nrec * width;
   for (int64_t n = n0; n < n1; n++) {
@@ -79,7 +134,10 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
       const double* k = rig->k + NK * i;
       const int64_t* a = rig->act + 3 * i;
       double z_road = rig->zr[i * rig->nsteps + n], v_road = rig->vr[i * rig->nsteps + n];
-      if (rig->has_tire[i]) {
+      if (rig->type[i] == C_POST) {
+        contact[i] = 0;
+        d->mocap_pos[3 * a[0] + 2] = k[K_Z0] + z_road;
+      } else if (rig->type[i] == C_TIRE) {
         double zw = dot(rig->wheel + nv * i, d->qpos, nv);
         double vw = dot(rig->wheel + nv * i, d->qvel, nv);
         contact[i] = k[K_KT] * (z_road - zw + k[K_DELTA0]) + k[K_CT] * (v_road - vw) > 0.0;
@@ -128,10 +186,23 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
       memcpy(row + nq + nv, d->qvel, nv * sizeof(double));
       double* c = row + nq + 2 * nv;
       for (int64_t i = 0; i < nc; i++) {
-        c[0] = d->ctrl[rig->act[3 * i]];
-        c[1] = contact[i];
+        if (rig->type[i] == C_POST) {
+          c[0] = dssa_post_load(m, d, (int)rig->act[3 * i + 1]);
+          c[1] = c[0] > 0.0;
+        } else {
+          c[0] = d->ctrl[rig->act[3 * i]];
+          c[1] = contact[i];
+        }
         memcpy(c + 2, d->plugin_state + rig->block[i], B_BLOCK * sizeof(double));
         c += 2 + B_BLOCK;
+      }
+      for (int64_t s = 0; s < rig->nsite; s++) {
+        int id = (int)rig->site[s];
+        mj_jacSite(m, d, jac, NULL, id);
+        c[0] = d->site_xpos[3 * id + 2] - rig->site_z0[s];
+        c[1] = dot(jac + 2 * nv, v0, nv);
+        c[2] = dot(jac + 2 * nv, d->qvel, nv);
+        c += 3;
       }
       row += width;
       (*nrec)++;

@@ -45,19 +45,25 @@ MOMENTS = ('road_m', 'body_acc_mps2', 'susp_defl_m', 'damper_stroke_m', 'damper_
 
 
 class RunMetrics:
-    """The metrics of a road or rig run, accumulated chunk by chunk.
+    """The metrics of one corner and the body above it, accumulated chunk by chunk.
 
-    ``add(columns)`` takes consecutive chunks of the run's columns (all of
-    ``simulation.COLUMNS``, or a whole record at once); ``finalize(rec)``
+    ``add(columns)`` takes consecutive chunks of the corner's columns, the
+    quarter car's names (``quarter_car.COLUMNS``, or a whole record at once;
+    a column the vehicle does not record may be NaN); ``finalize(rec)``
     gives ``metrics.json``.  Memory does not grow with the run: sums,
     extremes, the Wk filter's state (``accumulators.WkFilter``) and the
     Welch spectra of the resonance estimates
     (``accumulators.WelchSpectra``).
+
+    ``corner``: which corner (``kinds.CornerLayout``: its damper, whether it
+    has a tire, which parts it records); None: the scenario's one corner.
     """
 
-    def __init__(self, scn, sample_dt_s: float):
+    def __init__(self, scn, sample_dt_s: float, corner=None):
+        from ..vehicles.kinds import kind_of
         from .accumulators import Moments, WelchSpectra, WkFilter
         self.scn = scn
+        self.corner = corner if corner is not None else kind_of(scn).layout(scn).corners[0]
         self.dt = sample_dt_s
         self.fs = 1.0 / sample_dt_s
         self.moments = {k: Moments() for k in MOMENTS}
@@ -67,8 +73,7 @@ class RunMetrics:
         self.zones = np.zeros(3, dtype=np.int64)
         self.liftoff = 0
         self.cavitating = 0
-        self.parts = ('body_z_m', 'tube_z_m') + (('wheel_z_m',) if scn.scenario.kind == 'road'
-                                                 else ())
+        self.parts = tuple(p for p in self.corner.parts if p != 'wheel_z_m' or self.corner.tire)
         self.spectra = WelchSpectra([('road_m', 'road_m')] + [
             p for y in self.parts for p in ((y, y), ('road_m', y))], self.fs)
 
@@ -82,7 +87,7 @@ class RunMetrics:
         a_w = self.wk(c['body_acc_mps2'])
         self.a_w.add(a_w)
         self.a_w4 += float(np.sum(a_w ** 4))
-        zones = orifice_zones(c['damper_stroke_m'], self.scn.damper.hydraulic.orifice)
+        zones = orifice_zones(c['damper_stroke_m'], self.corner.damper.hydraulic.orifice)
         self.zones += np.bincount(zones.ravel(), minlength=3)[:3]
         self.liftoff += int(np.count_nonzero(np.asarray(c['tire_force_N']) <= 0.0))
         self.cavitating += int(np.count_nonzero(c['cavitating']))
@@ -97,7 +102,7 @@ class RunMetrics:
         m = {
             'scenario': scn.scenario.name,
             'kind': scn.scenario.kind,
-            'damper_mode': scn.damper.mode,
+            'damper_mode': self.corner.damper.mode,
             'road': scn.road.type,
             'speed_mps': scn.road.speed_mps,
             'body_acc_rms_mps2': acc.rms(),
@@ -121,7 +126,7 @@ class RunMetrics:
             'damper_energy_J': rec.damper_energy_J,
             'damper_static_force_N': rec.static['damper_N'],
         }
-        if scn.scenario.kind == 'road':
+        if self.corner.tire:
             tire = mo['tire_force_N']
             static = rec.static['tire_N']
             dyn = tire.rms(about=static)
@@ -136,7 +141,7 @@ class RunMetrics:
             for key in ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
                         'tire_force_min_N', 'tire_liftoff_s'):
                 m[key] = None
-        if scn.damper.mode in HYDRAULIC_MODES and n:
+        if self.corner.damper.mode in HYDRAULIC_MODES and n:
             m.update({
                 'p_comp_max_Pa': mo['p_comp_Pa'].hi,
                 'p_comp_min_Pa': mo['p_comp_Pa'].lo,
@@ -169,9 +174,10 @@ class RunMetrics:
         run, else the same targets and tests (``spectra.resonance_peak``) on
         the accumulated spectra (Welch segments at half overlap; a run's last
         part shorter than half a segment is left out)."""
-        if len(rec.columns.get('road_m', ())) == self.n:     # the whole run at hand
-            return resonances(rec)
-        rig = 'wheel_z_m' not in self.parts
+        whole = len(rec.columns.get('road_m', ())) == self.n
+        if whole and {'body_z_m', 'tube_z_m'} <= set(self.parts):
+            return resonances(rec)                        # the whole run at hand
+        rig = not self.corner.tire
         source = 'base' if rig else 'road'
         targets = {'sprung': ('body_z_m', SPRUNG_BAND_HZ, 'body'),
                    'unsprung': (None if rig else 'wheel_z_m', UNSPRUNG_BAND_HZ, 'wheel'),
@@ -184,6 +190,8 @@ class RunMetrics:
             value, note = None, ''
             if col is None:
                 note = 'a rig has no wheel: no unsprung-mass mode (see tube_resonance_hz)'
+            elif col not in self.parts:
+                note = f'the vehicle records no {part} height (no {name} mode estimated)'
             elif result is None or not moving:
                 note = f'the {source} does not move' if self.n else 'no samples'
             else:
@@ -252,3 +260,152 @@ def resonances(rec) -> dict:
         out[f'{name}_resonance_hz'] = value
         out[f'{name}_resonance_note'] = note
     return out
+
+
+# -- A vehicle of several corners ----------------------------------------------
+
+# The per-corner columns of the quarter car, as a corner's view names them.
+CORNER_FIELDS = ('road_m', 'road_vel_mps', 'wheel_z_m', 'wheel_vel_mps', 'tube_z_m',
+                 'tube_vel_mps', 'piston_z_m', 'piston_vel_mps', 'body_z_m', 'body_vel_mps',
+                 'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps', 'damper_force_N',
+                 'tire_force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2',
+                 'top_mount_force_N', 'cavitating')
+CORNER_KEYS = ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
+               'tire_force_min_N', 'tire_liftoff_s', 'susp_defl_rms_m', 'susp_defl_max_m',
+               'damper_stroke_max_m', 'damper_stroke_min_m', 'damper_stroke_rms_m',
+               'damper_vel_rms_mps', 'orifice_zone_crossed', 'time_soft_s', 'time_transient_s',
+               'time_hard_s', 'damper_force_max_N', 'damper_force_rms_N', 'damper_energy_J',
+               'damper_static_force_N', 'p_comp_max_Pa', 'p_comp_min_Pa', 'p_reb_max_Pa',
+               'p_reb_min_Pa', 'cavitation_s', 'sprung_resonance_hz', 'unsprung_resonance_hz')
+# The worst corner at the top level: how to combine the corners.
+WORST = {'tire_force_dyn_rms_N': max, 'tire_force_min_N': min, 'tire_liftoff_s': max,
+         'susp_defl_rms_m': max, 'susp_defl_max_m': max, 'damper_stroke_max_m': max,
+         'damper_stroke_min_m': min, 'damper_stroke_rms_m': max, 'damper_vel_rms_mps': max,
+         'damper_force_max_N': max, 'damper_force_rms_N': max, 'damper_energy_J': sum,
+         'orifice_zone_crossed': any, 'p_comp_max_Pa': max, 'p_comp_min_Pa': min,
+         'p_reb_max_Pa': max, 'p_reb_min_Pa': min, 'cavitation_s': max}
+# The time in each orifice zone at the top level: the mean of the corners.
+ZONE_KEYS = ('time_soft_s', 'time_transient_s', 'time_hard_s')
+SITE_KEYS = ('acc_rms_mps2', 'acc_wk_rms_mps2', 'acc_vdv_mps1_75')
+
+
+def corner_columns(columns: dict, corner, site) -> dict:
+    """One corner's columns of a record or chunk as the quarter car's names
+    (NaN for what the vehicle does not record), with the comfort ``site``'s
+    acceleration as ``body_acc_mps2``."""
+    n = len(columns['t_s'])
+    cols = {k: columns.get(corner.prefix + k, np.full(n, np.nan)) for k in CORNER_FIELDS}
+    cols['body_acc_mps2'] = columns[site.acc]
+    return cols
+
+
+def site_columns(columns: dict, corner, site) -> dict:
+    """A comfort site as a quarter car's body (over the first corner's
+    columns): its comfort metrics are read from these."""
+    cols = corner_columns(columns, corner, site)
+    cols['body_z_m'] = columns[site.z]
+    return cols
+
+
+def _view(rec, corner, columns: dict):
+    import dataclasses
+    return dataclasses.replace(
+        rec, columns=columns, damper_energy_J=rec.static['damper_energy_J'][corner.name],
+        static={'tire_N': rec.static['tire_N'][corner.name],
+                'damper_N': rec.static['damper_N'][corner.name]})
+
+
+class VehicleMetrics:
+    """The metrics of a vehicle of several corners, accumulated chunk by chunk.
+
+    ``RunMetrics`` on views of each chunk (``layout``: ``kinds.Layout``): each
+    comfort site as a body (``site_columns``) and each corner
+    (``corner_columns``); the body angles by ``accumulators.Moments``.  The
+    keys: the first site's comfort metrics at the top level (``body_acc_*``)
+    and every site's as ``<site>_acc_*``; each corner's with its prefix
+    (``fl_tire_force_dyn_rms_N``, ...) and at the top level the worst corner
+    (``WORST``: largest rms and maxima, smallest minimum, total dissipated
+    energy; the zones' times the corners' mean), so that tables comparing
+    runs read the same for every vehicle.  Memory does not grow with the run.
+    """
+
+    def __init__(self, scn, sample_dt_s: float, layout):
+        from .accumulators import Moments
+        self.scn, self.layout = scn, layout
+        first = layout.corners[0]
+        self.sites = {s.name: RunMetrics(scn, sample_dt_s, first) for s in layout.sites}
+        self.corners = {c.name: RunMetrics(scn, sample_dt_s, c) for c in layout.corners}
+        self.angles = {a: Moments() for a in layout.angles}
+
+    @property
+    def n(self) -> int:
+        return next(iter(self.sites.values())).n
+
+    def add(self, columns: dict) -> None:
+        first = self.layout.corners[0]
+        for site in self.layout.sites:
+            self.sites[site.name].add(site_columns(columns, first, site))
+        for c in self.layout.corners:
+            self.corners[c.name].add(corner_columns(columns, c, self.layout.sites[0]))
+        for a, acc in self.angles.items():
+            acc.add(columns[a])
+
+    def finalize(self, rec) -> dict:
+        """Every scalar of the run; null where the run has no samples."""
+        scn, layout = self.scn, self.layout
+        first = layout.corners[0]
+        sites = {s.name: self.sites[s.name].finalize(
+                     _view(rec, first, site_columns(rec.columns, first, s)))
+                 for s in layout.sites}
+        corners = {c.name: self.corners[c.name].finalize(
+                       _view(rec, c, corner_columns(rec.columns, c, layout.sites[0])))
+                   for c in layout.corners}
+        body = sites[layout.sites[0].name]
+        out = {k: v for k, v in body.items() if k not in CORNER_KEYS}
+        out['kind'] = scn.scenario.kind
+        out['damper_mode'] = scn.damper.mode
+        out['damper_modes'] = {a: d.mode for a, d in scn.axle_dampers.items()}
+        mass = layout.total_mass_kg if layout.total_mass_kg is not None else \
+            rec.static.get('total_mass_kg')
+        out['vehicle_mass_kg'] = mass
+        for a, acc in self.angles.items():
+            stem = a[:-len('_rad')]
+            out[f'{stem}_rms_rad'] = acc.rms()
+            out[f'{stem}_max_rad'] = acc.abs_max
+        for s in layout.sites:
+            if s.name == 'body':
+                continue
+            for key in SITE_KEYS:
+                out[f'{s.name}_{key}'] = sites[s.name][f'body_{key}']
+            out[f'{s.name}_comfort_iso2631'] = sites[s.name]['comfort_iso2631']
+        for key in CORNER_KEYS:
+            values = [corners[c.name][key] for c in layout.corners]
+            if key in WORST:
+                out[key] = (None if any(v is None for v in values) else WORST[key](values))
+            elif key in ZONE_KEYS:
+                out[key] = (None if any(v is None for v in values)
+                            else float(np.mean(values)))
+            else:
+                out[key] = None
+            for c in layout.corners:
+                out[f'{c.name}_{key}'] = corners[c.name][key]
+        return {k: _finite_or_none(v) if not isinstance(v, dict) else v
+                for k, v in out.items()}
+
+
+def accumulator(scn, sample_dt_s: float):
+    """The metrics' accumulator of a run of ``scn``: ``RunMetrics`` for a
+    vehicle of one corner, ``VehicleMetrics`` for several."""
+    from ..vehicles.kinds import kind_of
+    layout = kind_of(scn).layout(scn)
+    if layout.single:
+        return RunMetrics(scn, sample_dt_s, layout.corners[0])
+    return VehicleMetrics(scn, sample_dt_s, layout)
+
+
+def run_metrics(rec, scn) -> dict:
+    """Every scalar of a finished (or stopped) run held in memory: the
+    accumulator (``accumulator``) fed the whole record at once."""
+    acc = accumulator(scn, rec.sample_dt_s)
+    acc.add(rec.columns)
+    return acc.finalize(rec)

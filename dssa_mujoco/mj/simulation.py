@@ -47,7 +47,7 @@ from ..progress import Progress
 from . import plugin as pl
 from .models import Vehicle, build
 from .plugin import DamperPlugin
-from .stepper import Corner, Samples, Status, Stepper, trapezoidal_model, trapezoidal_split
+from .stepper import Base, Corner, Samples, Status, Stepper, trapezoidal_model, trapezoidal_split
 
 COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'tube_z_m', 'piston_z_m',
            'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps', 'damper_force_N',
@@ -143,11 +143,11 @@ def corner(vehicle: Vehicle, dt: float) -> Corner:
         wheel[vehicle.q_wheel] = 1.0
         implicit, explicit = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)
         return Corner('damper', (vehicle.act_input, vehicle.act_tire_k, vehicle.act_tire_c),
-                      True, wheel, tire_k_N_per_m=p.tire_k_N_per_m,
+                      Base.TIRE, wheel, tire_k_N_per_m=p.tire_k_N_per_m,
                       tire_c_Ns_per_m=p.tire_c_Ns_per_m, tire_c_implicit_Ns_per_m=implicit,
                       tire_c_explicit_Ns_per_m=explicit,
                       tire_deflection_m=loads.tire_N / p.tire_k_N_per_m)
-    return Corner('damper', (vehicle.act_input, -1, -1), False, np.zeros(vehicle.model.nv),
+    return Corner('damper', (vehicle.act_input, -1, -1), Base.INPUT, np.zeros(vehicle.model.nv),
                   input_k_N_per_m=p.bush_k_N_per_m, input_c_Ns_per_m=p.bush_c_Ns_per_m)
 
 

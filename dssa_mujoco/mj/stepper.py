@@ -2,8 +2,11 @@
 
 A vehicle is a compiled model with ``dssa.damper`` actuators and corners;
 each corner stands on a tire (a unilateral spring-damper to the road through
-three actuators: force, stiffness, damping, set through their controls) or is
-driven through one input actuator (the rig's base).  ``Stepper`` runs the
+three actuators: force, stiffness, damping, set through their controls), is
+driven through one input actuator (the rig's base), or stands on a post: a
+mocap body that the road moves vertically, carrying the wheel through the
+model's own contacts and tendons (``Base.POST``; the virtual post rig of
+``vehicles.post_rig``).  ``Stepper`` runs the
 compiled loop of ``_native/dssa_rig.c``: before each step it sets the road's
 input and the explicit half of the linear elements' trapezoidal forces
 (``trapezoidal_model``), calls ``mj_step`` (the dampers step inside it), and
@@ -33,8 +36,16 @@ import numpy as np
 from . import library
 from .plugin import B_W, DamperPlugin
 
-NK = 7      # a corner's constants (dssa_rig.c K_*)
-K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD = range(NK)
+NK = 8      # a corner's constants (dssa_rig.c K_*)
+K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD, K_Z0 = range(NK)
+
+
+class Base(enum.IntEnum):
+    """What a corner stands on (dssa_rig.c C_*)."""
+
+    TIRE = 0      # the project's tire: a unilateral spring-damper to the road
+    INPUT = 1     # an input actuator driven by the road (the rig's base)
+    POST = 2      # a mocap post the road moves; the model's contacts and tendons carry the wheel
 
 
 class Status(enum.IntEnum):
@@ -50,18 +61,22 @@ class Status(enum.IntEnum):
 class Corner:
     """A corner of a vehicle on its road.
 
-    ``damper``: the name of its damper actuator.  With a tire: ``actuators``
-    are the tire's (force, stiffness, damping) actuators, ``wheel_row`` gives
-    the wheel's height ``wheel_row @ qpos`` (m); the tire's stiffness
-    ``tire_k_N_per_m``, damping ``tire_c_Ns_per_m``, its trapezoidal split
-    (``tire_c_implicit_Ns_per_m``, ``tire_c_explicit_Ns_per_m``) and its
-    static deflection ``tire_deflection_m``.  Without one: ``actuators[0]`` is
-    the input actuator, whose control is ``input_k_N_per_m z + input_c_Ns_per_m v``.
+    ``damper``: the name of its damper actuator.  On a tire (``Base.TIRE``):
+    ``actuators`` are the tire's (force, stiffness, damping) actuators,
+    ``wheel_row`` gives the wheel's height ``wheel_row @ qpos`` (m); the
+    tire's stiffness ``tire_k_N_per_m``, damping ``tire_c_Ns_per_m``, its
+    trapezoidal split (``tire_c_implicit_Ns_per_m``,
+    ``tire_c_explicit_Ns_per_m``) and its static deflection
+    ``tire_deflection_m``.  Driven (``Base.INPUT``): ``actuators[0]`` is the
+    input actuator, whose control is ``input_k_N_per_m z + input_c_Ns_per_m v``.
+    On a post (``Base.POST``): ``actuators`` are (the post's mocap index, its
+    body id, -1) and ``post_z0_m`` its height in the ride pose; the road's
+    height is added to it before each step.
     """
 
     damper: str
     actuators: tuple[int, int, int]
-    has_tire: bool
+    base: Base
     wheel_row: np.ndarray
     tire_k_N_per_m: float = 0.0
     tire_c_Ns_per_m: float = 0.0
@@ -70,18 +85,20 @@ class Corner:
     tire_deflection_m: float = 0.0
     input_k_N_per_m: float = 0.0
     input_c_Ns_per_m: float = 0.0
+    post_z0_m: float = 0.0
 
     def constants(self) -> list[float]:
         return [self.tire_k_N_per_m, self.tire_c_Ns_per_m, self.tire_c_implicit_Ns_per_m,
                 self.tire_c_explicit_Ns_per_m, self.tire_deflection_m, self.input_k_N_per_m,
-                self.input_c_Ns_per_m]
+                self.input_c_Ns_per_m, self.post_z0_m]
 
 
 class _Rig(ctypes.Structure):
     _fields_ = [('ncorner', ctypes.c_int64), ('every', ctypes.c_int64),
                 ('nsteps', ctypes.c_int64)] + [
-        (name, ctypes.c_void_p) for name in ('explicit', 'act', 'has_tire', 'k', 'wheel',
-                                             'stroke', 'block', 'zr', 'vr')]
+        (name, ctypes.c_void_p) for name in ('explicit', 'act', 'type', 'k', 'wheel',
+                                             'stroke', 'block', 'zr', 'vr')] + [
+        ('nsite', ctypes.c_int64), ('site', ctypes.c_void_p), ('site_z0', ctypes.c_void_p)]
 
 
 def _declare(lib) -> None:
@@ -92,6 +109,18 @@ def _declare(lib) -> None:
     lib.dssa_rig_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
                                  ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p, p64,
                                  ctypes.c_void_p, p64, p64]
+    lib.dssa_post_load.restype = ctypes.c_double
+    lib.dssa_post_load.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
+
+
+def post_load(model: mujoco.MjModel, data: mujoco.MjData, body: int) -> float:
+    """The vertical load (N, downward positive) that ``body`` carries from the
+    model's contacts and from the springs and dampers of the spatial tendons
+    ending at one of its sites, at the positions of the last ``mj_forward``
+    (``dssa_rig.c``)."""
+    lib = library.load()
+    _declare(lib)
+    return float(lib.dssa_post_load(model._address, data._address, int(body)))
 
 
 def trapezoidal_split(k: float, c: float, h: float) -> tuple[float, float]:
@@ -149,9 +178,11 @@ class Samples:
     """Raw samples of a run of steps, one row per sample.
 
     ``qpos`` and ``qvel0`` at the step's start, ``qvel1`` at its end; per
-    corner ``tire_ctrl`` (the tire's force control), ``contact`` and
-    ``block`` (the damper's plugin-state block after the step, layout
-    ``plugin.B_*``).
+    corner ``tire_ctrl`` (the tire's force control; on a post the vertical
+    load the post carries, N), ``contact`` and ``block`` (the damper's
+    plugin-state block after the step, layout ``plugin.B_*``); per recorded
+    site ``site_z`` (its height from the ride pose, m) and its vertical
+    velocity before and after the step, ``site_vz0`` and ``site_vz1`` (m/s).
     """
 
     qpos: np.ndarray
@@ -160,6 +191,9 @@ class Samples:
     tire_ctrl: np.ndarray      # (samples, corners)
     contact: np.ndarray        # (samples, corners), bool
     block: np.ndarray          # (samples, corners, block size)
+    site_z: np.ndarray         # (samples, sites)
+    site_vz0: np.ndarray
+    site_vz1: np.ndarray
 
     def __len__(self) -> int:
         return len(self.qpos)
@@ -180,10 +214,13 @@ class Stepper:
         shape (corners, steps).
       every: steps between samples.
       chunk: the most steps of one ``run``.
+      sites: ids of sites whose height and vertical velocity are recorded,
+        with their heights in the ride pose ``site_z0_m``.
     """
 
     def __init__(self, model: mujoco.MjModel, explicit: np.ndarray, corners: list[Corner],
-                 zr: np.ndarray, vr: np.ndarray, every: int, chunk: int):
+                 zr: np.ndarray, vr: np.ndarray, every: int, chunk: int, *,
+                 sites: tuple[int, ...] = (), site_z0_m: tuple[float, ...] = ()):
         lib = library.load()
         _declare(lib)
         self.lib = lib
@@ -193,7 +230,7 @@ class Stepper:
         self.corners = corners
         self._explicit = np.ascontiguousarray(explicit, dtype=float)
         self._act = np.array([c.actuators for c in corners], dtype=np.int64)
-        self._has_tire = np.array([c.has_tire for c in corners], dtype=np.int64)
+        self._type = np.array([int(c.base) for c in corners], dtype=np.int64)
         self._k = np.array([c.constants() for c in corners], dtype=float)
         self._wheel = np.array([np.broadcast_to(c.wheel_row, (nv,)) for c in corners], dtype=float)
         self._stroke = np.array([self.plugin.rows[c.damper] for c in corners], dtype=float)
@@ -204,9 +241,14 @@ class Stepper:
             raise ValueError(f'road arrays of shape {self._zr.shape} for {len(corners)} corners')
         self.nsteps = self._zr.shape[1]
         self.every = every
+        if len(sites) != len(site_z0_m):
+            raise ValueError(f'{len(sites)} sites and {len(site_z0_m)} ride heights')
+        self._site = np.array(sites, dtype=np.int64).reshape(-1)
+        self._site_z0 = np.array(site_z0_m, dtype=float).reshape(-1)
         self.rig = _Rig(len(corners), every, self.nsteps, *(a.ctypes.data for a in (
-            self._explicit, self._act, self._has_tire, self._k, self._wheel, self._stroke,
-            self._block, self._zr, self._vr)))
+            self._explicit, self._act, self._type, self._k, self._wheel, self._stroke,
+            self._block, self._zr, self._vr)), len(sites), self._site.ctypes.data,
+            self._site_z0.ctypes.data)
         self.width = int(lib.dssa_rig_sample_size(model._address, ctypes.byref(self.rig)))
         self.rows = np.empty(((chunk + every - 1) // every + 1, self.width))
         self.energy_J = np.zeros(len(corners))
@@ -226,9 +268,12 @@ class Stepper:
         return Status(status), stop.value, corner.value, self.samples(nrec.value)
 
     def samples(self, n: int) -> Samples:
-        m, nc = self.model, len(self.corners)
+        m, nc, ns = self.model, len(self.corners), len(self._site)
         rows = self.rows[:n].copy()     # the buffer is the next run's
-        per = rows[:, m.nq + 2 * m.nv:].reshape(n, nc, (self.width - m.nq - 2 * m.nv) // nc)
+        start, end = m.nq + 2 * m.nv, self.width - 3 * ns
+        per = rows[:, start:end].reshape(n, nc, (end - start) // nc)
+        site = rows[:, end:].reshape(n, ns, 3)
         return Samples(qpos=rows[:, :m.nq], qvel0=rows[:, m.nq:m.nq + m.nv],
                        qvel1=rows[:, m.nq + m.nv:m.nq + 2 * m.nv], tire_ctrl=per[:, :, 0],
-                       contact=per[:, :, 1] > 0.5, block=per[:, :, 2:])
+                       contact=per[:, :, 1] > 0.5, block=per[:, :, 2:], site_z=site[:, :, 0],
+                       site_vz0=site[:, :, 1], site_vz1=site[:, :, 2])

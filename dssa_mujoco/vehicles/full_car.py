@@ -35,7 +35,8 @@ from ..errors import SimulationError
 from ..mj import plugin as pl
 from ..mj.plugin import DamperPlugin
 from ..mj.simulation import REASONS, WARNED, Record, hydraulic_columns, sample_every
-from ..mj.stepper import Corner, Samples, Status, Stepper, trapezoidal_model, trapezoidal_split
+from ..mj.stepper import (Base, Corner, Samples, Status, Stepper, trapezoidal_model,
+                          trapezoidal_split)
 from ..progress import Progress
 from .full_car_model import CG, DRIVER, FullCar, build
 from .full_car_params import AXLE_OF, CORNERS
@@ -122,7 +123,7 @@ def corners(car: FullCar, dt: float) -> list[Corner]:
     for i, c in enumerate(CORNERS):
         p = car.params.corner(c)
         implicit, explicit = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)
-        out.append(Corner(f'{c}_damper', tuple(int(a) for a in car.act_tire[i]), True,
+        out.append(Corner(f'{c}_damper', tuple(int(a) for a in car.act_tire[i]), Base.TIRE,
                           car.heights[4 * i], tire_k_N_per_m=p.tire_k_N_per_m,
                           tire_c_Ns_per_m=p.tire_c_Ns_per_m, tire_c_implicit_Ns_per_m=implicit,
                           tire_c_explicit_Ns_per_m=explicit,

@@ -612,19 +612,30 @@ def _delayed(p: Profile, delay_s: float) -> Profile:
     return Profile(fun, p.description)
 
 
-def track_profiles(road, *, wheelbase_m: float, track_m: float, duration_s: float, seed: int,
-                   base_dir: Path | None = None, source: str = 'scenario',
-                   contact_length_m: tuple[float, float] = (0.0, 0.0)) -> dict[str, Profile]:
-    """The height under each wheel of a car: {'fl', 'fr', 'rl', 'rr': Profile}.
+@dataclass(frozen=True)
+class Post:
+    """Where a post of a post rig meets the road: ``lag_m`` behind the
+    front-most post along x, on the ``side`` track ('left' or 'right'), under
+    a tire whose contact patch is ``contact_length_m`` long (0: a point)."""
 
-    The rear wheels follow the front ones on the same tracks, ``wheelbase_m``
-    behind (delayed by wheelbase / speed; a road given in time at speed 0
-    moves all four wheels together).  ``track_m`` is the distance between
-    the tracks (the isotropic coherence depends on it);
-    ``contact_length_m`` the (front, rear) tire contact patch lengths.
+    lag_m: float
+    side: str
+    contact_length_m: float = 0.0
+
+
+def post_profiles(road, posts: dict[str, Post], *, track_m: float, duration_s: float,
+                  seed: int, base_dir: Path | None = None,
+                  source: str = 'scenario') -> dict[str, Profile]:
+    """The height under each post of a post rig: {name: Profile}.
+
+    Each post follows the road on its side's track, ``lag_m`` behind the
+    front-most one: a road given along x is shifted by the lag, one given in
+    time is delayed by lag / speed (at speed 0 all posts move together).
+    ``track_m`` is the distance between the tracks (the isotropic coherence
+    of a two-track ISO 8608 road depends on it).
     """
     if isinstance(road, FlatRoad):
-        return {w: FLAT for w in WHEELS}
+        return {name: FLAT for name in posts}
     v = road.speed_mps
     if isinstance(road, TwoTrackIso8608Road):
         length = _iso8608_length(road, duration_s, source)
@@ -635,22 +646,38 @@ def track_profiles(road, *, wheelbase_m: float, track_m: float, duration_s: floa
                   'right': (_iso8608_track(road, x, zr, length), words)}
     else:
         tracks = {}
-        for side in ('left', 'right'):
+        for side in sorted({p.side for p in posts.values()}):
             one = _track_roads(road, side)
             tracks[side] = FLAT if isinstance(one, FlatRoad) else _road_function(
                 one, duration_s=duration_s, seed=seed, base_dir=base_dir, source=source)
     out = {}
-    for wheel, (axle, side) in WHEELS.items():
-        lag = 0.0 if axle == 'front' else wheelbase_m
-        track = tracks[side]
+    for name, post in posts.items():
+        track = tracks[post.side]
         if isinstance(track, Profile):      # flat, or given in time
-            out[wheel] = _delayed(track, lag / v if v > 0 else 0.0)
+            out[name] = _delayed(track, post.lag_m / v if v > 0 else 0.0)
             continue
         z_of_x, words = track
-        if lag:
-            z_of_x = _shifted(z_of_x, lag)
-        out[wheel] = _spatial(z_of_x, v, words, contact_length_m[0 if axle == 'front' else 1])
+        if post.lag_m:
+            z_of_x = _shifted(z_of_x, post.lag_m)
+        out[name] = _spatial(z_of_x, v, words, post.contact_length_m)
     return out
+
+
+def track_profiles(road, *, wheelbase_m: float, track_m: float, duration_s: float, seed: int,
+                   base_dir: Path | None = None, source: str = 'scenario',
+                   contact_length_m: tuple[float, float] = (0.0, 0.0)) -> dict[str, Profile]:
+    """The height under each wheel of a car: {'fl', 'fr', 'rl', 'rr': Profile}
+    (``post_profiles`` with the four wheels as posts).
+
+    The rear wheels follow the front ones on the same tracks, ``wheelbase_m``
+    behind; ``track_m`` is the distance between the tracks;
+    ``contact_length_m`` the (front, rear) tire contact patch lengths.
+    """
+    posts = {wheel: Post(0.0 if axle == 'front' else wheelbase_m, side,
+                         contact_length_m[0 if axle == 'front' else 1])
+             for wheel, (axle, side) in WHEELS.items()}
+    return post_profiles(road, posts, track_m=track_m, duration_s=duration_s, seed=seed,
+                         base_dir=base_dir, source=source)
 
 
 def _shifted(z_of_x, lag_m: float):
