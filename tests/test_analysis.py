@@ -122,7 +122,7 @@ def test_compare_writes_folders_table_and_report(iso_comparison):
 @pytest.mark.slow
 def test_seed_claims_on_a_random_road(iso_comparison):
     """What the seed claims, and what this model finds (docs and report say which)."""
-    from dssa_mujoco.apps.outputs import read_csv
+    from dssa_mujoco.files import read_csv
     cols = {m: read_csv(iso_comparison / m / 'timeseries.csv') for m in ('passive', 'dssa')}
     fs = 1.0 / (cols['passive']['t_s'][1] - cols['passive']['t_s'][0])
     f, pp, _ = spectra.psd(cols['passive']['susp_defl_m'], fs)

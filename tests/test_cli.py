@@ -9,7 +9,7 @@ import pytest
 from conftest import anti_damper
 
 from dssa_mujoco.apps.cli import main
-from dssa_mujoco.apps.outputs import read_csv
+from dssa_mujoco.files import read_csv
 
 CONTRACT_COLUMNS = ('t_s, road_m, body_z_m, body_acc_mps2, wheel_z_m, tube_z_m, piston_z_m, '
                     'susp_defl_m, damper_stroke_m, damper_vel_mps, damper_force_N, '
@@ -100,7 +100,7 @@ def test_console_entry_point_and_module():
 
 
 def test_csv_round_trip_keeps_empty_fields_as_nan(tmp_path):
-    from dssa_mujoco.apps.outputs import write_csv
+    from dssa_mujoco.files import write_csv
     cols = {'a': np.array([np.nan, 1.5, np.nan]), 'b': np.array([np.nan, np.nan, 2.0]),
             'c': np.array([np.nan, -3.0, np.nan]), 'd': np.array([1e-17, np.nan, np.nan])}
     write_csv(tmp_path / 'x.csv', cols)

@@ -10,7 +10,7 @@ import pytest
 
 from dssa_mujoco.analysis import claims as C, spectra, tradeoff as T
 from dssa_mujoco.apps.compare import DEFAULT_MODES, compare
-from dssa_mujoco.apps.outputs import read_csv
+from dssa_mujoco.files import read_csv
 from dssa_mujoco.scenario import load_scenario
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dssa_mujoco.apps.cli import main
-from dssa_mujoco.apps.outputs import read_csv
+from dssa_mujoco.files import read_csv
 from dssa_mujoco.damper import hydraulics as hy
 from dssa_mujoco.damper.dampers import make_damper
 from dssa_mujoco.damper.dyno import DEFAULT_PEAK_VELOCITIES, LoadCell, bench_step, loop_area, run_dyno

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from dssa_mujoco.apps.cli import main
-from dssa_mujoco.apps.outputs import read_csv, write_csv
+from dssa_mujoco.files import read_csv, write_csv
 from dssa_mujoco.damper import fit, hydraulics as hy
 from dssa_mujoco.damper.damper_params import HydraulicParams
 from dssa_mujoco.damper.dampers import make_damper, piecewise_force

@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from dssa_mujoco import files
 from dssa_mujoco.apps import outputs
 from dssa_mujoco.apps.cli import main
 from dssa_mujoco.errors import InputError
@@ -135,7 +136,7 @@ def test_two_runs_into_one_folder_the_second_refuses(tmp_path):
     assert first.returncode == 130
     m = json.loads((out / 'metrics.json').read_text())
     assert m['scenario'] == 'bump_30kmh' and m['complete'] is False
-    rows = outputs.read_run_table(out)
+    rows = files.read_run_table(out)
     assert len(rows['t_s']) == m['steps']               # one run's rows, nothing interleaved
     assert np.all(np.diff(rows['t_s']) > 0)
     assert not (out / outputs.LOCK_NAME).exists()
@@ -153,7 +154,7 @@ def test_parquet_holds_the_same_rows_as_the_run(tmp_path):
     _, m = write_run(scn, tmp_path / 'pq', fmt='parquet', plots=False)
     _, m_csv = write_run(scn, tmp_path / 'csv', fmt='csv', plots=False)
     assert not (tmp_path / 'pq' / 'timeseries.csv').exists()
-    back = outputs.read_run_table(tmp_path / 'pq')
+    back = files.read_run_table(tmp_path / 'pq')
     assert list(back) == list(COLUMNS)
     whole = simulate(scn)
     for c in COLUMNS:
@@ -163,11 +164,11 @@ def test_parquet_holds_the_same_rows_as_the_run(tmp_path):
             assert np.isnan(back[c]).all(), c
         else:
             assert np.array_equal(back[c], want, equal_nan=True), c
-    csv = outputs.read_run_table(tmp_path / 'csv', ['t_s', 'damper_force_N'])
+    csv = files.read_run_table(tmp_path / 'csv', ['t_s', 'damper_force_N'])
     assert np.allclose(csv['damper_force_N'], back['damper_force_N'], rtol=1e-9)
     assert m['body_acc_wk_rms_mps2'] == m_csv['body_acc_wk_rms_mps2']
     with pytest.raises(InputError, match='no column nope'):
-        outputs.read_run_table(tmp_path / 'pq', ['t_s', 'nope'])
+        files.read_run_table(tmp_path / 'pq', ['t_s', 'nope'])
 
 
 @pytest.mark.slow
@@ -188,9 +189,9 @@ def test_compare_reads_parquet_runs(tmp_path, monkeypatch):
 def test_parquet_without_pyarrow_is_an_input_error(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, 'pyarrow', None)      # as if not installed
     with pytest.raises(InputError, match=r'output.format = "parquet".*dssa_mujoco\[parquet\]'):
-        outputs.check_format('parquet')
+        files.check_format('parquet')
     with pytest.raises(InputError, match='must be one of csv, parquet'):
-        outputs.check_format('xlsx')
+        files.check_format('xlsx')
 
 
 @pytest.mark.slow

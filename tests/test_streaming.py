@@ -9,7 +9,7 @@ import pytest
 
 from dssa_mujoco.analysis import iso2631, metrics as M, spectra
 from dssa_mujoco.analysis.accumulators import Moments, PlotSamples, WelchSpectra, WkFilter, wk_sos
-from dssa_mujoco.apps import outputs
+from dssa_mujoco import files
 from dssa_mujoco.apps.runner import write_run
 from dssa_mujoco.errors import SimulationError
 from dssa_mujoco.mj.simulation import COLUMNS, Record, simulate
@@ -124,7 +124,7 @@ def test_streamed_folder_equals_the_run_in_memory(tmp_path, name, duration_s):
     if scn.damper.mode not in M.HYDRAULIC_MODES:
         for c in ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2'):
             cols[c] = cols[c] * np.nan
-    assert (tmp_path / 'timeseries.csv').read_text() == outputs.csv_text(cols, COLUMNS)
+    assert (tmp_path / 'timeseries.csv').read_text() == files.csv_text(cols, COLUMNS)
     stroke = whole['damper_stroke_m']    # signed: extension positive
     assert m['damper_stroke_max_m'] == stroke.max() > 0
     assert m['damper_stroke_min_m'] == stroke.min() < 0
@@ -161,7 +161,7 @@ def test_resolved_scenario_states_the_sample_rate_used(tmp_path):
     _, m = write_run(scn, tmp_path / 'b', plots=False)
     resolved = tomllib.loads((tmp_path / 'b' / 'scenario.resolved.toml').read_text())
     assert m['sample_hz'] == resolved['output']['sample_hz'] == pytest.approx(1000.0 / 3)
-    assert len(outputs.read_run_table(tmp_path / 'b')['t_s']) == 167
+    assert len(files.read_run_table(tmp_path / 'b')['t_s']) == 167
 
 
 def test_a_run_stopped_at_step_zero_gives_null_metrics():
@@ -205,7 +205,7 @@ def test_an_interrupted_run_writes_what_it_simulated_and_exits_130(tmp_path, sig
     assert m['complete'] is False and m['error'] == lines[0][len('error: '):]
     t_stop = float(m['error'].split('= ')[1].split(' s')[0])
     assert 0 < t_stop < 3000 and m['sim_duration_s'] == pytest.approx(t_stop)
-    rows = outputs.read_run_table(out)
+    rows = files.read_run_table(out)
     assert len(rows['t_s']) == m['steps'] and rows['t_s'][-1] < t_stop
     assert m['body_acc_wk_rms_mps2'] > 0 and (out / 'plots' / 'time_histories.png').is_file()
 
@@ -288,7 +288,7 @@ def test_streamed_full_car_folder_equals_the_run_in_memory(tmp_path):
     assert m['driver_acc_wk_rms_mps2'] == pytest.approx(M.rms(a_d), rel=3e-4)
     assert m['driver_acc_vdv_mps1_75'] == pytest.approx(iso2631.vdv(a_d, fs), rel=3e-4)
     assert m['driver_comfort_iso2631'] == iso2631.comfort(M.rms(a_d))
-    assert (tmp_path / 'timeseries.csv').read_text() == outputs.csv_text(
+    assert (tmp_path / 'timeseries.csv').read_text() == files.csv_text(
         F.output_columns(c, scn), full_car.COLUMNS)
 
 
@@ -301,6 +301,6 @@ def test_a_stopped_full_car_run_writes_what_it_streamed(tmp_path):
         write_run(scn, tmp_path, plots=False, should_stop=lambda: asked.append(1) or
                   len(asked) >= 2)
     m = json.loads((tmp_path / 'metrics.json').read_text())
-    rows = outputs.read_run_table(tmp_path, ['t_s', 'fl_tire_force_N'])
+    rows = files.read_run_table(tmp_path, ['t_s', 'fl_tire_force_N'])
     assert m['complete'] is False and m['steps'] == len(rows['t_s']) == 20000
     assert m['fl_tire_force_min_N'] == pytest.approx(rows['fl_tire_force_N'].min(), rel=1e-9)

@@ -6,7 +6,7 @@ import base64
 import html
 from pathlib import Path
 
-from ..apps import outputs
+from .. import files
 from ..params import dumps_toml
 from .metrics import versions
 
@@ -237,5 +237,5 @@ SciPy {v['scipy']}, Python {v['python']}. Each damper's run folder holds its
 timeseries.csv, metrics.json and plots.</p>
 </body></html>
 """
-    outputs.write_text(path, page)
+    files.write_text(path, page)
     return path

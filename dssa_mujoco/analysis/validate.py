@@ -415,13 +415,13 @@ def write(checks: list[Check], scn, out: Path) -> None:
     and ``result``, the two as a person reads them) and ``validation.html``."""
     import html
 
-    from ..apps import outputs
+    from .. import files
     from . import plots as P
     from .report import CSS, _img
     data = {'scenario': scn.scenario.name, 'passed': all(c.passed for c in checks),
             'checks': [{**dataclasses.asdict(c), 'status': c.status, 'result': c.result()}
                        for c in checks]}
-    outputs.write_json(out / 'validation.json', plain(data, nonfinite_as_none=True))
+    files.write_json(out / 'validation.json', plain(data, nonfinite_as_none=True))
     imgs = []
     lin = next((c for c in checks if c.name == 'linear limit' and c.details), None)
     if lin is not None:
@@ -472,7 +472,7 @@ def write(checks: list[Check], scn, out: Path) -> None:
             f'<th style="text-align:left">what it means</th></tr>'
             + ''.join(row(c) for c in checks) + '</table>'
             + ''.join(_img(p) for p in imgs) + '</body></html>')
-    outputs.write_text(out / 'validation.html', page)
+    files.write_text(out / 'validation.html', page)
 
 
 def run(ref: str, *, params_files=(), overrides=()) -> tuple[list[Check], object]:

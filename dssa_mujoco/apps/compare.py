@@ -11,6 +11,7 @@ import numpy as np
 from ..analysis import claims as C, plots as P, plots_compare as PC, spectra, tradeoff as T
 from ..analysis.tradeoff import BLEND_FRACTIONS
 from ..analysis.transmissibility import from_record
+from .. import files
 from . import outputs
 
 # The four damping modes of the seed's Fig. 10(b); passive and dssa lead.
@@ -45,7 +46,7 @@ PLOT_COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'susp
 def _run_one(scn, mode: str, out: Path):
     from .runner import write_run
     rec, m = write_run(scn.with_damper_mode(mode), out, progress=False)
-    cols = outputs.read_run_table(out, PLOT_COLUMNS)     # the run streamed to its folder
+    cols = files.read_run_table(out, PLOT_COLUMNS)     # the run streamed to its folder
     return m, cols, rec.static
 
 
@@ -141,7 +142,7 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
     rows = {'damper_mode': list(modes)}
     for k in keys:
         rows[k] = [metrics[m].get(k) for m in modes]
-    outputs.write_text(out / 'comparison.csv', _csv_rows(rows))
+    files.write_text(out / 'comparison.csv', _csv_rows(rows))
 
     plots_dir = out / 'plots'
     title = scn.scenario.name
@@ -158,7 +159,7 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
         bands = C.resonance_bands(metrics['passive'], scn.vehicle)
         f, psd, setting = _deflection_psds(cols, modes, fs)
         judged = C.judge(f, psd, {m: metrics[m]['body_acc_wk_rms_mps2'] for m in modes}, bands)
-        outputs.write_text(out / 'claims.csv', C.csv_text(judged))
+        files.write_text(out / 'claims.csv', C.csv_text(judged))
 
     trade = None
     if complete and T.analyse(metrics) is not None:
@@ -167,7 +168,7 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
             print(f'  fixed dampers between soft and hard: orifice at '
                   f'{", ".join(f"{100 * s:.0f}" for s in blends)} % of its area', flush=True)
         trade = T.analyse(metrics, T.run_blends(scn, blends, threads=workers) if run else {})
-        outputs.write_text(out / 'tradeoff.csv', T.csv_text(trade))
+        files.write_text(out / 'tradeoff.csv', T.csv_text(trade))
 
     orifice = scn.damper.hydraulic.orifice
     images = {'time histories': P.time_histories(
@@ -239,7 +240,7 @@ def _road_words(scn) -> str:
 
 def _csv_rows(rows: dict) -> str:
     def fmt(v):
-        return outputs.csv_cell(v, '{:.10g}'.format)
+        return files.csv_cell(v, '{:.10g}'.format)
     keys = list(rows)
     n = len(rows[keys[0]])
     lines = [','.join(keys)] + [','.join(fmt(rows[k][i]) for k in keys) for i in range(n)]

@@ -11,20 +11,20 @@ from ..analysis import plots as P
 from ..analysis.metrics import versions
 from ..damper.dyno import characteristic_table, loop_area, loops_table, run_dyno
 from ..params import dumps_toml
-from . import outputs
+from .. import files
 
 
 def write_dyno(scn, mode: str, out: Path) -> list:
     """Run the programme with one mode and write its files; returns the tests."""
     s = scn.with_damper_mode(mode)
-    outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
+    files.write_text(out / 'scenario.resolved.toml', dumps_toml(
         s.to_table(), header='Resolved scenario: every key, defaults filled in.'))
     t0 = time.perf_counter()
     tests = run_dyno(s)
     wall = time.perf_counter() - t0
-    outputs.write_csv(out / 'loops.csv', loops_table(tests))
+    files.write_csv(out / 'loops.csv', loops_table(tests))
     ch = characteristic_table(tests)
-    outputs.write_csv(out / 'characteristic.csv', ch)
+    files.write_csv(out / 'characteristic.csv', ch)
     m = {
         'scenario': s.scenario.name, 'kind': 'dyno', 'damper_mode': mode, 'test': s.dyno.test,
         'tests': len(tests), 'cycles_recorded': s.dyno.cycles,
@@ -37,7 +37,7 @@ def write_dyno(scn, mode: str, out: Path) -> list:
         'timestep_min_s': min(float(t.t_s[1] - t.t_s[0]) for t in tests), 'wall_s': wall,
         'seed': s.scenario.seed, 'versions': versions(),
     }
-    outputs.write_json(out / 'metrics.json', m)
+    files.write_json(out / 'metrics.json', m)
     title = f'{s.scenario.name}: {mode} damper'
     pl = out / 'plots'
     P.dyno_loops(tests, pl / 'force_velocity.png', title)

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import metrics as M
+from .. import files
 from . import outputs
 from .runner import sample_dt_s
 from ..vehicles.full_car import (COLUMNS, HYDRAULIC_COLUMNS, corner_columns, corner_scenario,
@@ -163,7 +164,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     ``timeseries.csv`` (or ``.parquet``, ``output.format``), to the metrics'
     accumulators (``FullCarMetrics``) and to a bounded, decimated copy for
     the plots (``accumulators.PlotSamples``), and is then dropped; the
-    returned record's columns are empty (``outputs.read_run_table``).
+    returned record's columns are empty (``files.read_run_table``).
     ``should_stop`` as in ``full_car.simulate``: a stopped run still writes
     what it recorded, with ``complete = false``.
     """
@@ -171,14 +172,14 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     from ..params import dumps_toml
     from .runner import check_fits, expected_rows, resolved_table
     fmt = fmt or scn.output.format
-    outputs.check_format(fmt)
+    files.check_format(fmt)
     # The road's height and rate under each of the four wheels, float64 each.
     check_fits(scn, out, fmt, columns=COLUMNS, bytes_per_step=64.0)
-    outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
+    files.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
     acc = FullCarMetrics(scn, sample_dt_s(scn))
     samples = PlotSamples(expected_rows(scn)) if plots else None
-    with outputs.TableWriter(out, COLUMNS, fmt) as table:
+    with files.TableWriter(out, COLUMNS, fmt) as table:
         def on_chunk(columns):
             columns = output_columns(columns, scn)
             table.write(columns)
@@ -188,7 +189,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
         # ``rec.wall_s`` is the compiled loop's alone: it leaves out on_chunk
         rec = simulate(scn, progress=progress, on_chunk=on_chunk, should_stop=should_stop)
     m = acc.finalize(rec) if acc.n > 1 else {'complete': False, 'error': rec.error}
-    outputs.write_json(out / 'metrics.json', m)
+    files.write_json(out / 'metrics.json', m)
     if samples is not None and acc.n > 1:
         time_histories({scn.damper.mode: samples.envelope()}, out / 'plots' / 'full_car.png',
                        scn.scenario.name, scn.damper.hydraulic.orifice)
@@ -279,7 +280,7 @@ PLOT_COLUMNS = ('t_s', 'body_z_m', 'body_acc_mps2', 'driver_acc_mps2', 'body_pit
 
 def _run_one(scn, mode: str, out: Path):
     _, m = write_run(scn.with_damper_mode(mode), out, progress=False)
-    return m, outputs.read_run_table(out, PLOT_COLUMNS)     # 60 s runs: the rows read back
+    return m, files.read_run_table(out, PLOT_COLUMNS)     # 60 s runs: the rows read back
 
 
 def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=False) -> Path:
@@ -311,7 +312,7 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
     keys = [k for k, v in metrics_[modes[0]].items() if not isinstance(v, (dict, str))
             or k in ('comfort_iso2631', 'error')]
     rows = {'damper_mode': list(modes)} | {k: [metrics_[m].get(k) for m in modes] for k in keys}
-    outputs.write_text(out / 'comparison.csv', _csv_rows(rows))
+    files.write_text(out / 'comparison.csv', _csv_rows(rows))
     t = cols[modes[0]]['t_s']
     duration = len(t) * (t[1] - t[0])
     window = (duration / 2 - 2.5, duration / 2 + 2.5) if duration > 12 else None

@@ -45,7 +45,7 @@ import numpy as np
 from ..analysis import pareto
 from ..errors import InputError, Interrupted
 from ..params import dumps_toml, plain
-from . import outputs
+from .. import files
 from .study import Algorithm, Goal, Study, start_values
 from .sweep import executor, run_metrics
 
@@ -132,7 +132,7 @@ def header(study: Study) -> list[str]:
             + list(_metric_names(study)) + ['feasible', 'wall_s'])
 
 
-_cell = outputs.csv_cell      # floats by repr: a resumed study reads its designs back exactly
+_cell = files.csv_cell      # floats by repr: a resumed study reads its designs back exactly
 
 
 def write_trials(path: Path, study: Study, trials: list[Trial]) -> None:
@@ -144,7 +144,7 @@ def write_trials(path: Path, study: Study, trials: list[Trial]) -> None:
         if t.metrics:
             row.update(t.metrics)
         lines.append(','.join(_cell(row.get(c)) for c in cols))
-    outputs.write_text(path, '\n'.join(lines) + '\n')
+    files.write_text(path, '\n'.join(lines) + '\n')
 
 
 def read_trials(path: Path, study: Study) -> list[Trial]:
@@ -363,10 +363,10 @@ def write_results(study: Study, trials: list[Trial], out: Path) -> tuple[Trial |
         text = dumps_toml(plain(study.design_table(t.values)),
                           header=f'{study.name}, trial {t.number}: dssa run {scen} --params '
                                  f'designs/{name}')
-        outputs.write_text(designs / name, text)
+        files.write_text(designs / name, text)
         row = {'trial': t.number, 'params': f'designs/{name}', **t.values, **t.metrics}
         lines.append(','.join(_cell(row.get(c)) for c in cols))
-    outputs.write_text(out / 'pareto.csv', '\n'.join(lines) + '\n')
+    files.write_text(out / 'pareto.csv', '\n'.join(lines) + '\n')
     chosen, how = best(study, on_front)
     best_path = out / 'best.toml'
     if chosen is None:
@@ -374,7 +374,7 @@ def write_results(study: Study, trials: list[Trial], out: Path) -> tuple[Trial |
             best_path.unlink()
     else:
         metrics = ', '.join(f'{k} = {v:.6g}' for k, v in chosen.metrics.items())
-        outputs.write_text(best_path, dumps_toml(
+        files.write_text(best_path, dumps_toml(
             plain(study.design_table(chosen.values)),
             header=(f'{study.name}: trial {chosen.number}, {how}.\n{metrics}\n'
                     f'dssa run {scen} --params best.toml')))

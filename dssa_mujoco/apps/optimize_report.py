@@ -12,7 +12,7 @@ from ..analysis import plots_study
 from ..analysis.report import CSS, _img
 from ..damper.dampers import make_damper
 from ..scenario import load_scenario
-from . import outputs
+from .. import files
 from .optimize import Trial, _metric_names, combine, design_name
 from .study import Goal, Study
 from .sweep import run_metrics
@@ -40,7 +40,7 @@ def _fixed_line(study: Study, start: dict, out: Path) -> np.ndarray | None:
     rows = [r for r in rows if all(isinstance(v, (int, float)) for v in r)]
     if not rows:
         return None
-    outputs.write_text(out / 'fixed_dampers.csv', '\n'.join(
+    files.write_text(out / 'fixed_dampers.csv', '\n'.join(
         [','.join(['orifice_fraction', *names])] + [','.join(repr(float(v)) for v in r)
                                                     for r in rows]) + '\n')
     return np.array(rows)[:, 1:]
@@ -155,7 +155,7 @@ scenarios as the study combines them.</p>
 </body></html>
 """
     path = out / 'report.html'
-    outputs.write_text(path, page)
+    files.write_text(path, page)
     return path
 
 

@@ -79,7 +79,7 @@ class NoBackend(RuntimeError):
 
 
 def _runs(run_dir: Path) -> list[Path]:
-    from .outputs import has_run_table
+    from ..files import has_run_table
     if has_run_table(run_dir):
         return [run_dir]
     runs = sorted(p for p in run_dir.iterdir() if p.is_dir() and has_run_table(p))
@@ -132,7 +132,7 @@ def render_dir(run_dir, *, fps=None, size=None, start=None, end=None, strip=True
 
 def _load(run: Path):
     from ..scenario import read_toml
-    from .outputs import read_run_table
+    from ..files import read_run_table
     return read_run_table(run), read_toml(run / 'scenario.resolved.toml')
 
 

@@ -21,7 +21,7 @@ from ..analysis import metrics as M
 from ..analysis.accumulators import PlotSamples
 from ..errors import InputError
 from ..mj.simulation import COLUMNS, HYDRAULIC_COLUMNS, sample_every, simulate
-from . import outputs
+from .. import files
 
 
 def sample_dt_s(scn) -> float:
@@ -151,7 +151,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
               should_stop=None):
     """Simulate ``scn`` and write its folder.  Returns (record, metrics); the
     record's columns are empty (the rows are in the folder:
-    ``outputs.read_run_table``).
+    ``files.read_run_table``).
 
     The resolved scenario is written before the run starts and the rows as
     they are simulated; a run that stops early (diverged, or
@@ -164,15 +164,15 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
                               should_stop=should_stop)
     from ..params import dumps_toml
     fmt = fmt or table_format(scn)
-    outputs.check_format(fmt)
+    files.check_format(fmt)
     check_fits(scn, out, fmt)
-    outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
+    files.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
     metrics = M.RunMetrics(scn, sample_dt_s(scn))
     samples = PlotSamples(expected_rows(scn)) if plots else None
     hydraulic = scn.damper.mode in M.HYDRAULIC_MODES
 
-    with outputs.TableWriter(out, COLUMNS, fmt) as table:
+    with files.TableWriter(out, COLUMNS, fmt) as table:
         def on_chunk(columns):
             if not hydraulic:
                 columns = dict(columns)
@@ -186,7 +186,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
         rec = simulate(scn, progress=progress, on_chunk=timed, should_stop=should_stop)
     rec.wall_s = timed.loop_wall_s(rec)
     m = metrics.finalize(rec)
-    outputs.write_json(out / 'metrics.json', m)
+    files.write_json(out / 'metrics.json', m)
     if samples is not None and metrics.n > 1:
         from ..analysis import plots as P
         label = scn.damper.mode

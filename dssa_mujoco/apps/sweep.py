@@ -57,7 +57,7 @@ import numpy as np
 
 from ..errors import InputError, Interrupted
 from ..scenario import load_scenario, read_toml
-from . import outputs
+from .. import files
 
 METRIC_KEYS = ('body_acc_rms_mps2', 'body_acc_wk_rms_mps2', 'body_acc_vdv_mps1_75',
                'susp_defl_rms_m', 'susp_defl_max_m', 'damper_stroke_max_m', 'damper_stroke_min_m',
@@ -237,11 +237,11 @@ def _write_results(path: Path, sweep: Sweep, rows: dict[str, dict]) -> None:
         if r is None:
             continue
         lines.append(','.join(_cell(r.get(h)) for h in header))
-    outputs.write_text(path, '\n'.join(lines) + '\n')
+    files.write_text(path, '\n'.join(lines) + '\n')
 
 
 def _cell(v) -> str:
-    return outputs.csv_cell(v, '{:.10g}'.format)
+    return files.csv_cell(v, '{:.10g}'.format)
 
 
 def executor(workers: int, scheduler: str | None):
