@@ -9,14 +9,14 @@ from dssa_mujoco.analysis import transmissibility as T
 
 @pytest.fixture
 def keep_figure(monkeypatch):
-    """Draw the figure as ``_save`` would, and keep it for inspection."""
+    """Draw the figure as ``save_figure`` would, and keep it for inspection."""
     kept = []
 
     def save(fig, path):
         fig.canvas.draw()
         kept.append(fig)
         return path
-    monkeypatch.setattr(P, '_save', save)
+    monkeypatch.setattr(P, 'save_figure', save)
     yield kept
     import matplotlib.pyplot as plt
     for fig in kept:

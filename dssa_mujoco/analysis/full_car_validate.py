@@ -24,9 +24,10 @@ import dataclasses
 
 import numpy as np
 
-from .validate import (CONVERGENCE_FLOOR, Check, _rms, _with, check_bench,
-                                 check_conservation, check_dissipation, check_road,
-                                 check_weighting, equivalent_linear, skipped)
+from .metrics import rms
+from .validate import (CONVERGENCE_FLOOR, Check, check_bench, check_conservation,
+                       check_dissipation, check_road, check_weighting, equivalent_linear,
+                       skipped, with_scenario)
 from ..vehicles import full_car
 from ..vehicles.full_car_linear import HEAVE_INPUT, PITCH_INPUT, Q, response, stepped_sine
 from ..vehicles.full_car_model import build
@@ -48,15 +49,15 @@ def check_convergence(scn, tol=0.01):
                              "the run at the scenario's step did not complete",
                              'use a smaller scenario.timestep_s', {'error': coarse.error})
     fine = full_car.simulate(dataclasses.replace(
-        _with(scn, timestep_s=dt / 10),
+        with_scenario(scn, timestep_s=dt / 10),
         output=dataclasses.replace(scn.output, sample_hz=1.0 / dt)))
     out = {}
     for name, col, floor in SIGNALS:
         a, b = coarse[col], fine[col]
         a, b = a - a.mean(), b - b.mean()
-        out[name] = abs(_rms(a) - _rms(b)) / max(_rms(b), CONVERGENCE_FLOOR[floor])
+        out[name] = abs(rms(a) - rms(b)) / max(rms(b), CONVERGENCE_FLOOR[floor])
     for name, col in (('pitch', 'body_pitch_rad'), ('roll', 'body_roll_rad')):
-        out[name] = abs(_rms(coarse[col]) - _rms(fine[col])) / max(_rms(fine[col]), 1e-9)
+        out[name] = abs(rms(coarse[col]) - rms(fine[col])) / max(rms(fine[col]), 1e-9)
     worst = max(out, key=out.get)
     return coarse, Check(
         'timestep convergence', out[worst], tol, bool(out[worst] <= tol), 'relative',

@@ -34,7 +34,8 @@ def orifice_zones(stroke: np.ndarray, orifice) -> np.ndarray:
                     np.where(d < orifice.soft_half_length_m + orifice.taper_length_m, 1, 2))
 
 
-def _finite_or_none(x):
+def finite_or_none(x):
+    """``x``, or None where it is a non-finite float (JSON has no NaN)."""
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 
@@ -162,7 +163,7 @@ class RunMetrics:
             'seed': scn.scenario.seed,
             'versions': versions(),
         })
-        return {k: _finite_or_none(v) for k, v in m.items()}
+        return {k: finite_or_none(v) for k, v in m.items()}
 
     def _resonances(self, rec) -> dict:
         """``resonances`` of the run: of the record where it holds the whole

@@ -17,7 +17,8 @@ COLORS = {'passive': '#4c72b0', 'dssa': '#dd5f32', 'soft': '#55a868', 'hard': '#
 ZONE_COLORS = ('#d8f0d8', '#fbeccb', '#f6d5d5')
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, with this package's style."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -53,12 +54,18 @@ def color(label: str, i: int = 0) -> str:
     return COLORS.get(label, f'C{i}')
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
+    """Save ``fig`` as ``path`` (its folder made if missing), close it, and
+    return ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
     import matplotlib.pyplot as plt
     plt.close(fig)
     return path
+
+
+# The old names, still used by damper/fit.py until it moves out of damper/.
+_plt, _save = pyplot, save_figure
 
 
 def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=None) -> Path:
@@ -67,7 +74,7 @@ def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=No
 
     ``window_s = (t0, t1)`` shows only that stretch of the run.
     """
-    plt = _plt()
+    plt = pyplot()
     if window_s is not None:
         runs = {k: {c: np.asarray(v)[(r['t_s'] >= window_s[0]) & (r['t_s'] <= window_s[1])]
                     for c, v in _columns(r).items()} for k, r in runs.items()}
@@ -109,7 +116,7 @@ def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=No
     for a in ax:
         a.legend(loc='upper right', ncol=3)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 QUARTER_CAR_PSDS = (('body_acc_mps2', 'body acceleration ((m/s²)²/Hz)'),
@@ -122,7 +129,7 @@ def psds(runs: dict, path: Path, title: str, keys=QUARTER_CAR_PSDS,
     """PSDs of each run's ``keys`` ((column, panel title) pairs; by default
     body acceleration, suspension deflection and dynamic tire load), one
     panel each, and the Wk-weighted PSD of column ``weighted`` in its panel."""
-    plt = _plt()
+    plt = pyplot()
     keys = [k for k in keys if all(np.isfinite(r[k[0]]).all() for r in runs.values())]
     fig, ax = plt.subplots(1, len(keys), figsize=(4.0 * len(keys), 3.6), layout='constrained')
     ax = np.atleast_1d(ax)
@@ -150,7 +157,7 @@ def psds(runs: dict, path: Path, title: str, keys=QUARTER_CAR_PSDS,
         title += (f'   (Welch, {setting.window}, {setting.resolution_hz:.3g} Hz resolution, '
                   f'{setting.segments} segments)')
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _force_axes(ax) -> None:
@@ -165,7 +172,7 @@ def _force_axes(ax) -> None:
 
 def force_velocity(runs: dict, path: Path, title: str) -> Path:
     """Damper force against stroke velocity during the run, and against stroke."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(10, 4), layout='constrained')
     for i, (label, r) in enumerate(runs.items()):
         kw = dict(s=1.5, alpha=0.35, color=color(label, i), label=label, rasterized=True)
@@ -178,7 +185,7 @@ def force_velocity(runs: dict, path: Path, title: str) -> Path:
         for h in leg.legend_handles:
             h.set_alpha(1)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def standard_plots(rec, scn, plots_dir: Path) -> list[Path]:
@@ -197,7 +204,7 @@ def transmissibility(curves: dict, path: Path, title: str) -> Path:
 
     ``curves`` maps a label to a ``transmissibility.Transmissibility``.
     """
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(2, 2, figsize=(10, 5.6), sharex=True, layout='constrained',
                            gridspec_kw={'height_ratios': [3, 1]})
     for i, (label, tr) in enumerate(curves.items()):
@@ -222,12 +229,12 @@ def transmissibility(curves: dict, path: Path, title: str) -> Path:
     for a in ax[0]:
         a.legend()
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def zone_occupancy(fractions: dict, path: Path, title: str) -> Path:
     """Share of the run in the soft, transient and hard zones, per damper."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 1.2 + 0.45 * len(fractions)), layout='constrained')
     labels = list(fractions)
     left = np.zeros(len(labels))
@@ -244,11 +251,11 @@ def zone_occupancy(fractions: dict, path: Path, title: str) -> Path:
     fig.legend(*ax.get_legend_handles_labels(), loc='outside lower center', ncol=3)
     ax.grid(False)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _amplitude_colors(amplitudes):
-    plt = _plt()
+    plt = pyplot()
     cmap = plt.get_cmap('viridis')
     amps = sorted(set(amplitudes))
     return {a: cmap(0.1 + 0.8 * i / max(len(amps) - 1, 1)) for i, a in enumerate(amps)}
@@ -257,7 +264,7 @@ def _amplitude_colors(amplitudes):
 def dyno_loops(tests, path: Path, title: str) -> Path:
     """Force-velocity loops (hysteresis) and force-displacement work diagrams,
     one colour per stroke amplitude."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.4), layout='constrained')
     colors = _amplitude_colors([t.amplitude_m for t in tests])
     seen = set()
@@ -273,13 +280,13 @@ def dyno_loops(tests, path: Path, title: str) -> Path:
     for a in ax:
         a.legend()
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def dyno_characteristic(by_mode: dict, path: Path, title: str) -> Path:
     """Peak force against peak velocity (rebound up, compression down), and the
     energy per cycle against stroke amplitude; several modes overlay."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.4), layout='constrained')
     # one style per curve of an axes (line style and marker change together:
     # 42 distinct pairs), the colour per mode
@@ -319,12 +326,12 @@ def dyno_characteristic(by_mode: dict, path: Path, title: str) -> Path:
         if a.get_legend_handles_labels()[0]:
             a.legend(fontsize=7, ncol=2)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def restoring_force_surface(tests, path: Path, title: str) -> Path:
     """F(x, v) as a filled contour over every measured point (seed section G)."""
-    plt = _plt()
+    plt = pyplot()
     import matplotlib.tri as mtri
     x = np.concatenate([t.stroke_m for t in tests])
     v = np.concatenate([t.vel_mps for t in tests])
@@ -348,12 +355,12 @@ def restoring_force_surface(tests, path: Path, title: str) -> Path:
     ax.set_ylabel('stroke velocity (m/s)')
     ax.set_title(title)
     ax.grid(False)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def dyno_pressures(test, path: Path, title: str) -> Path:
     """Chamber and reservoir pressures over one cycle of a test."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 3.8), layout='constrained')
     n = len(test.t_s) // max(test.cycles, 1)
     t = test.t_s[-n:] - test.t_s[-n]
@@ -368,7 +375,7 @@ def dyno_pressures(test, path: Path, title: str) -> Path:
     ax.set_ylabel('pressure (bar abs.)')
     ax.legend(loc='upper left')
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def pareto_front(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -385,7 +392,7 @@ def pareto_front(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def sweep_plots(table: dict, swept: list, out: Path, title: str, travel_limit_m=None) -> list:
     """Metrics against the swept parameters (line or heat map) and the Pareto
     front of comfort against road holding, suspension travel as constraint."""
-    plt = _plt()
+    plt = pyplot()
     paths = []
     wk = np.asarray(table['body_acc_wk_rms_mps2'], dtype=float)
     tire = np.asarray(table['tire_force_dyn_rms_N'], dtype=float)
@@ -403,7 +410,7 @@ def sweep_plots(table: dict, swept: list, out: Path, title: str, travel_limit_m=
             a.set_xlabel(k)
             a.set_ylabel(name)
         fig.suptitle(title)
-        paths.append(_save(fig, out / 'metrics_vs_parameter.png'))
+        paths.append(save_figure(fig, out / 'metrics_vs_parameter.png'))
     elif len(numeric) >= 2:
         kx, ky = numeric[:2]
         x, y = np.asarray(table[kx], dtype=float), np.asarray(table[ky], dtype=float)
@@ -424,7 +431,7 @@ def sweep_plots(table: dict, swept: list, out: Path, title: str, travel_limit_m=
             a.set_ylabel(ky)
             a.grid(False)
         fig.suptitle(title)
-        paths.append(_save(fig, out / 'metrics_heatmap.png'))
+        paths.append(save_figure(fig, out / 'metrics_heatmap.png'))
     ok = np.isfinite(wk) & np.isfinite(tire)
     feasible = ok & (travel <= travel_limit_m if travel_limit_m else ok)
     fig, ax = plt.subplots(figsize=(7, 5), layout='constrained')
@@ -442,5 +449,5 @@ def sweep_plots(table: dict, swept: list, out: Path, title: str, travel_limit_m=
     ax.set_ylabel('weighted body acceleration (m/s²)  (comfort: lower is better)')
     ax.legend()
     ax.set_title(title)
-    paths.append(_save(fig, out / 'pareto.png'))
+    paths.append(save_figure(fig, out / 'pareto.png'))
     return paths

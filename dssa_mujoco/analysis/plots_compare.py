@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import ZONE_COLORS, _plt, _save, color
+from .plots import ZONE_COLORS, pyplot, save_figure, color
 from .tradeoff import blend_label
 
 
@@ -18,7 +18,7 @@ def deflection_psds(f: np.ndarray, psd: dict, bands: dict, path: Path, title: st
                     setting=None) -> Path:
     """Suspension-deflection PSD of every mode on log axes (the seed's
     Fig. 10(b)), the claims' bands shaded; below, each mode over passive."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True, layout='constrained',
                            gridspec_kw={'height_ratios': [3, 1.3]})
     shown = (f >= 0.3) & (f <= 40)
@@ -50,13 +50,13 @@ def deflection_psds(f: np.ndarray, psd: dict, bands: dict, path: Path, title: st
         title += (f'\n(Welch, {setting.window}, {setting.resolution_hz:.3g} Hz resolution, '
                   f'{setting.segments} segments)')
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def tradeoff(tr, path: Path, title: str) -> Path:
     """Comfort (Wk rms) against road holding (dynamic tire load rms): every
     mode, and the line of fixed dampers from hard to soft."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5), layout='constrained')
     line = np.array([r[1:] for r in tr.line])
     ax.plot(line[:, 0], line[:, 1], '-', color='0.45', lw=1.2, zorder=1,
@@ -83,7 +83,7 @@ def tradeoff(tr, path: Path, title: str) -> Path:
     fig.suptitle(f'{title}\nDSSA {abs(tr.distance_pct):.2f} % of the metrics '
                  f'{"from" if tr.side == "on" else "on the " + tr.side + " side of"} '
                  'the fixed-damper line')
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def force_stroke_at_velocity(runs: dict, orifice, path: Path, title: str,
@@ -93,7 +93,7 @@ def force_stroke_at_velocity(runs: dict, orifice, path: Path, title: str,
     the orifice's soft, transient and hard zones shaded.  At a fixed velocity
     a passive damper's force does not depend on the stroke; a DSSA's drops in
     the soft zone.  Points are the samples, lines the medians over 2 mm bins."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(10, 4), layout='constrained')
     c0, z1, z2 = (1000 * orifice.center_m, 1000 * orifice.soft_half_length_m,
                   1000 * orifice.taper_length_m)
@@ -129,4 +129,4 @@ def force_stroke_at_velocity(runs: dict, orifice, path: Path, title: str,
     handles, labels = ax[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc='outside lower center', ncol=5)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)

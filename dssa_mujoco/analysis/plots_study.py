@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import _plt, _save, color
+from .plots import pyplot, save_figure, color
 
 
 def pareto_plot(path: Path, *, names: tuple[str, ...], goals: tuple[str, ...],
@@ -17,7 +17,7 @@ def pareto_plot(path: Path, *, names: tuple[str, ...], goals: tuple[str, ...],
     front joined in order, the starting and chosen designs, and the line of
     fixed dampers between soft and hard where it is known.  One objective:
     the objective of each trial in the order they ran."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5.2))
     p = np.asarray(points, dtype=float)
     if p.shape[1] >= 2:
@@ -53,13 +53,13 @@ def pareto_plot(path: Path, *, names: tuple[str, ...], goals: tuple[str, ...],
     ax.set_title(title)
     ax.legend()
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def characteristic(path: Path, curves: dict, strokes: dict, title: str) -> Path:
     """Force against velocity (``curves``: label -> (v, F)) and against stroke
     at a fixed stroke velocity (``strokes``: label -> (x, F_rebound, F_compression))."""
-    plt = _plt()
+    plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
     for i, (label, (v, f)) in enumerate(curves.items()):
         a.plot(v, f, c=color(label, i), label=label)
@@ -76,4 +76,4 @@ def characteristic(path: Path, curves: dict, strokes: dict, title: str) -> Path:
     b.legend()
     fig.suptitle(title)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -26,7 +26,9 @@ pre { background: #f6f6f6; padding: 1em; overflow-x: auto; font-size: 0.82em; }
 """
 
 
-def _img(path: Path) -> str:
+def img_tag(path: Path) -> str:
+    """An ``<img>`` tag holding the PNG at ``path`` inline (base64): the page
+    needs no other file."""
     data = base64.b64encode(Path(path).read_bytes()).decode()
     return f'<img src="data:image/png;base64,{data}" alt="{html.escape(Path(path).stem)}">'
 
@@ -150,7 +152,7 @@ def _claims(claims, bands, image, random_road) -> str:
 <p class="note">Each band spans one octave centred on the resonance ({html.escape(where)}).
 The verdicts are computed from this run, with these parameters, not taken from the paper;
 the same numbers are in <code>claims.csv</code>.{caveat}</p>
-{_img(image) if image else ''}"""
+{img_tag(image) if image else ''}"""
 
 
 def _tradeoff(tr, image) -> str:
@@ -169,7 +171,7 @@ def _tradeoff(tr, image) -> str:
                     f'<small>({100 * (y / ref[1] - 1):+.2f}%)</small></td></tr>')
     return f"""<h2>Comfort against road holding</h2>
 <p class="summary">{html.escape(tr.sentence())}</p>
-{_img(image) if image else ''}
+{img_tag(image) if image else ''}
 <table><tr><th>damper</th><th>orifice open (fraction of its area)</th>
 <th>dynamic tire load, rms (N)</th><th>Wk body acceleration, rms (m/s²)</th></tr>
 {''.join(rows)}</table>
@@ -192,7 +194,7 @@ does not depend on where the piston is; the DSSA's bypass orifice is open within
 orifice bypasses the piston valve; in compression most of the force comes from the body
 valve, which the rod's displaced oil passes either way, so the DSSA's soft zone shows
 mainly in rebound.</p>
-{_img(image)}"""
+{img_tag(image)}"""
 
 
 def write(path: Path, *, scn, modes, metrics, summary, images, table, claims=None, bands=None,
@@ -203,7 +205,7 @@ def write(path: Path, *, scn, modes, metrics, summary, images, table, claims=Non
     images = dict(images)
     lead = {k: images.pop(k, None) for k in (CLAIMS_FIGURE, TRADEOFF_FIGURE,
                                              SENSITIVITY_FIGURE)}
-    figs = ''.join(f'<h2>{html.escape(name.capitalize())}</h2>{_img(p)}'
+    figs = ''.join(f'<h2>{html.escape(name.capitalize())}</h2>{img_tag(p)}'
                    for name, p in images.items())
     shown = ([m for m in ('passive', 'dssa') if m in modes]
              + [m for m in modes if m not in ('passive', 'dssa')])

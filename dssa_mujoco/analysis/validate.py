@@ -43,6 +43,7 @@ from ..params import plain
 from ..scenario import load_scenario
 from ..vehicles import roads
 from . import iso2631, linear, spectra
+from .metrics import rms
 
 # ISO 2631-1:1997 Table 3 (Wk x 1000) at nominal band frequencies.
 WK_TABLE = {0.5: 418, 1.0: 482, 2.0: 531, 4.0: 967, 6.3: 1054, 8.0: 1036, 10.0: 988,
@@ -109,15 +110,8 @@ def summary(checks: list[Check]) -> str:
 HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
 
 
-def _rms(x):
-    return float(np.sqrt(np.mean(np.square(x))))
-
-
-def _rel(a, b):
-    return abs(a - b) / max(abs(b), 1e-12)
-
-
-def _with(scn, **info):
+def with_scenario(scn, **info):
+    """``scn`` with these fields of its ``[scenario]`` table replaced."""
     return dataclasses.replace(scn, scenario=dataclasses.replace(scn.scenario, **info))
 
 
@@ -139,7 +133,7 @@ def check_convergence(scn, tol=CONVERGENCE_TOL):
                              f'the run at the scenario\'s step did not complete: {coarse.error}',
                              advice, {'error': coarse.error})
     fine = simulate(dataclasses.replace(
-        _with(scn, timestep_s=dt / 10),
+        with_scenario(scn, timestep_s=dt / 10),
         output=dataclasses.replace(scn.output, sample_hz=1.0 / dt)))
     out = {}
     for label, col in (('body acceleration', 'body_acc_mps2'), ('dynamic tire load',
@@ -149,7 +143,7 @@ def check_convergence(scn, tol=CONVERGENCE_TOL):
         if not np.isfinite(a).all():
             continue
         a, b = a - a.mean(), b - b.mean()
-        out[label] = abs(_rms(a) - _rms(b)) / max(_rms(b), CONVERGENCE_FLOOR[label])
+        out[label] = abs(rms(a) - rms(b)) / max(rms(b), CONVERGENCE_FLOOR[label])
     worst = max(out, key=out.get)
     return coarse, Check(
         name, out[worst], tol, bool(out[worst] <= tol), 'relative',
@@ -279,7 +273,7 @@ def check_linear_limit(scn, tol=LINEAR_LIMIT_TOL):
         scn.damper, mode='linear', linear=dataclasses.replace(
             scn.damper.linear, c_rebound_Ns_per_m=c, c_compression_Ns_per_m=c,
             static_force_N=0.0)))
-    lin = _with(lin, timestep_s=min(scn.scenario.timestep_s / 4, 1e-4))
+    lin = with_scenario(lin, timestep_s=min(scn.scenario.timestep_s / 4, 1e-4))
     freqs = np.array(LINEAR_LIMIT_HZ)
     mats, body = linear_matrices(scn, c)
 
@@ -417,7 +411,7 @@ def write(checks: list[Check], scn, out: Path) -> None:
 
     from .. import files
     from . import plots as P
-    from .report import CSS, _img
+    from .report import CSS, img_tag
     data = {'scenario': scn.scenario.name, 'passed': all(c.passed for c in checks),
             'checks': [{**dataclasses.asdict(c), 'status': c.status, 'result': c.result()}
                        for c in checks]}
@@ -425,7 +419,7 @@ def write(checks: list[Check], scn, out: Path) -> None:
     imgs = []
     lin = next((c for c in checks if c.name == 'linear limit' and c.details), None)
     if lin is not None:
-        plt = P._plt()
+        plt = P.pyplot()
         fig, ax = plt.subplots(figsize=(6.5, 3.8), layout='constrained')
         d = lin.details
         ax.loglog(d['dense_f_hz'], d['theory'], 'k-', lw=1,
@@ -438,10 +432,10 @@ def write(checks: list[Check], scn, out: Path) -> None:
         ax.set_ylabel('|body z / road z|')
         ax.legend(fontsize='small')
         ax.set_title(f'linear limit: largest difference {lin.quantity(lin.value)}')
-        imgs.append(P._save(fig, out / 'plots' / 'linear_limit.png'))
+        imgs.append(P.save_figure(fig, out / 'plots' / 'linear_limit.png'))
     bench = next((c for c in checks if c.name == 'bench steady state' and c.details), None)
     if bench is not None:
-        plt = P._plt()
+        plt = P.pyplot()
         fig, ax = plt.subplots(figsize=(6.5, 3.8), layout='constrained')
         v, f, ref = np.array(bench.details['points']).T
         ax.plot(v, ref, 'k-', label='closed-form valve equations')
@@ -450,7 +444,7 @@ def write(checks: list[Check], scn, out: Path) -> None:
         ax.set_ylabel('force (N)')
         ax.legend()
         ax.set_title('bench steady state')
-        imgs.append(P._save(fig, out / 'plots' / 'bench.png'))
+        imgs.append(P.save_figure(fig, out / 'plots' / 'bench.png'))
     css = {'pass': 'better', 'FAIL': 'worse', 'skipped': ''}
 
     def row(c):
@@ -471,7 +465,7 @@ def write(checks: list[Check], scn, out: Path) -> None:
             f'</p><table><tr><th>check</th><th>value</th><th>tolerance</th><th>result</th>'
             f'<th style="text-align:left">what it means</th></tr>'
             + ''.join(row(c) for c in checks) + '</table>'
-            + ''.join(_img(p) for p in imgs) + '</body></html>')
+            + ''.join(img_tag(p) for p in imgs) + '</body></html>')
     files.write_text(out / 'validation.html', page)
 
 

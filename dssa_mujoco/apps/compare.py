@@ -142,7 +142,7 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
     rows = {'damper_mode': list(modes)}
     for k in keys:
         rows[k] = [metrics[m].get(k) for m in modes]
-    files.write_text(out / 'comparison.csv', _csv_rows(rows))
+    files.write_text(out / 'comparison.csv', csv_rows(rows))
 
     plots_dir = out / 'plots'
     title = scn.scenario.name
@@ -238,7 +238,9 @@ def _road_words(scn) -> str:
         return scn.road.type
 
 
-def _csv_rows(rows: dict) -> str:
+def csv_rows(rows: dict) -> str:
+    """``{column: values}`` as CSV text: a header row, then one row per
+    index; floats with 10 significant digits (``files.csv_cell``)."""
     def fmt(v):
         return files.csv_cell(v, '{:.10g}'.format)
     keys = list(rows)

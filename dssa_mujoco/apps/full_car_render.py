@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .render import ZONE_RGBA, Scene, _load
+from .render import ZONE_RGBA, Scene, load_run
 from ..vehicles.full_car_params import AXLE_OF, CORNERS, FullCarParams
 
 
@@ -26,7 +26,7 @@ class FullCarScene(Scene):
         import mujoco
         from .. import params as P
         from ..mj.models import load_spec
-        self.cols, self.table = _load(run)
+        self.cols, self.table = load_run(run)
         v = P.load(FullCarParams, self.table.get('vehicle'), where='vehicle', source=str(run))
         spec = load_spec('full_car')
         for c in CORNERS:

@@ -123,7 +123,7 @@ class FullCarMetrics:
                 out[key] = None
             for c in CORNERS:
                 out[f'{c}_{key}'] = corners[c][key]
-        return {k: M._finite_or_none(v) if not isinstance(v, dict) else v
+        return {k: M.finite_or_none(v) if not isinstance(v, dict) else v
                 for k, v in out.items()}
 
 
@@ -203,8 +203,8 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
 def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=None) -> Path:
     """Heave, pitch and roll, the driver's seat acceleration, the four tire
     loads and the four damper strokes (orifice zones shaded), per run."""
-    from ..analysis.plots import ZONE_COLORS, _plt, _save, color, envelope
-    plt = _plt()
+    from ..analysis.plots import ZONE_COLORS, pyplot, save_figure, color, envelope
+    plt = pyplot()
     if window_s is not None:
         runs = {k: {c: np.asarray(v)[(r['t_s'] >= window_s[0]) & (r['t_s'] <= window_s[1])]
                     for c, v in r.items()} for k, r in runs.items()}
@@ -244,7 +244,7 @@ def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=No
     for a in ax[-2:]:
         a.set_xlabel('time (s)')
     fig.suptitle(title + ' (front solid, rear dashed)')
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def psds(runs: dict, path: Path, title: str) -> Path:
@@ -289,7 +289,7 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
     from concurrent.futures import ProcessPoolExecutor
 
     from ..analysis import report
-    from .compare import _csv_rows, summary
+    from .compare import csv_rows, summary
     out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
     workers = min(workers or os.cpu_count() or 1, len(modes))
     if not quiet:
@@ -312,7 +312,7 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
     keys = [k for k, v in metrics_[modes[0]].items() if not isinstance(v, (dict, str))
             or k in ('comfort_iso2631', 'error')]
     rows = {'damper_mode': list(modes)} | {k: [metrics_[m].get(k) for m in modes] for k in keys}
-    files.write_text(out / 'comparison.csv', _csv_rows(rows))
+    files.write_text(out / 'comparison.csv', csv_rows(rows))
     t = cols[modes[0]]['t_s']
     duration = len(t) * (t[1] - t[0])
     window = (duration / 2 - 2.5, duration / 2 + 2.5) if duration > 12 else None

@@ -107,7 +107,9 @@ class Trial:
         return self.status == Status.OK and all(v <= 0 for v in self.violations(study))
 
 
-def _metric_names(study: Study) -> tuple[str, ...]:
+def metric_names(study: Study) -> tuple[str, ...]:
+    """The metrics the study's objectives and constraints name, each once,
+    objectives first."""
     names = [o.metric for o in study.objectives] + [c.metric for c in study.constraints]
     return tuple(dict.fromkeys(names))
 
@@ -129,7 +131,7 @@ def combine(study: Study, per_scenario: dict) -> dict:
 
 def header(study: Study) -> list[str]:
     return (['trial', 'status', 'error'] + [v.name for v in study.variables]
-            + list(_metric_names(study)) + ['feasible', 'wall_s'])
+            + list(metric_names(study)) + ['feasible', 'wall_s'])
 
 
 _cell = files.csv_cell      # floats by repr: a resumed study reads its designs back exactly
@@ -165,7 +167,7 @@ def read_trials(path: Path, study: Study) -> list[Trial]:
                               if v.choices else float(text))
         metrics = None
         if r['status'] == Status.OK:
-            metrics = {m: float(r[m]) for m in _metric_names(study)}
+            metrics = {m: float(r[m]) for m in metric_names(study)}
         out.append(Trial(int(r['trial']), values, r['status'], r['error'], metrics,
                          float(r['wall_s'] or 0.0)))
     return out
@@ -234,7 +236,7 @@ def run_study(study: Study, out: Path, *, workers: int = 0, scheduler: str | Non
         print(f'{study.name}: {study.budget} trials, {len(trials)} already done, running '
               f'{max(todo, 0)} on {workers if not scheduler else scheduler}', flush=True)
     write_trials(path, study, trials)
-    names = _metric_names(study)
+    names = metric_names(study)
     dist = _distributions(study)
     next_number = max((t.number for t in trials), default=-1) + 1
 
@@ -355,7 +357,7 @@ def write_results(study: Study, trials: list[Trial], out: Path) -> tuple[Trial |
         for old in designs.glob('trial_*.toml'):
             old.unlink()
     designs.mkdir(exist_ok=True)
-    cols = (['trial', 'params'] + [v.name for v in study.variables] + list(_metric_names(study)))
+    cols = (['trial', 'params'] + [v.name for v in study.variables] + list(metric_names(study)))
     lines = [','.join(cols)]
     scen = ', '.join(ref for ref, _ in study.scenarios)
     for t in on_front:

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import plots_study
-from ..analysis.report import CSS, _img
+from ..analysis.report import CSS, img_tag
 from ..damper.dampers import make_damper
 from ..scenario import load_scenario
 from .. import files
-from .optimize import Trial, _metric_names, combine, design_name
+from .optimize import Trial, metric_names, combine, design_name
 from .study import Goal, Study
 from .sweep import run_metrics
 
@@ -101,7 +101,7 @@ def report(study: Study, trials: list[Trial], on_front: list[Trial], chosen: Tri
     if start is not None:
         designs['start'] = (start.values, ())
         designs['passive'] = (start.values, ('damper.mode="passive"',))
-    names = tuple(dict.fromkeys(SHOWN + _metric_names(study)))
+    names = tuple(dict.fromkeys(SHOWN + metric_names(study)))
     for label, (values, extra) in designs.items():
         try:
             per = {n: [] for n in names}
@@ -109,7 +109,7 @@ def report(study: Study, trials: list[Trial], on_front: list[Trial], chosen: Tri
                 m = run_metrics(ref, study.overrides(values) + list(extra))
                 for n in names:
                     per[n].append(m.get(n))
-            runs[label] = {n: (combine(study, per).get(n) if n in _metric_names(study)
+            runs[label] = {n: (combine(study, per).get(n) if n in metric_names(study)
                                else per[n][0]) for n in names}
         except Exception:  # noqa: BLE001 - the table shows what could be run
             continue
@@ -119,11 +119,11 @@ def report(study: Study, trials: list[Trial], on_front: list[Trial], chosen: Tri
         f'<tr><td>{html.escape(n)}</td>'
         + ''.join(f'<td>{_fmt(r.get(n))}</td>' for r in runs.values()) + '</tr>' for n in names)
     var_names = [v.name for v in study.variables]
-    metric_names = list(_metric_names(study))
+    shown_metrics = list(metric_names(study))
     front_rows = ''.join(
         f'<tr><td>{t.number}</td><td>{design_name(t)}</td>'
         + ''.join(f'<td>{_fmt(t.values[v])}</td>' for v in var_names)
-        + ''.join(f'<td>{_fmt(t.metrics[m])}</td>' for m in metric_names) + '</tr>'
+        + ''.join(f'<td>{_fmt(t.metrics[m])}</td>' for m in shown_metrics) + '</tr>'
         for t in on_front)
     goals = '; '.join(f'{o.goal.value} {o.metric}' for o in study.objectives)
     cons = '; '.join(f'{c.metric}' + (f' <= {c.max:g}' if c.max is not None else '')
@@ -144,14 +144,14 @@ Variables: {html.escape(variables)}. Objectives: {html.escape(goals)}. Constrain
 {html.escape(cons)}. {len(trials)} of {study.budget} trials ({failed} failed),
 algorithm {study.algorithm.value}, seed {study.seed}. The chosen design is
 {html.escape(how)}.</p>
-<h2>The front</h2>{_img(figure_path)}
+<h2>The front</h2>{img_tag(figure_path)}
 <table><tr><th>trial</th><th>design</th>{''.join(f'<th>{html.escape(v)}</th>' for v in var_names)}
-{''.join(f'<th>{html.escape(m)}</th>' for m in metric_names)}</tr>{front_rows}</table>
+{''.join(f'<th>{html.escape(m)}</th>' for m in shown_metrics)}</tr>{front_rows}</table>
 <h2>The chosen design against the start and the passive damper</h2>
 <table><tr><th>metric</th>{head}</tr>{rows}</table>
 <p class="note">Values on the first scenario, the study's metrics combined over its
 scenarios as the study combines them.</p>
-{'<h2>The dampers</h2>' + _img(char) if char else ''}
+{'<h2>The dampers</h2>' + img_tag(char) if char else ''}
 </body></html>
 """
     path = out / 'report.html'

@@ -130,7 +130,8 @@ def render_dir(run_dir, *, fps=None, size=None, start=None, end=None, strip=True
 # ----------------------------------------------------------------------------
 # The child process: MUJOCO_GL is set, mujoco may be imported.
 
-def _load(run: Path):
+def load_run(run: Path):
+    """A run folder's time series and its resolved scenario table."""
     from ..scenario import read_toml
     from ..files import read_run_table
     return read_run_table(run), read_toml(run / 'scenario.resolved.toml')
@@ -148,7 +149,7 @@ class Scene:
         import mujoco
         from ..mj.models import PARTS, heights_matrix, load_spec
         from ..scenario import MODEL_OF_KIND
-        self.cols, self.table = _load(run)
+        self.cols, self.table = load_run(run)
         kind = self.table['scenario']['kind']
         self.model = load_spec(MODEL_OF_KIND[kind]).compile()
         self.data = mujoco.MjData(self.model)

@@ -23,7 +23,9 @@ BODY_MASS = {'wheel': 'wheel_mass_kg', 'tube': 'tube_mass_kg',
              'piston': 'piston_mass_kg', 'body': 'body_mass_kg'}
 
 
-def _set_tendon(spec, name, k, c, preload_N):
+def set_tendon(spec, name, k, c, preload_N):
+    """Set tendon ``name`` of ``spec``: stiffness ``k``, damping ``c``, and
+    the spring length that makes its force ``preload_N`` at zero length."""
     t = spec.tendon(name)
     t.stiffness[0] = k
     t.damping[0] = c
@@ -99,13 +101,13 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
         if b is not None:
             b.mass = getattr(v, key)
     k_w = v.washer_upper_k_N_per_m + v.washer_lower_k_N_per_m
-    _set_tendon(spec, 'spring', v.spring_k_N_per_m, 0.0, loads.spring_N)
+    set_tendon(spec, 'spring', v.spring_k_N_per_m, 0.0, loads.spring_N)
     for side in ('upper', 'lower'):
         k = getattr(v, f'washer_{side}_k_N_per_m')
-        _set_tendon(spec, f'washer_{side}', k, getattr(v, f'washer_{side}_c_Ns_per_m'),
+        set_tendon(spec, f'washer_{side}', k, getattr(v, f'washer_{side}_c_Ns_per_m'),
                     loads.washers_N * k / k_w)
     if spec.tendon('bush') is not None:
-        _set_tendon(spec, 'bush', v.bush_k_N_per_m, v.bush_c_Ns_per_m, loads.bush_N)
+        set_tendon(spec, 'bush', v.bush_k_N_per_m, v.bush_c_Ns_per_m, loads.bush_N)
     else:
         # The rig: the bush ties the tube to the moving base, a joint spring
         # on the tube's height plus the base force kd x0 + cd x0' (actuator).

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..mj.models import _set_tendon, load_spec, plain_force_actuator, strip_to_mechanics
+from ..mj.models import set_tendon, load_spec, plain_force_actuator, strip_to_mechanics
 from .full_car_params import CORNERS, FullCarParams
 from .vehicle import static_loads
 
@@ -96,12 +96,12 @@ def build(v: FullCarParams, damper_tension_N: dict, timestep_s: float, *,
         for part in ('piston', 'tube', 'wheel'):
             spec.body(f'{c}_{part}').mass = getattr(p, f'{part}_mass_kg')
         k_w = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
-        _set_tendon(spec, f'{c}_spring', p.spring_k_N_per_m, 0.0, ld.spring_N)
+        set_tendon(spec, f'{c}_spring', p.spring_k_N_per_m, 0.0, ld.spring_N)
         for side in ('upper', 'lower'):
             k = getattr(p, f'washer_{side}_k_N_per_m')
-            _set_tendon(spec, f'{c}_washer_{side}', k, getattr(p, f'washer_{side}_c_Ns_per_m'),
+            set_tendon(spec, f'{c}_washer_{side}', k, getattr(p, f'washer_{side}_c_Ns_per_m'),
                         ld.washers_N * k / k_w)
-        _set_tendon(spec, f'{c}_bush', p.bush_k_N_per_m, p.bush_c_Ns_per_m, ld.bush_N)
+        set_tendon(spec, f'{c}_bush', p.bush_k_N_per_m, p.bush_c_Ns_per_m, ld.bush_N)
         # The tire's tendon: the wheel's height, with this car's lever arms.
         spec.delete(spec.tendon(f'{c}_tire'))
         t = spec.add_tendon(name=f'{c}_tire')
