@@ -188,17 +188,6 @@ def force_velocity(runs: dict, path: Path, title: str) -> Path:
     return save_figure(fig, path)
 
 
-def standard_plots(rec, scn, plots_dir: Path) -> list[Path]:
-    """The plots of one road or rig run."""
-    label = scn.damper.mode
-    title = f'{scn.scenario.name}: {label} damper'
-    runs = {label: rec}
-    # The PSDs and transmissibility belong to `dssa compare`'s report.
-    return [time_histories(runs, plots_dir / 'time_histories.png', title,
-                           scn.damper.hydraulic.orifice if label == 'dssa' else None),
-            force_velocity(runs, plots_dir / 'force_velocity.png', title)]
-
-
 def transmissibility(curves: dict, path: Path, title: str) -> Path:
     """|T| of body displacement and of force, with the coherence below.
 

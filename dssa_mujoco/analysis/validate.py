@@ -40,7 +40,6 @@ from ..damper import hydraulics as hy
 from ..damper.dampers import make_damper, run_stroke
 from ..mj.simulation import simulate
 from ..params import plain
-from ..scenario import load_scenario
 from ..vehicles import roads
 from . import iso2631, linear, spectra
 from .metrics import rms
@@ -467,8 +466,3 @@ def write(checks: list[Check], scn, out: Path) -> None:
             + ''.join(row(c) for c in checks) + '</table>'
             + ''.join(img_tag(p) for p in imgs) + '</body></html>')
     files.write_text(out / 'validation.html', page)
-
-
-def run(ref: str, *, params_files=(), overrides=()) -> tuple[list[Check], object]:
-    scn, _ = load_scenario(ref, params_files=params_files, overrides=overrides)
-    return validate(scn), scn

@@ -106,7 +106,7 @@ def summary(metrics: dict, modes, road: str) -> str:
 
 
 def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, workers=0,
-            video=False, blends=BLEND_FRACTIONS) -> Path:
+            blends=BLEND_FRACTIONS) -> Path:
     """Run, tabulate, plot and report; returns the comparison folder.
 
     With passive, soft, hard and dssa among ``modes`` it also judges the
@@ -118,7 +118,7 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
     if scn.scenario.kind == 'full_car':
         from . import full_car_run
         return full_car_run.compare(scn, modes, out=out, force=force, quiet=quiet,
-                                    workers=workers, video=video)
+                                    workers=workers)
     from ..analysis import report
     modes = list(modes)
     out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')

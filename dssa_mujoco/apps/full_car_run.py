@@ -283,7 +283,7 @@ def _run_one(scn, mode: str, out: Path):
     return m, files.read_run_table(out, PLOT_COLUMNS)     # 60 s runs: the rows read back
 
 
-def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=False) -> Path:
+def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0) -> Path:
     """``dssa compare`` of a full car: each mode on all four corners, a table,
     the plots and the report (``compare.compare``'s folder layout)."""
     from concurrent.futures import ProcessPoolExecutor
