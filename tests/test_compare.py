@@ -259,12 +259,9 @@ def test_a_rig_has_no_unsprung_mass_to_judge_claims_on(tmp_path):
     assert 'a rig has no unsprung mass' in (out / 'report.html').read_text()
 
 
-def test_the_report_names_the_passive_damper(monkeypatch):
+def test_the_report_names_the_passive_damper():
     from dssa_mujoco.analysis import report
-    from dssa_mujoco.damper import damper_params
+    from dssa_mujoco.damper.damper_params import describe_passive
     scn, _ = load_scenario('iso8608_C_60kmh')
-    monkeypatch.delattr(damper_params, 'describe_passive', raising=False)
     assert 'orifice closed' in report.passive_text(scn.damper)
-    monkeypatch.setattr(damper_params, 'describe_passive', lambda d: f'a {d.mode} damper',
-                        raising=False)
-    assert report.passive_text(scn.damper) == 'a dssa damper'
+    assert report.passive_text(scn.damper) == describe_passive(scn.damper)

@@ -46,10 +46,6 @@ def envelope(t: np.ndarray, y: np.ndarray, points: int = 4000):
     return tt, yy
 
 
-def _columns(r) -> dict:
-    return r.columns if hasattr(r, 'columns') else r
-
-
 def color(label: str, i: int = 0) -> str:
     return COLORS.get(label, f'C{i}')
 
@@ -72,12 +68,14 @@ def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=No
     """Road and body motion, body acceleration, suspension deflection and
     stroke (orifice zones shaded), damper force and chamber pressures.
 
-    ``window_s = (t0, t1)`` shows only that stretch of the run.
+    ``runs``: ``{label: {column: array}}`` (a run table as read back, or
+    ``PlotSamples.envelope()``); ``window_s = (t0, t1)`` shows only that
+    stretch of the run.
     """
     plt = pyplot()
     if window_s is not None:
         runs = {k: {c: np.asarray(v)[(r['t_s'] >= window_s[0]) & (r['t_s'] <= window_s[1])]
-                    for c, v in _columns(r).items()} for k, r in runs.items()}
+                    for c, v in r.items()} for k, r in runs.items()}
         title += f'  ({window_s[0]:g}-{window_s[1]:g} s)'
 
     hydraulic = any(np.isfinite(r['p_comp_Pa']).any() for r in runs.values())

@@ -92,12 +92,8 @@ SOURCE = {'measured': 'measured on the passive run (peaks of the road-to-body an
 
 def passive_text(damper) -> str:
     """Which damper the passive mode is, in words."""
-    from ..damper import damper_params
-    describe = getattr(damper_params, 'describe_passive', None)
-    if describe is not None:
-        return describe(damper)
-    return ('the DSSA\'s own damper with the orifice closed (the seed\'s definition, '
-            'identical to hard)')
+    from ..damper.damper_params import describe_passive
+    return describe_passive(damper)
 
 
 def _claim_numbers(c) -> str:

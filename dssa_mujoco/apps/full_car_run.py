@@ -324,13 +324,9 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0) -> Pat
             cols, out / 'plots' / 'psd.png', scn.scenario.name)
     text = summary(metrics_, modes, road_description(scn)).replace(
         'weighted body acceleration', "weighted acceleration at the centre of mass")
-    # The quarter car's claims (its deflection spectra) are not judged here;
-    # a report.write that still takes them as ``psd_ratios`` gets none.
-    import inspect
-    extra = {'psd_ratios': {}} if 'psd_ratios' in inspect.signature(report.write).parameters \
-        else {}
+    # The quarter car's claims (its deflection spectra) are not judged here.
     report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics_, summary=text,
-                 images=images, table=TABLE, **extra)
+                 images=images, table=TABLE)
     if not quiet:
         print(text, flush=True)
     return out
