@@ -10,6 +10,7 @@ import pytest
 from dssa_mujoco.analysis import iso2631, metrics as M, spectra
 from dssa_mujoco.analysis.accumulators import Moments, PlotSamples, WelchSpectra, WkFilter, wk_sos
 from dssa_mujoco import files
+from dssa_mujoco.damper.damper_params import HYDRAULIC_MODES
 from dssa_mujoco.apps.runner import write_run
 from dssa_mujoco.errors import SimulationError
 from dssa_mujoco.mj.simulation import COLUMNS, Record, simulate
@@ -121,7 +122,7 @@ def test_streamed_folder_equals_the_run_in_memory(tmp_path, name, duration_s):
     whole = simulate(scn)
     assert_same_metrics(m, M.road_metrics(whole, scn))
     cols = dict(whole.columns)
-    if scn.damper.mode not in M.HYDRAULIC_MODES:
+    if scn.damper.mode not in HYDRAULIC_MODES:
         for c in ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2'):
             cols[c] = cols[c] * np.nan
     assert (tmp_path / 'timeseries.csv').read_text() == files.csv_text(cols, COLUMNS)

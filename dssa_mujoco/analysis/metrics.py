@@ -7,6 +7,7 @@ import platform
 
 import numpy as np
 
+from ..damper.damper_params import HYDRAULIC_MODES
 from . import iso2631, spectra
 
 SPRUNG_BAND_HZ = (0.5, 3.0)
@@ -39,7 +40,6 @@ def finite_or_none(x):
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 
-HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
 # Columns whose count, sums and extremes the metrics need.
 MOMENTS = ('road_m', 'body_acc_mps2', 'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps',
            'damper_force_N', 'tire_force_N', 'p_comp_Pa', 'p_reb_Pa')

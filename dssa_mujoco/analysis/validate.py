@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ..damper import hydraulics as hy
+from ..damper.damper_params import HYDRAULIC_MODES
 from ..damper.dampers import make_damper, run_stroke
 from ..mj.simulation import simulate
 from ..params import plain
@@ -104,9 +105,6 @@ def summary(checks: list[Check]) -> str:
         return ''
     return (f'{len(failed)} of {len(checks)} checks failed: '
             + '; '.join(f'{c.name} {c.result()}' for c in failed))
-
-
-HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
 
 
 def with_scenario(scn, **info):

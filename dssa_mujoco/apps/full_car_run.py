@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import metrics as M
+from ..damper.damper_params import HYDRAULIC_MODES
 from .. import files
 from . import outputs
 from .runner import sample_dt_s
@@ -27,7 +28,6 @@ from ..vehicles.full_car import (COLUMNS, HYDRAULIC_COLUMNS, corner_columns, cor
                                  corner_view, road_description, simulate)
 from ..vehicles.full_car_params import AXLE_OF, CORNERS
 
-HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
 CORNER_KEYS = ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
                'tire_force_min_N', 'tire_liftoff_s', 'susp_defl_rms_m', 'susp_defl_max_m',
                'damper_stroke_max_m', 'damper_stroke_min_m', 'damper_stroke_rms_m',

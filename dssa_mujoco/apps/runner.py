@@ -19,6 +19,7 @@ import numpy as np
 
 from ..analysis import metrics as M
 from ..analysis.accumulators import PlotSamples
+from ..damper.damper_params import HYDRAULIC_MODES
 from ..errors import InputError
 from ..mj.simulation import COLUMNS, HYDRAULIC_COLUMNS, sample_every, simulate
 from .. import files
@@ -170,7 +171,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
     metrics = M.RunMetrics(scn, sample_dt_s(scn))
     samples = PlotSamples(expected_rows(scn)) if plots else None
-    hydraulic = scn.damper.mode in M.HYDRAULIC_MODES
+    hydraulic = scn.damper.mode in HYDRAULIC_MODES
 
     with files.TableWriter(out, COLUMNS, fmt) as table:
         def on_chunk(columns):
