@@ -47,9 +47,10 @@ import numpy as np
 from .. import params as P
 from ..damper import damper_keys
 from ..damper.damper_params import MODES, DamperParams
-from ..damper.dampers import Damper, make_damper
+from ..damper.dampers import TABLE, Damper, make_damper
 from ..errors import InputError
 from . import library
+from .status import Status, message
 
 INSTANCE_PREFIX = 'dssa:'           # the plugin instance of actuator NAME is 'dssa:NAME'
 DEFAULT_CLASS = 'dssa_damper'       # the MJCF default class of the damper actuators
@@ -60,8 +61,7 @@ READ_KEYS = ('stroke_m', 'vel_mps', 'force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_P
 # A damper's block of plugin_state (dssa_plugin.c), the workspace last.
 B_LIVE, B_T, B_X, B_V, B_F0, B_C, B_FORCE, B_STATUS = range(8)
 B_W = 8
-# Values of B_STATUS.
-LIVE, BOTTOMED, SOLVER = 0, 1, 2
+# Values of B_STATUS: status.Status (OK while the damper works).
 
 _ACT = mujoco.mjtObj.mjOBJ_ACTUATOR
 
@@ -105,7 +105,7 @@ def plugin_config(damper: Damper) -> dict[str, str]:
     a table damper carries its points)."""
     config = damper_keys.config(damper.source or DamperParams(mode=damper.mode))
     config['mode'] = damper.mode
-    if damper.kind == 3:   # dampers.TABLE: the points themselves, no file path
+    if damper.kind == TABLE:   # the points themselves, no file path
         config['table.vel_mps'] = ' '.join(repr(float(v)) for v in damper.tv)
         config['table.force_N'] = ' '.join(repr(float(f)) for f in damper.tf)
     return config
@@ -313,11 +313,10 @@ class DamperPlugin:
         """Why damper ``name`` stopped (None while it works)."""
         self._check(data)
         b = self._block(data, name)
-        lo, hi = self.dampers[name].travel
-        return {BOTTOMED: f'damper stroke {b[B_X]:.4g} m is beyond its travel '
-                          f'({lo:.3g} to {hi:.3g} m): the damper bottomed out',
-                SOLVER: f'the hydraulic pressure solve did not converge (stroke '
-                        f'{b[B_X]:.4g} m)'}.get(int(b[B_STATUS]))
+        status = int(b[B_STATUS])
+        if status not in (Status.BOTTOMED, Status.SOLVER):
+            return None
+        return message(Status(status), b[B_X], self.dampers[name].travel)
 
     def read(self, data: mujoco.MjData) -> dict[str, dict[str, float]]:
         """Each damper over the last step it took (from ``t - dt`` to ``t``).

@@ -47,7 +47,8 @@ from ..progress import Progress
 from . import plugin as pl
 from .models import Vehicle, build
 from .plugin import DamperPlugin
-from .stepper import Corner, Samples, Status, Stepper, trapezoidal_model, trapezoidal_split
+from .status import Status, message
+from .stepper import Corner, Samples, Stepper, trapezoidal_model, trapezoidal_split
 
 COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'tube_z_m', 'piston_z_m',
            'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps', 'damper_force_N',
@@ -110,12 +111,6 @@ def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None) ->
                     progress=progress, on_chunk=on_chunk, should_stop=should_stop)
 
 
-REASONS = {
-    Status.BOTTOMED: 'damper stroke {x:.4g} m is beyond its travel ({lo:.3g} to {hi:.3g} m): '
-                     'the damper bottomed out',
-    Status.SOLVER: 'the hydraulic pressure solve did not converge (stroke {x:.4g} m)',
-    Status.DIVERGED: 'the state diverged (non-finite, or a body beyond 100 m/s or 10 m)',
-}
 WARNED = 'MuJoCo reported a bad acceleration and reset the state (the simulation diverged)'
 WHEEL, TUBE, PISTON, BODY = range(4)     # rows of ``Vehicle.heights`` (models.PARTS)
 # Steps between returns to Python: tens of milliseconds.
@@ -269,9 +264,8 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
             else:
                 parts.append(chunk)
             if status != Status.OK:
-                lo, hi = damper.travel
                 x = d.plugin_state[stepper.plugin.blocks['damper'] + pl.B_X]
-                failure = SimulationError(n * dt, REASONS[status].format(x=x, lo=lo, hi=hi))
+                failure = SimulationError(n * dt, message(status, x, damper.travel))
                 break
             if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
                 failure = SimulationError(n * dt, WARNED)   # a backstop, at the chunk's end

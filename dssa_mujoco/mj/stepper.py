@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import copy
 import ctypes
-import enum
 from dataclasses import dataclass
 
 import mujoco
@@ -32,18 +31,10 @@ import numpy as np
 
 from . import library
 from .plugin import B_W, DamperPlugin
+from .status import Status
 
 NK = 7      # a corner's constants (dssa_rig.c K_*)
 K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD = range(NK)
-
-
-class Status(enum.IntEnum):
-    """How a run of steps ended (dssa_rig.c RIG_*)."""
-
-    OK = 0
-    BOTTOMED = 1
-    SOLVER = 2
-    DIVERGED = 3
 
 
 @dataclass(frozen=True)

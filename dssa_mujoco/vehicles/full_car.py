@@ -34,8 +34,9 @@ from ..damper.dampers import make_damper
 from ..errors import SimulationError
 from ..mj import plugin as pl
 from ..mj.plugin import DamperPlugin
-from ..mj.simulation import REASONS, WARNED, Record, hydraulic_columns, sample_every
-from ..mj.stepper import Corner, Samples, Status, Stepper, trapezoidal_model, trapezoidal_split
+from ..mj.simulation import WARNED, Record, hydraulic_columns, sample_every
+from ..mj.status import Status, message
+from ..mj.stepper import Corner, Samples, Stepper, trapezoidal_model, trapezoidal_split
 from ..progress import Progress
 from .full_car_model import CG, DRIVER, FullCar, build
 from .full_car_params import AXLE_OF, CORNERS
@@ -217,7 +218,7 @@ def run(car: FullCar, dampers: dict, zr: np.ndarray, vr: np.ndarray, dt: float,
                 failure = SimulationError(n * dt, f'{name[:2]} damper: '
                                                   f'{stepper.plugin.status(d, name)}')
             elif status != Status.OK:
-                failure = SimulationError(n * dt, REASONS[status])
+                failure = SimulationError(n * dt, message(status))
             elif d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
                 failure = SimulationError(n * dt, WARNED)
             if failure is not None:
