@@ -7,6 +7,7 @@ import platform
 
 import numpy as np
 
+from ..damper.damper_params import HYDRAULIC_MODES
 from . import iso2631, spectra
 
 SPRUNG_BAND_HZ = (0.5, 3.0)
@@ -34,11 +35,11 @@ def orifice_zones(stroke: np.ndarray, orifice) -> np.ndarray:
                     np.where(d < orifice.soft_half_length_m + orifice.taper_length_m, 1, 2))
 
 
-def _finite_or_none(x):
+def finite_or_none(x):
+    """``x``, or None where it is a non-finite float (JSON has no NaN)."""
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 
-HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
 # Columns whose count, sums and extremes the metrics need.
 MOMENTS = ('road_m', 'body_acc_mps2', 'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps',
            'damper_force_N', 'tire_force_N', 'p_comp_Pa', 'p_reb_Pa')
@@ -167,7 +168,7 @@ class RunMetrics:
             'seed': scn.scenario.seed,
             'versions': versions(),
         })
-        return {k: _finite_or_none(v) for k, v in m.items()}
+        return {k: finite_or_none(v) for k, v in m.items()}
 
     def _resonances(self, rec) -> dict:
         """``resonances`` of the run: of the record where it holds the whole

@@ -20,13 +20,14 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import metrics as M
+from ..damper.damper_params import HYDRAULIC_MODES
+from .. import files
 from . import outputs
 from .runner import sample_dt_s
 from ..vehicles.full_car import (COLUMNS, HYDRAULIC_COLUMNS, corner_columns, corner_scenario,
                                  corner_view, road_description, simulate)
 from ..vehicles.full_car_params import AXLE_OF, CORNERS
 
-HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
 CORNER_KEYS = ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
                'tire_force_min_N', 'tire_liftoff_s', 'susp_defl_rms_m', 'susp_defl_max_m',
                'damper_stroke_max_m', 'damper_stroke_min_m', 'damper_stroke_rms_m',
@@ -122,7 +123,7 @@ class FullCarMetrics:
                 out[key] = None
             for c in CORNERS:
                 out[f'{c}_{key}'] = corners[c][key]
-        return {k: M._finite_or_none(v) if not isinstance(v, dict) else v
+        return {k: M.finite_or_none(v) if not isinstance(v, dict) else v
                 for k, v in out.items()}
 
 
@@ -163,7 +164,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     ``timeseries.csv`` (or ``.parquet``, ``output.format``), to the metrics'
     accumulators (``FullCarMetrics``) and to a bounded, decimated copy for
     the plots (``accumulators.PlotSamples``), and is then dropped; the
-    returned record's columns are empty (``outputs.read_run_table``).
+    returned record's columns are empty (``files.read_run_table``).
     ``should_stop`` as in ``full_car.simulate``: a stopped run still writes
     what it recorded, with ``complete = false``.
     """
@@ -171,14 +172,14 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     from ..params import dumps_toml
     from .runner import check_fits, expected_rows, resolved_table
     fmt = fmt or scn.output.format
-    outputs.check_format(fmt)
+    files.check_format(fmt)
     # The road's height and rate under each of the four wheels, float64 each.
     check_fits(scn, out, fmt, columns=COLUMNS, bytes_per_step=64.0)
-    outputs.write_text(out / 'scenario.resolved.toml', dumps_toml(
+    files.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
     acc = FullCarMetrics(scn, sample_dt_s(scn))
     samples = PlotSamples(expected_rows(scn)) if plots else None
-    with outputs.TableWriter(out, COLUMNS, fmt) as table:
+    with files.TableWriter(out, COLUMNS, fmt) as table:
         def on_chunk(columns):
             columns = output_columns(columns, scn)
             table.write(columns)
@@ -188,7 +189,7 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
         # ``rec.wall_s`` is the compiled loop's alone: it leaves out on_chunk
         rec = simulate(scn, progress=progress, on_chunk=on_chunk, should_stop=should_stop)
     m = acc.finalize(rec) if acc.n > 1 else {'complete': False, 'error': rec.error}
-    outputs.write_json(out / 'metrics.json', m)
+    files.write_json(out / 'metrics.json', m)
     if samples is not None and acc.n > 1:
         time_histories({scn.damper.mode: samples.envelope()}, out / 'plots' / 'full_car.png',
                        scn.scenario.name, scn.damper.hydraulic.orifice)
@@ -202,8 +203,8 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
 def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=None) -> Path:
     """Heave, pitch and roll, the driver's seat acceleration, the four tire
     loads and the four damper strokes (orifice zones shaded), per run."""
-    from ..analysis.plots import ZONE_COLORS, _plt, _save, color, envelope
-    plt = _plt()
+    from ..analysis.plots import ZONE_COLORS, pyplot, save_figure, color, envelope
+    plt = pyplot()
     if window_s is not None:
         runs = {k: {c: np.asarray(v)[(r['t_s'] >= window_s[0]) & (r['t_s'] <= window_s[1])]
                     for c, v in r.items()} for k, r in runs.items()}
@@ -243,7 +244,7 @@ def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=No
     for a in ax[-2:]:
         a.set_xlabel('time (s)')
     fig.suptitle(title + ' (front solid, rear dashed)')
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def psds(runs: dict, path: Path, title: str) -> Path:
@@ -279,16 +280,16 @@ PLOT_COLUMNS = ('t_s', 'body_z_m', 'body_acc_mps2', 'driver_acc_mps2', 'body_pit
 
 def _run_one(scn, mode: str, out: Path):
     _, m = write_run(scn.with_damper_mode(mode), out, progress=False)
-    return m, outputs.read_run_table(out, PLOT_COLUMNS)     # 60 s runs: the rows read back
+    return m, files.read_run_table(out, PLOT_COLUMNS)     # 60 s runs: the rows read back
 
 
-def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=False) -> Path:
+def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0) -> Path:
     """``dssa compare`` of a full car: each mode on all four corners, a table,
     the plots and the report (``compare.compare``'s folder layout)."""
     from concurrent.futures import ProcessPoolExecutor
 
     from ..analysis import report
-    from .compare import _csv_rows, summary
+    from .compare import csv_rows, summary
     out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
     workers = min(workers or os.cpu_count() or 1, len(modes))
     if not quiet:
@@ -311,7 +312,7 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
     keys = [k for k, v in metrics_[modes[0]].items() if not isinstance(v, (dict, str))
             or k in ('comfort_iso2631', 'error')]
     rows = {'damper_mode': list(modes)} | {k: [metrics_[m].get(k) for m in modes] for k in keys}
-    outputs.write_text(out / 'comparison.csv', _csv_rows(rows))
+    files.write_text(out / 'comparison.csv', csv_rows(rows))
     t = cols[modes[0]]['t_s']
     duration = len(t) * (t[1] - t[0])
     window = (duration / 2 - 2.5, duration / 2 + 2.5) if duration > 12 else None
@@ -323,13 +324,9 @@ def compare(scn, modes, *, out=None, force=False, quiet=False, workers=0, video=
             cols, out / 'plots' / 'psd.png', scn.scenario.name)
     text = summary(metrics_, modes, road_description(scn)).replace(
         'weighted body acceleration', "weighted acceleration at the centre of mass")
-    # The quarter car's claims (its deflection spectra) are not judged here;
-    # a report.write that still takes them as ``psd_ratios`` gets none.
-    import inspect
-    extra = {'psd_ratios': {}} if 'psd_ratios' in inspect.signature(report.write).parameters \
-        else {}
+    # The quarter car's claims (its deflection spectra) are not judged here.
     report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics_, summary=text,
-                 images=images, table=TABLE, **extra)
+                 images=images, table=TABLE)
     if not quiet:
         print(text, flush=True)
     return out

@@ -45,7 +45,7 @@ import numpy as np
 from ..analysis import pareto
 from ..errors import InputError, Interrupted
 from ..params import dumps_toml, plain
-from . import outputs
+from .. import files
 from .study import Algorithm, Goal, Study, start_values
 from .sweep import executor, run_metrics
 
@@ -107,7 +107,9 @@ class Trial:
         return self.status == Status.OK and all(v <= 0 for v in self.violations(study))
 
 
-def _metric_names(study: Study) -> tuple[str, ...]:
+def metric_names(study: Study) -> tuple[str, ...]:
+    """The metrics the study's objectives and constraints name, each once,
+    objectives first."""
     names = [o.metric for o in study.objectives] + [c.metric for c in study.constraints]
     return tuple(dict.fromkeys(names))
 
@@ -129,10 +131,10 @@ def combine(study: Study, per_scenario: dict) -> dict:
 
 def header(study: Study) -> list[str]:
     return (['trial', 'status', 'error'] + [v.name for v in study.variables]
-            + list(_metric_names(study)) + ['feasible', 'wall_s'])
+            + list(metric_names(study)) + ['feasible', 'wall_s'])
 
 
-_cell = outputs.csv_cell      # floats by repr: a resumed study reads its designs back exactly
+_cell = files.csv_cell      # floats by repr: a resumed study reads its designs back exactly
 
 
 def write_trials(path: Path, study: Study, trials: list[Trial]) -> None:
@@ -144,7 +146,7 @@ def write_trials(path: Path, study: Study, trials: list[Trial]) -> None:
         if t.metrics:
             row.update(t.metrics)
         lines.append(','.join(_cell(row.get(c)) for c in cols))
-    outputs.write_text(path, '\n'.join(lines) + '\n')
+    files.write_text(path, '\n'.join(lines) + '\n')
 
 
 def read_trials(path: Path, study: Study) -> list[Trial]:
@@ -165,7 +167,7 @@ def read_trials(path: Path, study: Study) -> list[Trial]:
                               if v.choices else float(text))
         metrics = None
         if r['status'] == Status.OK:
-            metrics = {m: float(r[m]) for m in _metric_names(study)}
+            metrics = {m: float(r[m]) for m in metric_names(study)}
         out.append(Trial(int(r['trial']), values, r['status'], r['error'], metrics,
                          float(r['wall_s'] or 0.0)))
     return out
@@ -234,7 +236,7 @@ def run_study(study: Study, out: Path, *, workers: int = 0, scheduler: str | Non
         print(f'{study.name}: {study.budget} trials, {len(trials)} already done, running '
               f'{max(todo, 0)} on {workers if not scheduler else scheduler}', flush=True)
     write_trials(path, study, trials)
-    names = _metric_names(study)
+    names = metric_names(study)
     dist = _distributions(study)
     next_number = max((t.number for t in trials), default=-1) + 1
 
@@ -355,7 +357,7 @@ def write_results(study: Study, trials: list[Trial], out: Path) -> tuple[Trial |
         for old in designs.glob('trial_*.toml'):
             old.unlink()
     designs.mkdir(exist_ok=True)
-    cols = (['trial', 'params'] + [v.name for v in study.variables] + list(_metric_names(study)))
+    cols = (['trial', 'params'] + [v.name for v in study.variables] + list(metric_names(study)))
     lines = [','.join(cols)]
     scen = ', '.join(ref for ref, _ in study.scenarios)
     for t in on_front:
@@ -363,10 +365,10 @@ def write_results(study: Study, trials: list[Trial], out: Path) -> tuple[Trial |
         text = dumps_toml(plain(study.design_table(t.values)),
                           header=f'{study.name}, trial {t.number}: dssa run {scen} --params '
                                  f'designs/{name}')
-        outputs.write_text(designs / name, text)
+        files.write_text(designs / name, text)
         row = {'trial': t.number, 'params': f'designs/{name}', **t.values, **t.metrics}
         lines.append(','.join(_cell(row.get(c)) for c in cols))
-    outputs.write_text(out / 'pareto.csv', '\n'.join(lines) + '\n')
+    files.write_text(out / 'pareto.csv', '\n'.join(lines) + '\n')
     chosen, how = best(study, on_front)
     best_path = out / 'best.toml'
     if chosen is None:
@@ -374,7 +376,7 @@ def write_results(study: Study, trials: list[Trial], out: Path) -> tuple[Trial |
             best_path.unlink()
     else:
         metrics = ', '.join(f'{k} = {v:.6g}' for k, v in chosen.metrics.items())
-        outputs.write_text(best_path, dumps_toml(
+        files.write_text(best_path, dumps_toml(
             plain(study.design_table(chosen.values)),
             header=(f'{study.name}: trial {chosen.number}, {how}.\n{metrics}\n'
                     f'dssa run {scen} --params best.toml')))

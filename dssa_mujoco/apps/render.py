@@ -79,7 +79,7 @@ class NoBackend(RuntimeError):
 
 
 def _runs(run_dir: Path) -> list[Path]:
-    from .outputs import has_run_table
+    from ..files import has_run_table
     if has_run_table(run_dir):
         return [run_dir]
     runs = sorted(p for p in run_dir.iterdir() if p.is_dir() and has_run_table(p))
@@ -130,9 +130,10 @@ def render_dir(run_dir, *, fps=None, size=None, start=None, end=None, strip=True
 # ----------------------------------------------------------------------------
 # The child process: MUJOCO_GL is set, mujoco may be imported.
 
-def _load(run: Path):
+def load_run(run: Path):
+    """A run folder's time series and its resolved scenario table."""
     from ..scenario import read_toml
-    from .outputs import read_run_table
+    from ..files import read_run_table
     return read_run_table(run), read_toml(run / 'scenario.resolved.toml')
 
 
@@ -148,7 +149,7 @@ class Scene:
         import mujoco
         from ..mj.models import PARTS, heights_matrix, load_spec
         from ..scenario import MODEL_OF_KIND
-        self.cols, self.table = _load(run)
+        self.cols, self.table = load_run(run)
         kind = self.table['scenario']['kind']
         self.model = load_spec(MODEL_OF_KIND[kind]).compile()
         self.data = mujoco.MjData(self.model)

@@ -20,7 +20,8 @@ import numpy as np
 
 from ..errors import Interrupted, SimulationError
 from ..progress import Progress
-from .stepper import Samples, Status, Stepper
+from .status import Status
+from .stepper import Samples, Stepper
 
 # Steps between returns to Python: tens of milliseconds.
 CHUNK_STEPS = 10000

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import copy
 import ctypes
-import enum
 from dataclasses import dataclass
 
 import mujoco
@@ -35,6 +34,7 @@ import numpy as np
 
 from . import library
 from .plugin import B_W, DamperPlugin
+from .status import Status
 
 NK = 8      # a corner's constants (dssa_rig.c K_*)
 K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD, K_Z0 = range(NK)
@@ -46,15 +46,6 @@ class Base(enum.IntEnum):
     TIRE = 0      # the project's tire: a unilateral spring-damper to the road
     INPUT = 1     # an input actuator driven by the road (the rig's base)
     POST = 2      # a mocap post the road moves; the model's contacts and tendons carry the wheel
-
-
-class Status(enum.IntEnum):
-    """How a run of steps ended (dssa_rig.c RIG_*)."""
-
-    OK = 0
-    BOTTOMED = 1
-    SOLVER = 2
-    DIVERGED = 3
 
 
 @dataclass(frozen=True)
