@@ -27,8 +27,8 @@ import numpy as np
 from mujoco import rollout
 
 from dssa_mujoco.damper.dampers import make_damper
-from dssa_mujoco.mj.models import build
-from dssa_mujoco.mj.simulation import simulate
+from dssa_mujoco.vehicles.kinds import simulate
+from dssa_mujoco.vehicles.quarter_car import build
 from dssa_mujoco.scenario import load_scenario
 
 C_LINEAR = 1700.0

@@ -37,7 +37,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bench_plugin import median_time, quarter_car, report  # noqa: E402
 from reference_ode import solve  # noqa: E402
 
-from dssa_mujoco.mj.simulation import simulate, simulate_many  # noqa: E402
+from dssa_mujoco.vehicles.kinds import simulate  # noqa: E402
+from dssa_mujoco.vehicles.quarter_car import simulate_many  # noqa: E402
 from dssa_mujoco.scenario import load_scenario  # noqa: E402
 
 C_LINEAR = 1700.0

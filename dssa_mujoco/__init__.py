@@ -3,7 +3,7 @@
 The way through the package: scenario TOML (``scenario``) -> validated
 parameters (``damper.damper_params``, ``vehicles.vehicle``, ``vehicles.roads``)
 -> model built from ``models/*.xml`` (``mj.models``) -> simulation
-(``mj.simulation``: MuJoCo + damper model from
+(``vehicles.kinds.simulate``: MuJoCo + damper model from
 ``damper.dampers``/``damper.hydraulics`` + road input) -> recorded series ->
 analysis (``analysis.metrics``, ``analysis.spectra``, ``analysis.iso2631``) ->
 outputs (``apps.outputs``, ``analysis.plots``, ``analysis.report``).

@@ -213,7 +213,7 @@ def _check_override_key(table: dict, key: str, source: str) -> None:
     road = table.get('road', {})
     road_type = road.get('type', 'flat') if isinstance(road, dict) else 'flat'
     types = kind.road_types
-    if 'road' in kind.sections:
+    if types:
         valid |= set(P.valid_keys(types.get(road_type, types['flat']), 'road'))
     if key not in valid:
         close = difflib.get_close_matches(key, sorted(valid), n=3, cutoff=0.6)

@@ -8,7 +8,7 @@ import pytest
 from dssa_mujoco.analysis import iso2631, linear, spectra
 from dssa_mujoco.analysis import transmissibility as T
 from dssa_mujoco.apps.compare import compare, summary
-from dssa_mujoco.mj.simulation import simulate
+from dssa_mujoco.vehicles.kinds import simulate
 from dssa_mujoco.scenario import load_scenario
 
 # ISO 2631-1:1997 Table 3, Wk x 1000, at the nominal one-third-octave frequencies.

@@ -261,7 +261,7 @@ def test_quarter_car_scenarios_refuse_the_two_track_keys():
 
 
 def test_metrics_per_corner_and_the_worst_corner(tmp_path):
-    from dssa_mujoco.apps.full_car_run import metrics
+    from dssa_mujoco.analysis.metrics import run_metrics as metrics
     scn = scenario({'type': 'bump', 'speed_mps': 11.0, 'height_m': 0.04, 'start_m': 1.0,
                     'side': 'left'}, duration_s=1.5)
     rec = full_car.simulate(scn)

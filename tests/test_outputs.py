@@ -145,7 +145,8 @@ def test_two_runs_into_one_folder_the_second_refuses(tmp_path):
 def test_parquet_holds_the_same_rows_as_the_run(tmp_path):
     pytest.importorskip('pyarrow')     # the optional extra; CI's test extra installs it
     from dssa_mujoco.apps.runner import write_run
-    from dssa_mujoco.mj.simulation import COLUMNS, simulate
+    from dssa_mujoco.vehicles.kinds import simulate
+    from dssa_mujoco.vehicles.quarter_car import COLUMNS
     from dssa_mujoco.scenario import load_scenario
     scn, _ = load_scenario('rig_sine', overrides=['scenario.duration_s=3.0',
                                                   'damper.mode="linear"'])

@@ -407,7 +407,7 @@ def test_the_quarter_car_through_the_plugin_agrees_with_an_independent_integrati
     sys.path.insert(0, str(ROOT / 'bench'))
     from reference_ode import solve
 
-    from dssa_mujoco.mj.simulation import simulate
+    from dssa_mujoco.vehicles.kinds import simulate
     from dssa_mujoco.scenario import load_scenario
     scn, _ = load_scenario('iso8608_C_60kmh', overrides=[
         'scenario.duration_s=1.5', f'damper.mode="{mode}"'])

@@ -205,7 +205,7 @@ def valid_scenario(draw):
 
 def run_or_stop(sets):
     from dssa_mujoco.analysis.metrics import road_metrics
-    from dssa_mujoco.mj.simulation import simulate
+    from dssa_mujoco.vehicles.kinds import simulate
     scn, _ = load_scenario('flat', overrides=sets)
     rec = simulate(scn)
     if rec.complete:

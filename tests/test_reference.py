@@ -9,7 +9,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'bench'))
 from reference_ode import solve  # noqa: E402
 
-from dssa_mujoco.mj.simulation import simulate, simulate_many  # noqa: E402
+from dssa_mujoco.vehicles.kinds import simulate  # noqa: E402
+from dssa_mujoco.vehicles.quarter_car import simulate_many  # noqa: E402
 from dssa_mujoco.scenario import load_scenario  # noqa: E402
 
 

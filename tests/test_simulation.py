@@ -11,8 +11,9 @@ from dssa_mujoco.analysis import linear
 from dssa_mujoco.apps.runner import write_run
 from dssa_mujoco.damper.dampers import make_damper
 from dssa_mujoco.errors import InputError
-from dssa_mujoco.mj.models import PARTS, build
-from dssa_mujoco.mj.simulation import sample_every, simulate
+from dssa_mujoco.mj.record import sample_every
+from dssa_mujoco.vehicles.kinds import simulate
+from dssa_mujoco.vehicles.quarter_car import PARTS, build
 from dssa_mujoco.scenario import build as build_scenario, load_scenario
 from dssa_mujoco.vehicles import roads
 from dssa_mujoco.vehicles.vehicle import VehicleParams
@@ -335,7 +336,8 @@ def test_csv_road_is_checked(tmp_path):
 
 
 def test_on_chunk_streams_every_sample_and_the_record_keeps_none():
-    from dssa_mujoco.mj.simulation import CHUNK_STEPS, COLUMNS
+    from dssa_mujoco.mj.driver import CHUNK_STEPS
+    from dssa_mujoco.vehicles.quarter_car import COLUMNS
     scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=25.0'])
     whole = simulate(scn)
     chunks = []
@@ -353,7 +355,7 @@ def test_on_chunk_streams_every_sample_and_the_record_keeps_none():
 
 def test_should_stop_interrupts_after_a_chunk():
     from dssa_mujoco.errors import Interrupted
-    from dssa_mujoco.mj.simulation import CHUNK_STEPS
+    from dssa_mujoco.mj.driver import CHUNK_STEPS
     scn, _ = load_scenario('iso8608_C_60kmh')
     asked = []
     rec = simulate(scn, should_stop=lambda: asked.append(1) or len(asked) == 2)

@@ -13,7 +13,9 @@ from dssa_mujoco import files
 from dssa_mujoco.damper.damper_params import HYDRAULIC_MODES
 from dssa_mujoco.apps.runner import write_run
 from dssa_mujoco.errors import SimulationError
-from dssa_mujoco.mj.simulation import COLUMNS, Record, simulate
+from dssa_mujoco.mj.record import Record
+from dssa_mujoco.vehicles.kinds import simulate
+from dssa_mujoco.vehicles.quarter_car import COLUMNS
 from dssa_mujoco.scenario import load_scenario
 
 
@@ -261,22 +263,26 @@ def test_streamed_full_car_folder_equals_the_run_in_memory(tmp_path):
     by chunk, equals the whole-record formulas: the quarter car's metrics on
     each corner's view and on the body's, numpy for pitch and roll, and the
     exact (FFT) Wk weighting at the seat within the IIR filter's 0.03 %."""
-    from dssa_mujoco.apps import full_car_run as F
-    from dssa_mujoco.vehicles import full_car
+    import dataclasses
+
+    from dssa_mujoco.vehicles import full_car, kinds
     from dssa_mujoco.vehicles.full_car_params import CORNERS
     scn, _ = load_scenario('full_car_iso8608_C_60kmh', overrides=['scenario.duration_s=25.0'])
     rec, m = write_run(scn, tmp_path, plots=True)
     assert all(len(v) == 0 for v in rec.columns.values())       # nothing held
-    assert (tmp_path / 'plots' / 'full_car.png').is_file()
+    assert (tmp_path / 'plots' / 'time_histories.png').is_file()
     assert json.loads((tmp_path / 'metrics.json').read_text()) == json.loads(json.dumps(m))
     whole = full_car.simulate(scn)
-    assert_same_metrics(m, F.metrics(whole, scn))
+    assert_same_metrics(m, M.run_metrics(whole, scn))
     c = whole.columns
-    body = M.road_metrics(*F.body_view(whole, scn, 'body_acc_mps2'))
-    want = {k: v for k, v in body.items() if k not in F.CORNER_KEYS + ('kind', 'damper_mode')}
+    layout = kinds.kind_of(scn).layout(scn)
+    fl, fl_scn = full_car.corner_view(whole, scn, 'fl')
+    body = M.road_metrics(dataclasses.replace(
+        fl, columns=M.site_columns(c, layout.corners[0], layout.sites[0])), fl_scn)
+    want = {k: v for k, v in body.items() if k not in M.CORNER_KEYS + ('kind', 'damper_mode')}
     for corner in CORNERS:
         one = M.road_metrics(*full_car.corner_view(whole, scn, corner))
-        want.update({f'{corner}_{k}': one[k] for k in F.CORNER_KEYS})
+        want.update({f'{corner}_{k}': one[k] for k in M.CORNER_KEYS})
     want['body_pitch_rms_rad'] = M.rms(c['body_pitch_rad'])
     want['body_roll_max_rad'] = float(np.max(np.abs(c['body_roll_rad'])))
     want['driver_acc_rms_mps2'] = M.rms(c['driver_acc_mps2'])
@@ -290,7 +296,7 @@ def test_streamed_full_car_folder_equals_the_run_in_memory(tmp_path):
     assert m['driver_acc_vdv_mps1_75'] == pytest.approx(iso2631.vdv(a_d, fs), rel=3e-4)
     assert m['driver_comfort_iso2631'] == iso2631.comfort(M.rms(a_d))
     assert (tmp_path / 'timeseries.csv').read_text() == files.csv_text(
-        F.output_columns(c, scn), full_car.COLUMNS)
+        kinds.kind_of(scn).output_columns(scn, c), full_car.COLUMNS)
 
 
 @pytest.mark.slow

@@ -8,7 +8,7 @@ import pytest
 
 from dssa_mujoco.analysis import linear, spectra, validate as V
 from dssa_mujoco.apps.cli import main
-from dssa_mujoco.mj import simulation
+from dssa_mujoco.vehicles import kinds as simulation
 from dssa_mujoco.scenario import bundled, load_scenario
 
 SCENARIOS = sorted(bundled())

@@ -38,7 +38,7 @@ def runs():
             if kind == 'full_car':
                 from dssa_mujoco.vehicles.full_car import simulate
             else:
-                from dssa_mujoco.mj.simulation import simulate
+                from dssa_mujoco.vehicles.kinds import simulate
             rec = simulate(scn)
             cols = {k: np.asarray(v, dtype=float) for k, v in rec.columns.items()}
             cols['damper_energy_J'] = np.array([rec.damper_energy_J])

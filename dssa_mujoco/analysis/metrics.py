@@ -390,7 +390,7 @@ class VehicleMetrics:
                 out[key] = None
             for c in layout.corners:
                 out[f'{c.name}_{key}'] = corners[c.name][key]
-        return {k: _finite_or_none(v) if not isinstance(v, dict) else v
+        return {k: finite_or_none(v) if not isinstance(v, dict) else v
                 for k, v in out.items()}
 
 

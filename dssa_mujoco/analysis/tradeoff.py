@@ -46,7 +46,7 @@ def blend_label(fraction: float) -> str:
 def run_blends(scn, fractions=BLEND_FRACTIONS, *, threads: int = 0) -> dict:
     """``{fraction: metrics}`` of the fixed dampers over ``scn``'s road (in
     memory, nothing written).  Runs that stopped early are left out."""
-    from ..mj.simulation import simulate_many
+    from ..vehicles.quarter_car import simulate_many
     from .metrics import road_metrics
     scenarios = [blend(scn, s) for s in fractions]
     records = simulate_many(scenarios, threads=threads)

@@ -95,7 +95,7 @@ def stepped_sine(scn, frequencies_hz, *, amplitude_m: float = 0.003, settle_cycl
     ``body`` with ``reference_body`` compares like with like, transient
     included.
     """
-    from ..mj.simulation import simulate
+    from ..vehicles.kinds import simulate
     from ..vehicles.roads import SineRoad
     body, force, ref = [], [], []
     for f in frequencies_hz:

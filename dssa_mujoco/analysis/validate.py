@@ -39,7 +39,7 @@ import numpy as np
 from ..damper import hydraulics as hy
 from ..damper.damper_params import HYDRAULIC_MODES
 from ..damper.dampers import make_damper, run_stroke
-from ..mj.simulation import simulate
+from ..vehicles.kinds import simulate
 from ..params import plain
 from ..vehicles import roads
 from . import iso2631, linear, spectra

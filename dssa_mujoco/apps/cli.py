@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from ..errors import InputError, Interrupted, SimulationError
+from ..vehicles.kinds import VEHICLE_KINDS, is_vehicle, kind_of
 
 
 class _Parser(argparse.ArgumentParser):
@@ -156,24 +157,33 @@ def cmd_run(args) -> int:
     from . import outputs
     from .runner import write_run
     scn, _ = _load(args, damper_mode=args.damper)
-    if scn.scenario.kind not in ('road', 'rig', 'full_car'):
-        raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
-                         '`dssa run` runs road, rig and full_car scenarios')
+    _vehicle_only(args, scn, 'run')
+    label = kind_of(scn).mode_label(scn)
     out = outputs.prepare_dir(args.out, force=args.force,
-                              default_name=f'{scn.scenario.name}_{scn.damper.mode}')
+                              default_name=f'{scn.scenario.name}_{label}')
     video = args.video or scn.output.video
     _, m = write_run(scn, out, progress=not args.quiet, should_stop=args.should_stop)
-    tire = m['tire_force_dyn_rms_N']
-    _say(args, f'{scn.scenario.name} ({scn.damper.mode}): weighted body acceleration '
+    tire, travel = m['tire_force_dyn_rms_N'], m['susp_defl_max_m']
+    if travel is None:
+        travel = max(abs(m['damper_stroke_max_m']), abs(m['damper_stroke_min_m']))
+    _say(args, f'{scn.scenario.name} ({label}): weighted body acceleration '
                f'{m["body_acc_wk_rms_mps2"]:.3f} m/s²'
                + (f', dynamic tire load {tire:.0f} N rms' if tire is not None else '')
-               + f', suspension travel {1000 * m["susp_defl_max_m"]:.1f} mm max; '
+               + f', suspension travel {1000 * travel:.1f} mm max; '
                f'{m["sim_duration_s"]:.0f} s simulated in {m["wall_s"]:.2f} s '
                f'({m["realtime_factor"]:.0f}x real time)')
     if video:
         _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
     _emit(out)
     return 0
+
+
+def _vehicle_only(args, scn, command: str) -> None:
+    """``dssa run`` and ``compare`` take a vehicle on a road, not a bench."""
+    if not is_vehicle(scn):
+        raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
+                         f'`dssa {command}` takes a vehicle ({", ".join(VEHICLE_KINDS)}); '
+                         '`dssa dyno` runs the bench')
 
 
 def _video(out, quiet, **kw) -> None:
@@ -189,9 +199,7 @@ def cmd_compare(args) -> int:
     from .compare import compare
     modes = _modes(args.dampers, '--dampers')
     scn, _ = _load(args)
-    if scn.scenario.kind not in ('road', 'rig', 'full_car'):
-        raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
-                         '`dssa compare` compares road, rig and full_car scenarios')
+    _vehicle_only(args, scn, 'compare')
     out = compare(scn, modes, out=args.out, force=args.force, quiet=args.quiet,
                   workers=args.workers)
     if args.video or scn.output.video:
@@ -239,7 +247,7 @@ def cmd_dyno(args) -> int:
     from . import outputs
     from .dyno_run import dyno
     scn, _ = _load(args)
-    if scn.scenario.kind != 'dyno':
+    if is_vehicle(scn):
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
                          '`dssa dyno` runs dyno scenarios (e.g. dyno_sine_series)')
     modes = _modes(args.damper, '--damper') if args.damper else [scn.damper.mode]

@@ -12,6 +12,7 @@ from ..analysis import claims as C, plots as P, plots_compare as PC, spectra, tr
 from ..analysis.tradeoff import BLEND_FRACTIONS
 from ..analysis.transmissibility import from_record
 from .. import files
+from ..vehicles.kinds import kind_of
 from . import outputs
 
 # The four damping modes of the seed's Fig. 10(b); passive and dssa lead.
@@ -43,15 +44,37 @@ PLOT_COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'susp
                 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa')
 
 
-def _run_one(scn, mode: str, out: Path):
+def vehicle_table(layout) -> tuple:
+    """The comparison table of a vehicle of several corners: the comfort
+    sites, the body angles and each corner's tire load and stroke."""
+    rows = [(f'{s.name}_acc_wk_rms_mps2' if s.name != 'body' else 'body_acc_wk_rms_mps2',
+             f'weighted acceleration at {s.name} (Wk), rms', 'm/s²', 1, True)
+            for s in layout.sites]
+    rows += [(f'{a[:-len("_rad")]}_rms_rad', f'{a[:-len("_rad")].replace("_", " ")}, rms',
+              'mrad', 1000, True) for a in layout.angles]
+    for key, what, unit, scale, lower in (
+            ('tire_force_dyn_rms_N', 'dynamic tire load, rms', 'N', 1, True),
+            ('tire_force_min_N', 'minimum tire force', 'N', 1, False),
+            ('damper_stroke_max_m', 'damper stroke, largest extension', 'mm', 1000, True),
+            ('damper_stroke_min_m', 'damper stroke, deepest compression', 'mm', 1000, False),
+            ('time_soft_s', 'time in the soft zone', 's', 1, None)):
+        rows += [(f'{c.name}_{key}', f'{c.name} {what}', unit, scale, lower)
+                 for c in layout.corners]
+    rows.append(('damper_energy_J', 'energy dissipated by the dampers', 'J', 1, None))
+    return tuple(rows)
+
+
+def _run_one(scn, mode: str, out: Path, columns):
     from .runner import write_run
     rec, m = write_run(scn.with_damper_mode(mode), out, progress=False)
-    cols = files.read_run_table(out, PLOT_COLUMNS)     # the run streamed to its folder
+    cols = files.read_run_table(out, columns)     # the run streamed to its folder
     return m, cols, rec.static
 
 
-def run_modes(scn, modes, out: Path, *, workers: int, done=lambda mode, metrics: None):
-    """Run every mode into ``out/<mode>``, in parallel processes when asked.
+def run_modes(scn, modes, out: Path, *, workers: int, done=lambda mode, metrics: None,
+              columns=PLOT_COLUMNS):
+    """Run every mode into ``out/<mode>``, in parallel processes when asked,
+    and read back ``columns`` of each.
 
     ``done(mode, metrics)`` is called as each run finishes.
     """
@@ -60,11 +83,11 @@ def run_modes(scn, modes, out: Path, *, workers: int, done=lambda mode, metrics:
     results = {}
     if workers <= 1 or len(modes) == 1:
         for m in modes:
-            results[m] = _run_one(scn, m, out / m)
+            results[m] = _run_one(scn, m, out / m, columns)
             done(m, results[m][0])
         return results
     with ProcessPoolExecutor(max_workers=min(workers, len(modes))) as pool:
-        futures = {pool.submit(_run_one, scn, m, out / m): m for m in modes}
+        futures = {pool.submit(_run_one, scn, m, out / m, columns): m for m in modes}
         for f in as_completed(futures):
             results[futures[f]] = f.result()
             done(futures[f], results[futures[f]][0])
@@ -115,11 +138,12 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
     ``blends`` (orifice area fractions, ``tradeoff.blend``) when the scenario
     is at most ``MAX_BLEND_S`` long (``blends=()`` draws the straight segment).
     """
-    if scn.scenario.kind == 'full_car':
-        from . import full_car_run
-        return full_car_run.compare(scn, modes, out=out, force=force, quiet=quiet,
-                                    workers=workers)
     from ..analysis import report
+    kind = kind_of(scn)
+    layout = kind.layout(scn)
+    if not layout.single:
+        return _compare_vehicle(scn, list(modes), layout, out=out, force=force, quiet=quiet,
+                                workers=workers)
     modes = list(modes)
     out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
     for stale in ('claims.csv', 'tradeoff.csv'):   # written below only when they apply
@@ -154,7 +178,7 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
 
     judged = bands = f = psd = setting = None
     # The claims are about a vehicle's sprung and unsprung masses: road runs only.
-    if (scn.scenario.kind == 'road' and moving and complete
+    if (layout.seed_claims and layout.corners[0].tire and moving and complete
             and all(m in modes for m in C.MODES)):
         bands = C.resonance_bands(metrics['passive'], scn.vehicle)
         f, psd, setting = _deflection_psds(cols, modes, fs)
@@ -218,6 +242,48 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
     return out
 
 
+def _compare_vehicle(scn, modes, layout, *, out, force, quiet, workers) -> Path:
+    """``compare`` of a vehicle of several corners: each mode on every corner,
+    the table, the time histories, the PSDs and the report."""
+    from ..analysis import plots_vehicle as PV, report
+    out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
+    workers = workers or os.cpu_count() or 1
+    if not quiet:
+        print(f'running {", ".join(modes)} on {scn.scenario.name} '
+              f'({min(workers, len(modes))} in parallel)', flush=True)
+
+    def done(mode, m):
+        if not quiet:
+            print(f'  {mode:10s} done: {m["sim_duration_s"]:.0f} s simulated in '
+                  f'{m["wall_s"]:.1f} s', flush=True)
+    results = run_modes(scn, modes, out, workers=workers, done=done,
+                        columns=PV.plot_columns(layout))
+    metrics = {m: r[0] for m, r in results.items()}
+    cols = {m: r[1] for m, r in results.items()}
+    keys = [k for k, v in metrics[modes[0]].items() if not isinstance(v, (dict, str))
+            or k in ('comfort_iso2631', 'error')]
+    rows = {'damper_mode': list(modes)} | {k: [metrics[m].get(k) for m in modes] for k in keys}
+    files.write_text(out / 'comparison.csv', csv_rows(rows))
+    t = cols[modes[0]]['t_s']
+    duration = len(t) * (t[1] - t[0])
+    title = scn.scenario.name
+    images = {'the vehicle: comfort sites, strokes and tire loads': PV.time_histories(
+        cols, layout, out / 'plots' / 'time_histories.png', title,
+        scn.damper.hydraulic.orifice if 'dssa' in modes else None, window_s=_window(duration))}
+    if duration >= 4.0 and scn.road.type != 'flat':
+        images['power spectral densities'] = PV.psds(cols, layout, out / 'plots' / 'psd.png',
+                                                      title)
+    site = layout.sites[0].name
+    text = summary(metrics, modes, kind_of(scn).road_description(scn)).replace(
+        'weighted body acceleration', 'weighted acceleration at ' + (
+            'the centre of mass' if site == 'body' else f'the {site}'))
+    report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics, summary=text,
+                 images=images, table=vehicle_table(layout))
+    if not quiet:
+        print(text, flush=True)
+    return out
+
+
 def _window(duration: float):
     """The 5 s shown in the time histories of a long run (None: all of it)."""
     return (duration / 2 - 2.5, duration / 2 + 2.5) if duration > 12 else None
@@ -233,7 +299,7 @@ def _deflection_psds(cols, modes, fs):
 
 def _road_words(scn) -> str:
     try:
-        return scn.road_profile(1.0).description
+        return kind_of(scn).road_description(scn)
     except Exception:  # noqa: BLE001 - a description only
         return scn.road.type
 

@@ -147,7 +147,8 @@ class Scene:
 
     def __init__(self, run: Path, width: int, height: int):
         import mujoco
-        from ..mj.models import PARTS, heights_matrix, load_spec
+        from ..mj.models import load_spec
+        from ..vehicles.quarter_car import PARTS, heights_matrix
         from ..scenario import MODEL_OF_KIND
         self.cols, self.table = load_run(run)
         kind = self.table['scenario']['kind']

@@ -1,7 +1,7 @@
 """One run of a scenario, from validated parameters to its folder of results.
 
 The run streams: every chunk of samples the simulation hands over
-(``simulation.simulate(..., on_chunk=...)``) goes to the time-series file,
+(``kinds.simulate(..., on_chunk=...)``) goes to the time-series file,
 to the metrics' accumulators (``metrics.RunMetrics``) and to a bounded,
 decimated copy for the plots (``accumulators.PlotSamples``), and is then
 dropped, so that memory does not grow with the length of the run.
@@ -15,13 +15,13 @@ import shutil
 import time
 from pathlib import Path
 
-import numpy as np
 
 from ..analysis import metrics as M
 from ..analysis.accumulators import PlotSamples
-from ..damper.damper_params import HYDRAULIC_MODES
 from ..errors import InputError
-from ..mj.simulation import COLUMNS, HYDRAULIC_COLUMNS, sample_every, simulate
+from ..mj.record import sample_every
+from ..vehicles.kinds import is_vehicle, kind_of
+from ..vehicles.quarter_car import COLUMNS
 from .. import files
 
 
@@ -137,15 +137,37 @@ def resolved_table(scn) -> dict:
     t = scn.to_table()
     if scn.base_dir is not None:
         for section, key in (('road', 'path'), ('damper', 'table')):
-            node = t[section]
+            node = t.get(section) or {}
             if section == 'damper':
                 node = node['table']
                 key = 'path'
             if node.get(key) and not Path(node[key]).is_absolute():
                 node[key] = str((scn.base_dir / node[key]).resolve())
-    if scn.scenario.kind in ('road', 'rig'):
+        model = (t.get('vehicle') or {}).get('model')
+        if isinstance(model, str) and not Path(model).is_absolute():
+            t['vehicle']['model'] = str((scn.base_dir / model).resolve())
+    if is_vehicle(scn):
         t['output']['sample_hz'] = sample_hz(scn)
     return t
+
+
+def plot_runs(scn, runs: dict, plots_dir: Path, title: str, *, every_row: dict | None = None,
+              window_s=None) -> dict[str, Path]:
+    """The time histories of runs (``{label: columns}``) of one vehicle; for a
+    vehicle of one corner also its force-velocity loops (``every_row``: the
+    runs' undecimated rows).  Returns {caption: image}."""
+    from ..analysis import plots as P, plots_vehicle as PV
+    layout = kind_of(scn).layout(scn)
+    orifice = scn.damper.hydraulic.orifice if 'dssa' in runs else None
+    if not layout.single:
+        return {'the vehicle: comfort sites, strokes and tire loads': PV.time_histories(
+            runs, layout, plots_dir / 'time_histories.png', title, orifice, window_s=window_s)}
+    images = {'time histories': P.time_histories(runs, plots_dir / 'time_histories.png', title,
+                                                 orifice, window_s=window_s)}
+    if every_row is not None:
+        images['damper force during the run'] = P.force_velocity(
+            every_row, plots_dir / 'force_velocity.png', title)
+    return images
 
 
 def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt=None,
@@ -154,48 +176,45 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     record's columns are empty (the rows are in the folder:
     ``files.read_run_table``).
 
-    The resolved scenario is written before the run starts and the rows as
-    they are simulated; a run that stops early (diverged, or
-    ``should_stop()`` true: ``errors.Interrupted``) still writes what it
-    recorded, with ``complete = false``, and then raises its failure.
+    The run streams: each chunk of rows goes to the time series
+    (``output.format``), to the metrics' accumulators
+    (``metrics.accumulator``) and to a bounded, decimated copy for the plots
+    (``accumulators.PlotSamples``), and is then dropped.  The resolved
+    scenario is written before the run starts and the rows as they are
+    simulated; a run that stops early (diverged, or ``should_stop()`` true:
+    ``errors.Interrupted``) still writes what it recorded, with ``complete =
+    false``, and then raises its failure.
     """
-    if scn.scenario.kind == 'full_car':
-        from .full_car_run import write_run as write_full_car
-        return write_full_car(scn, out, progress=progress, plots=plots, fmt=fmt,
-                              should_stop=should_stop)
     from ..params import dumps_toml
+    kind = kind_of(scn)
     fmt = fmt or table_format(scn)
     files.check_format(fmt)
-    check_fits(scn, out, fmt)
+    columns = kind.columns(scn)
+    check_fits(scn, out, fmt, columns=columns, bytes_per_step=kind.bytes_per_step(scn))
     files.write_text(out / 'scenario.resolved.toml', dumps_toml(
         resolved_table(scn), header='Resolved scenario: every key, defaults filled in.'))
-    metrics = M.RunMetrics(scn, sample_dt_s(scn))
+    metrics = M.accumulator(scn, sample_dt_s(scn))
     samples = PlotSamples(expected_rows(scn)) if plots else None
-    hydraulic = scn.damper.mode in HYDRAULIC_MODES
 
-    with files.TableWriter(out, COLUMNS, fmt) as table:
-        def on_chunk(columns):
-            if not hydraulic:
-                columns = dict(columns)
-                for c in HYDRAULIC_COLUMNS:
-                    columns[c] = np.full(len(columns[c]), np.nan)
-            table.write(columns)
-            metrics.add(columns)
+    with files.TableWriter(out, columns, fmt) as table:
+        def on_chunk(chunk):
+            chunk = kind.output_columns(scn, chunk)
+            table.write(chunk)
+            metrics.add(chunk)
             if samples is not None:
-                samples.add(columns)
+                samples.add(chunk)
         timed = LoopTime(on_chunk)
-        rec = simulate(scn, progress=progress, on_chunk=timed, should_stop=should_stop)
+        rec = kind.simulate(scn, progress=progress, on_chunk=timed, should_stop=should_stop)
     rec.wall_s = timed.loop_wall_s(rec)
-    m = metrics.finalize(rec)
+    if isinstance(metrics, M.RunMetrics) or metrics.n > 1:
+        m = metrics.finalize(rec)
+    else:
+        m = {'complete': False, 'error': rec.error}
     files.write_json(out / 'metrics.json', m)
     if samples is not None and metrics.n > 1:
-        from ..analysis import plots as P
-        label = scn.damper.mode
-        title = f'{scn.scenario.name}: {label} damper'
-        orifice = scn.damper.hydraulic.orifice if label == 'dssa' else None
-        P.time_histories({label: samples.envelope()}, out / 'plots' / 'time_histories.png',
-                         title, orifice)
-        P.force_velocity({label: samples.rows()}, out / 'plots' / 'force_velocity.png', title)
+        label = kind.mode_label(scn)
+        plot_runs(scn, {label: samples.envelope()}, out / 'plots',
+                  f'{scn.scenario.name}: {label} damper', every_row={label: samples.rows()})
     if rec.failure is not None:
         raise rec.failure
     return rec, m

@@ -200,14 +200,11 @@ def run_metrics(base: str, overrides: list[str]) -> dict:
     """Simulate one variant and return every number of its ``metrics.json``
     (runs in a worker; the metrics are accumulated as it runs, no rows are
     held).  A run that stops early raises ``RuntimeError`` with the reason."""
-    from ..analysis.metrics import RunMetrics
-    from ..mj.simulation import simulate
+    from ..analysis.metrics import accumulator
+    from ..vehicles.kinds import simulate
     from .runner import LoopTime, sample_dt_s
     scn, _ = load_scenario(base, overrides=overrides)
-    if scn.scenario.kind == 'full_car':      # the worst corner's values (full_car_run)
-        from .full_car_run import run_metrics as full_car_metrics
-        return full_car_metrics(scn)
-    acc = RunMetrics(scn, sample_dt_s(scn))
+    acc = accumulator(scn, sample_dt_s(scn))    # several corners: the worst one's values
     timed = LoopTime(acc.add)
     rec = simulate(scn, on_chunk=timed)
     rec.wall_s = timed.loop_wall_s(rec)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import copy
 import ctypes
+import enum
 from dataclasses import dataclass
 
 import mujoco

@@ -34,7 +34,8 @@ from ..damper.dampers import make_damper
 from ..errors import SimulationError
 from ..mj import plugin as pl
 from ..mj.plugin import DamperPlugin
-from ..mj.simulation import WARNED, Record, hydraulic_columns, sample_every
+from ..mj.driver import WARNED
+from ..mj.record import Record, hydraulic_columns, sample_every
 from ..mj.status import Status, message
 from ..mj.stepper import Base, Corner, Samples, Stepper, trapezoidal_model, trapezoidal_split
 from ..progress import Progress

@@ -151,29 +151,6 @@ def load_dampers(table: dict | None, source: str) -> tuple[DamperParams, dict]:
     return base, axles
 
 
-def build_scenario(table: dict, source: str, base_dir=None, default_name: str = 'scenario'):
-    """``scenario.build`` for ``kind = "full_car"``: the same sections, the
-    full car's ``[vehicle]``, per-axle ``[damper]`` and two-track roads."""
-    from ..scenario import SECTIONS, OutputParams, Scenario, ScenarioInfo
-    from .roads import TWO_TRACK_ROAD_TYPES, load_road
-    for key in table:
-        if key not in SECTIONS or key == 'dyno':
-            raise P.unknown_key_error(key, [s for s in SECTIONS if s != 'dyno'], '', source)
-    info = dict(table['scenario'])
-    info.setdefault('name', default_name)
-    road = table.get('road', {})
-    if not isinstance(road, dict):
-        raise InputError(f'{source}: road must be a table')
-    damper, axles = load_dampers(table.get('damper'), source)
-    return Scenario(
-        scenario=P.load(ScenarioInfo, info, where='scenario', source=source),
-        road=load_road(road, source, TWO_TRACK_ROAD_TYPES),
-        vehicle=P.load(FullCarParams, table.get('vehicle'), where='vehicle', source=source),
-        damper=damper, axle_dampers=axles,
-        output=P.load(OutputParams, table.get('output'), where='output', source=source),
-        base_dir=base_dir)
-
-
 def valid_keys() -> list[str]:
     """Every dotted key of a full car's ``[vehicle]`` and per-axle ``[damper]`` tables."""
     keys = P.valid_keys(FullCarParams, 'vehicle')
@@ -183,4 +160,4 @@ def valid_keys() -> list[str]:
 
 
 __all__ = ['CORNERS', 'AXLE_OF', 'SIDE_OF', 'CornerParams', 'FullCarParams', 'load_dampers',
-           'build_scenario', 'valid_keys']
+           'valid_keys']

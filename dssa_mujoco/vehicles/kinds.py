@@ -334,6 +334,7 @@ class Dyno(Kind):
 
     name, title = 'dyno', 'damper bench'
     sections = ('scenario', 'damper', 'output', 'dyno')
+    road_types: dict = {}
 
     def load(self, table, source, base_dir, default_name):
         _check_sections(table, self.sections, source)
@@ -385,4 +386,10 @@ def is_vehicle(scn) -> bool:
 
 
 __all__ = ['Kind', 'KINDS', 'VEHICLE_KINDS', 'Layout', 'CornerLayout', 'SiteLayout', 'get',
-           'kind_of', 'is_vehicle']
+           'kind_of', 'is_vehicle', 'simulate']
+
+
+def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None):
+    """Run a vehicle scenario of any kind: its kind's ``simulate``."""
+    return kind_of(scn).simulate(scn, progress=progress, on_chunk=on_chunk,
+                                 should_stop=should_stop)

@@ -299,9 +299,10 @@ def build(params: MjcfVehicleParams, dampers: dict, *, base_dir: Path | None,
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key(RIDE_KEY).id)
     data.qfrc_applied[:] = forces
+    saved = model.opt.disableflags
     model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ACTUATION
     mujoco.mj_forward(model, data)
-    model.opt.disableflags &= ~mujoco.mjtDisableBit.mjDSBL_ACTUATION
+    model.opt.disableflags = saved
     corners, loads = [], {}
     for c in names:
         body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, params.corners[c].post)
@@ -357,7 +358,7 @@ def columns(s, steps: np.ndarray, vehicle: PostRigVehicle, plugin: DamperPlugin,
     difference (as the bundled vehicles'); each post's load from the forces
     the step applied."""
     from ..mj import plugin as pl
-    from ..mj.simulation import hydraulic_columns
+    from ..mj.record import hydraulic_columns
     col = {'t_s': steps * dt}
     for i, c in enumerate(vehicle.names):
         act = vehicle.corners[i].damper
@@ -388,7 +389,7 @@ def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None):
     """
     from ..damper.dampers import make_damper
     from ..mj.driver import drive
-    from ..mj.simulation import Record, sample_every
+    from ..mj.record import Record, sample_every
     from ..mj.stepper import Stepper
     dampers = {c: make_damper(d, base_dir=scn.base_dir) for c, d in scn.axle_dampers.items()}
     vehicle = build(scn.vehicle, dampers, base_dir=scn.base_dir,
