@@ -1,4 +1,9 @@
-"""A small progress bar on stderr for work that takes more than a moment."""
+"""A small progress bar on stderr for work that takes more than a moment.
+
+The bar redraws itself with carriage returns, which only a terminal shows
+as intended: on a stream that is not a terminal (a redirected log, a pipe)
+it stays silent.
+"""
 
 from __future__ import annotations
 
@@ -6,19 +11,29 @@ import sys
 import time
 
 
+def is_terminal(stream) -> bool:
+    """Whether ``stream`` is an interactive terminal (false for files, pipes
+    and streams without ``isatty``, or closed ones)."""
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError, OSError):
+        return False
+
+
 class Progress:
     """Shows ``label [#####.....] 52% 3.1 s left`` once the work has run 1 s.
 
-    ``Progress(total, label, enabled=False)`` is silent (``--quiet``).
+    ``Progress(total, label, enabled=False)`` is silent (``--quiet``), and
+    so is a bar whose stream is not a terminal (``is_terminal``).
     """
 
     def __init__(self, total: float, label: str, *, enabled: bool = True, unit: str = '',
                  stream=None, delay_s: float = 1.0):
         self.total = max(total, 1e-12)
         self.label = label
-        self.enabled = enabled
         self.unit = unit
         self.stream = stream or sys.stderr
+        self.enabled = enabled and is_terminal(self.stream)
         self.delay_s = delay_s
         self.start = time.perf_counter()
         self._shown = False
