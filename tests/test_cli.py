@@ -184,3 +184,38 @@ def test_a_run_too_big_for_memory_is_one_line(capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('error: the run does not fit in memory')
     assert '7.28 TiB' in err[0]
+
+
+def test_run_help_names_every_vehicle_it_runs():
+    from dssa_mujoco.apps.cli import parser
+    run = dict(_subparsers(parser()))['run']
+    text = ' '.join(run.format_help().split())
+    assert 'road or rig scenario' not in text
+    for words in ('quarter car', 'absorber rig', 'full car', 'kind = "full_car"',
+                  'kind = "mjcf"'):
+        assert words in text, words
+
+
+def test_scenarios_list_lines_up_for_every_bundled_scenario(capsys):
+    from dssa_mujoco.scenario import bundled, read_toml
+    assert main(['scenarios']) == 0
+    lines = capsys.readouterr().out.splitlines()
+    names = bundled()
+    assert len(lines) == len(names)
+    kind_at, desc_at = set(), set()
+    for line, (name, path) in zip(lines, names.items()):
+        info = read_toml(path)['scenario']
+        kind, desc = info.get('kind', 'road'), info.get('description', '')
+        assert line.startswith(name + ' ')
+        k = line.index('  ' + kind + ' ') + 2
+        kind_at.add(k)
+        desc_at.add(line.index(desc, k + len(kind)) if desc else None)
+        assert line[k + len(kind):].strip() == desc
+    assert len(kind_at) == 1          # one column for the kinds, full_car included
+    assert len(desc_at - {None}) == 1
+
+
+def test_the_table_is_as_wide_as_its_widest_cells():
+    from dssa_mujoco.apps.cli import scenario_table
+    lines = scenario_table([('a', 'road', 'x'), ('longer_name', 'full_car', 'y')])
+    assert lines == ['a            road      x', 'longer_name  full_car  y']

@@ -38,27 +38,35 @@ def _common(p: argparse.ArgumentParser, *, out: bool = True, scenario: bool = Tr
                    help='no progress bars or chatter (errors and notes still go to stderr)')
 
 
+# What `dssa run` runs: scenario.kind -> the vehicle, in words.
+RUN_KINDS = {'road': 'a quarter car on a road', 'rig': 'the absorber rig',
+             'full_car': 'a full car', 'mjcf': 'a MuJoCo vehicle model of your own'}
+RUN_WHAT = ', '.join(f'{what} (kind = "{kind}")' for kind, what in RUN_KINDS.items())
+
+
 def parser() -> argparse.ArgumentParser:
     from ..damper.damper_params import MODES
     modes = ', '.join(MODES)
     top = _Parser(prog='dssa', description='Displacement-sensitive shock absorber in a '
-                                          'MuJoCo quarter car.',
+                                          'MuJoCo vehicle: a quarter car, the absorber rig, '
+                                          'a full car or a MuJoCo model of your own.',
                   epilog=f'Damper modes: {modes}. `dssa COMMAND --help` for the options of '
                          'a command.')
     sub = top.add_subparsers(dest='command', required=True, parser_class=_Parser,
                              metavar='COMMAND')
 
     p = sub.add_parser('run', help='run one scenario with one damper',
-                       description='Run one road or rig scenario with one damper.')
-    p.add_argument('scenario', help='bundled scenario name or TOML file')
+                       description=f'Run one scenario with one damper: {RUN_WHAT}.')
+    p.add_argument('scenario', help='bundled scenario name or TOML file (`dssa scenarios` '
+                                    'lists them)')
     p.add_argument('--damper', metavar='MODE',
                    help=f'damper mode, overrides damper.mode ({modes})')
     p.add_argument('--video', action='store_true', help='render video.mp4 after the run')
     _common(p)
 
     p = sub.add_parser('compare', help='run a scenario with several dampers and report',
-                       description='Run a scenario once per damper mode and write '
-                                   'comparison.csv and report.html.')
+                       description='Run a quarter-car, rig or full-car scenario once per '
+                                   'damper mode and write comparison.csv and report.html.')
     p.add_argument('scenario', help='bundled scenario name or TOML file')
     p.add_argument('--dampers', default='passive,soft,hard,dssa', metavar='MODE,MODE,...',
                    help=f'damper modes to compare, comma-separated (default: '
@@ -156,9 +164,10 @@ def cmd_run(args) -> int:
     from . import outputs
     from .runner import write_run
     scn, _ = _load(args, damper_mode=args.damper)
-    if scn.scenario.kind not in ('road', 'rig', 'full_car'):
+    if scn.scenario.kind not in RUN_KINDS:
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
-                         '`dssa run` runs road, rig and full_car scenarios')
+                         f'`dssa run` runs {", ".join(RUN_KINDS)} scenarios '
+                         '(`dssa dyno` runs the dyno)')
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'{scn.scenario.name}_{scn.damper.mode}')
     video = args.video or scn.output.video
@@ -336,13 +345,25 @@ def cmd_validate(args) -> int:
     return 0
 
 
+def scenario_table(rows) -> list[str]:
+    """(name, kind, description) rows as lines whose columns line up: each
+    column as wide as its widest cell, two spaces between columns."""
+    rows = [tuple(map(str, r)) for r in rows]
+    if not rows:
+        return []
+    widths = [max(len(r[i]) for r in rows) for i in range(2)]
+    return [f'{name:{widths[0]}s}  {kind:{widths[1]}s}  {desc}'.rstrip()
+            for name, kind, desc in rows]
+
+
 def cmd_scenarios(args) -> int:
     from ..scenario import bundled, read_toml
+    rows = []
     for name, path in bundled().items():
-        t = read_toml(path)
-        desc = t.get('scenario', {}).get('description', '')
-        kind = t.get('scenario', {}).get('kind', 'road')
-        _emit(f'{name:28s} {kind:5s} {desc}')
+        info = read_toml(path).get('scenario', {})
+        rows.append((name, info.get('kind', 'road'), info.get('description', '')))
+    for line in scenario_table(rows):
+        _emit(line)
     return 0
 
 
