@@ -12,7 +12,7 @@ from dssa_mujoco.analysis.accumulators import Moments, PlotSamples, WelchSpectra
 from dssa_mujoco.apps import outputs
 from dssa_mujoco.apps.runner import write_run
 from dssa_mujoco.errors import SimulationError
-from dssa_mujoco.mj.simulation import COLUMNS, Record, simulate
+from dssa_mujoco.mj.simulation import CHUNK_STEPS, COLUMNS, Record, simulate
 from dssa_mujoco.scenario import load_scenario
 
 
@@ -179,6 +179,15 @@ def test_a_run_stopped_at_step_zero_gives_null_metrics():
     json.dumps(m, allow_nan=False)       # writable as metrics.json
 
 
+def last_time(table) -> float:
+    """t_s of the last complete row of a timeseries.csv being written."""
+    with open(table, 'rb') as f:
+        f.seek(max(f.seek(0, 2) - 65536, 0))
+        tail = f.read()
+    complete = tail[:tail.rindex(b'\n')].split(b'\n')
+    return float(complete[-1].split(b',')[0])
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize('signum', ['SIGINT', 'SIGTERM'])
 def test_an_interrupted_run_writes_what_it_simulated_and_exits_130(tmp_path, signum):
@@ -194,17 +203,27 @@ def test_an_interrupted_run_writes_what_it_simulated_and_exits_130(tmp_path, sig
     table = out / 'timeseries.csv'
     while time.monotonic() < deadline and not (table.is_file() and table.stat().st_size > 1e6):
         time.sleep(0.05)
+    t_written = last_time(table)        # the rows are written chunk by chunk, flushed
     proc.send_signal(getattr(signal, signum))
     t0 = time.monotonic()
-    stdout, err = proc.communicate(timeout=60)
+    stdout, err = proc.communicate(timeout=180)
     assert proc.returncode == 130, err
-    assert time.monotonic() - t0 < 10          # the loop within a second, then the plots
+    # Generous for a loaded machine: the loop stops at its next chunk, then
+    # the metrics and plots of what it simulated (a complete run of 3000 s
+    # takes minutes more).
+    assert time.monotonic() - t0 < 60
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('error: interrupted at t = '), err
     m = json.loads((out / 'metrics.json').read_text())
     assert m['complete'] is False and m['error'] == lines[0][len('error: '):]
     t_stop = float(m['error'].split('= ')[1].split(' s')[0])
     assert 0 < t_stop < 3000 and m['sim_duration_s'] == pytest.approx(t_stop)
+    # Whatever the load, the loop stops at the end of the chunk it runs when
+    # the signal comes: at most the chunk being written and the next one
+    # beyond the rows on disk then, in simulated time.
+    dt = tomllib.loads((out / 'scenario.resolved.toml').read_text())['scenario']['timestep_s']
+    chunk_s = CHUNK_STEPS * dt
+    assert t_written < t_stop <= t_written + 2 * chunk_s + dt, (t_written, t_stop)
     rows = outputs.read_run_table(out)
     assert len(rows['t_s']) == m['steps'] and rows['t_s'][-1] < t_stop
     assert m['body_acc_wk_rms_mps2'] > 0 and (out / 'plots' / 'time_histories.png').is_file()
