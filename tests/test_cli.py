@@ -219,3 +219,44 @@ def test_the_table_is_as_wide_as_its_widest_cells():
     from dssa_mujoco.apps.cli import scenario_table
     lines = scenario_table([('a', 'road', 'x'), ('longer_name', 'full_car', 'y')])
     assert lines == ['a            road      x', 'longer_name  full_car  y']
+
+
+def _fake_render(calls):
+    def render_dir(folder, **kw):
+        from pathlib import Path
+        calls.append(Path(folder))
+        (Path(folder) / 'video.mp4').write_bytes(b'not a video')
+        return Path(folder) / 'video.mp4'
+    return render_dir
+
+
+@pytest.mark.parametrize('video', [True, False])
+def test_the_resolved_scenario_says_whether_a_video_was_made(tmp_path, monkeypatch, video):
+    import tomllib
+
+    from dssa_mujoco.apps import render
+    calls = []
+    monkeypatch.setattr(render, 'render_dir', _fake_render(calls))
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--out', str(out), '--quiet',
+                 '--set', 'scenario.duration_s=0.3'] + (['--video'] if video else [])) == 0
+    resolved = tomllib.loads((out / 'scenario.resolved.toml').read_text())
+    assert resolved['output']['video'] is video
+    assert calls == ([out] if video else [])
+
+
+def test_compare_with_video_records_it_in_every_run(tmp_path, monkeypatch):
+    import tomllib
+
+    from dssa_mujoco.apps import render
+    calls = []
+    monkeypatch.setattr(render, 'render_dir', _fake_render(calls))
+    out = tmp_path / 'cmp'
+    assert main(['compare', 'bump_30kmh', '--dampers', 'passive,linear', '--out', str(out),
+                 '--quiet', '--workers', '1', '--set', 'scenario.duration_s=0.3',
+                 '--video']) == 0
+    runs = sorted(p.parent for p in out.glob('*/scenario.resolved.toml'))
+    assert len(runs) == 2
+    for run in runs:
+        assert tomllib.loads((run / 'scenario.resolved.toml').read_text())['output']['video']
+    assert calls == [out]

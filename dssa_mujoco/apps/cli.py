@@ -170,7 +170,8 @@ def cmd_run(args) -> int:
                          '(`dssa dyno` runs the dyno)')
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'{scn.scenario.name}_{scn.damper.mode}')
-    video = args.video or scn.output.video
+    scn = _with_video(scn, args.video)
+    video = scn.output.video
     _, m = write_run(scn, out, progress=not args.quiet, should_stop=args.should_stop)
     tire = m['tire_force_dyn_rms_N']
     _say(args, f'{scn.scenario.name} ({scn.damper.mode}): weighted body acceleration '
@@ -183,6 +184,15 @@ def cmd_run(args) -> int:
         _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
     _emit(out)
     return 0
+
+
+def _with_video(scn, video: bool):
+    """The scenario as it is run: ``--video`` sets ``output.video``, so that
+    the resolved scenario says a video was made."""
+    import dataclasses
+    if not video or scn.output.video:
+        return scn
+    return dataclasses.replace(scn, output=dataclasses.replace(scn.output, video=True))
 
 
 def _video(out, quiet, **kw) -> None:
@@ -201,9 +211,10 @@ def cmd_compare(args) -> int:
     if scn.scenario.kind not in ('road', 'rig', 'full_car'):
         raise InputError(f'{args.scenario}: scenario.kind = {scn.scenario.kind!r}: '
                          '`dssa compare` compares road, rig and full_car scenarios')
+    scn = _with_video(scn, args.video)
     out = compare(scn, modes, out=args.out, force=args.force, quiet=args.quiet,
                   workers=args.workers)
-    if args.video or scn.output.video:
+    if scn.output.video:
         _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
     _emit(out / 'report.html')
     return 0
