@@ -2,7 +2,19 @@
 
 
 class InputError(Exception):
-    """Bad input from the user: a file, key or value (exit status 2)."""
+    """Bad input from the user: a file, key or value (exit status 2).
+
+    Its message is one line per error (``InputErrors`` holds several).
+    """
+
+
+class InputErrors(InputError):
+    """Several input errors of one input, each a line naming the file, key
+    and value; ``errors`` holds them in the order they were found."""
+
+    def __init__(self, errors):
+        self.errors = [str(e) for e in errors]
+        super().__init__('\n'.join(self.errors))
 
 
 class SimulationError(Exception):

@@ -22,20 +22,30 @@ The metadata of a numeric field holds two ranges:
 
 ``bounds(...)`` builds such a dict.  A ``source`` may be a string or a
 callable ``source(dotted_key) -> str`` naming where each key came from.
+
+Inside ``with collecting() as found:`` a ``load`` reports every bad key and
+value instead of the first: each error is recorded, the key takes its
+default and the loading goes on (the checks across fields of a table with a
+bad value are left out: they would judge a default; of a table without one,
+the first that fails is reported: later ones often follow from it);
+``found.check()`` raises them together (``InputErrors``).
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
 import difflib
 import functools
 import math
+import types
 import typing
 from typing import Any
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, InputErrors
 
 positive = {'gt': 0.0}
 non_negative = {'ge': 0.0}
@@ -68,6 +78,51 @@ def bounds(*, plausible: tuple[float, float] | None = None, **limits) -> dict:
     if plausible is not None:
         meta['plausible'] = (float(plausible[0]), float(plausible[1]))
     return meta
+
+
+class Found:
+    """The input errors found while ``collecting``, each once, in order."""
+
+    def __init__(self):
+        self.errors: list[str] = []
+
+    def add(self, error) -> None:
+        lines = error.errors if isinstance(error, InputErrors) else [str(error)]
+        for line in lines:
+            if line not in self.errors:
+                self.errors.append(line)
+
+    def __len__(self) -> int:
+        return len(self.errors)
+
+    def check(self) -> None:
+        """Raise what was found: one ``InputError``, or ``InputErrors``."""
+        if len(self.errors) == 1:
+            raise InputError(self.errors[0])
+        if self.errors:
+            raise InputErrors(self.errors)
+
+
+_FOUND: contextvars.ContextVar[Found | None] = contextvars.ContextVar('found', default=None)
+
+
+@contextlib.contextmanager
+def collecting():
+    """Collect the input errors of every ``load`` inside (see the module)."""
+    found = Found()
+    token = _FOUND.set(found)
+    try:
+        yield found
+    finally:
+        _FOUND.reset(token)
+
+
+def report(error: InputError, found: Found | None = None) -> None:
+    """Record ``error`` while collecting; raise it otherwise."""
+    found = found if found is not None else _FOUND.get()
+    if found is None:
+        raise error
+    found.add(error)
 
 
 def source_for(source, key: str) -> str:
@@ -133,6 +188,16 @@ def _coerce(value, tp, key: str, source):
         if not isinstance(value, str):
             raise InputError(f'{source}: {key} = {value!r} must be a string')
         return value
+    if origin in (typing.Union, types.UnionType):     # e.g. ``int | str``: the first that fits
+        options = [a for a in typing.get_args(tp) if a is not type(None)]
+        for option in options:
+            try:
+                return _coerce(value, option, key, source)
+            except InputError:
+                continue
+        words = {int: 'an integer', float: 'a number', str: 'a string', bool: 'true or false'}
+        raise InputError(f'{source}: {key} = {value!r} must be '
+                         f'{" or ".join(words.get(o, o.__name__) for o in options)}')
     if origin is tuple:
         if not isinstance(value, (list, tuple)):
             raise InputError(f'{source}: {key} = {value!r} must be a list')
@@ -163,54 +228,81 @@ def load(cls, table: dict | None, *, where: str = '', source='input'):
                          'must be a table')
     table = dict(table)
     kwargs = {}
+    found = _FOUND.get()
+    before = len(found) if found is not None else 0
     fields = {key_of(f): f for f in dataclasses.fields(cls) if f.init}
-    for key in table:
+    for key in list(table):
         if key not in fields:
-            raise unknown_key_error(key, fields, where, source)
+            report(unknown_key_error(key, fields, where, source), found)
+            del table[key]
+    bad: set[str] = set()       # fields with an error (collecting)
     for name, f in fields.items():
-        tp = _type_of(cls, f.name)
-        key = _where(where, name)
-        if 'overrides' in f.metadata:
-            # A table of optional overrides of another field's table: kept as
-            # given, checked by loading that field's values with it merged in.
-            sub = table.get(name, {})
-            if not isinstance(sub, dict):
-                raise InputError(f'{source}: {key} must be a table, got {sub!r}')
-            base = fields[f.metadata['overrides']]
-            load(_type_of(cls, base.name), merge(to_table(kwargs[base.name]), sub), where=key,
-                 source=source)
-            kwargs[f.name] = merge({}, sub)
-            continue
-        if dataclasses.is_dataclass(tp):
-            sub = table.get(name, {})
-            if not isinstance(sub, dict):
-                raise InputError(f'{source_for(source, key)}: {key} = {sub!r} must be a table')
-            # The field's own default (e.g. a suction valve's values) is the
-            # base that the table's keys override, not the class defaults.
-            if f.default_factory is not dataclasses.MISSING:
-                sub = merge(to_table(f.default_factory()), sub)
-            kwargs[f.name] = load(tp, sub, where=key, source=source)
-            continue
-        if name not in table:
-            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-                raise InputError(f'{source_for(source, key)}: missing key {key!r}')
-            continue
-        value = _coerce(table[name], tp, key, source)
-        if isinstance(value, tuple):
-            for i, item in enumerate(value):
-                _check_range(item, f.metadata, f'{key}[{i}]', source)
-        else:
-            _check_range(value, f.metadata, key, source)
-        kwargs[f.name] = value
+        count = len(found) if found is not None else 0
+        try:
+            _load_field(cls, f, name, table, kwargs, fields, where, source, bad)
+            if found is not None and len(found) > count:
+                bad.add(f.name)
+        except InputError as e:
+            has_default = (f.default is not dataclasses.MISSING
+                           or f.default_factory is not dataclasses.MISSING)
+            if found is None or not has_default:
+                raise
+            found.add(e)                # the key keeps its default; on to the next
+            kwargs.pop(f.name, None)
+            bad.add(f.name)
     obj = cls(**kwargs)
+    if found is not None and len(found) > before:
+        return obj                      # its checks across fields would judge defaults
     problems = getattr(obj, 'problems', None)
-    if problems is not None:
-        for name, message in problems():
-            key = _where(where, name)
-            notes = plausibility_notes(obj, where)    # often the cause: a unit slip
-            hint = f' (note: {"; ".join(notes)})' if notes else ''
-            raise InputError(f'{source_for(source, key)}: {key}: {message}{hint}')
+    # The first check across fields that fails: the later ones of the same
+    # table often fail because of it.
+    for name, message in (problems() if problems is not None else ()):
+        key = _where(where, name)
+        notes = plausibility_notes(obj, where)    # often the cause: a unit slip
+        hint = f' (note: {"; ".join(notes)})' if notes else ''
+        report(InputError(f'{source_for(source, key)}: {key}: {message}{hint}'), found)
+        break
     return obj
+
+
+def _load_field(cls, f, name, table, kwargs, fields, where, source, bad=()) -> None:
+    """One field of ``load``: its value from ``table`` into ``kwargs`` (left
+    out: the field's default); ``bad``: the fields already found bad."""
+    tp = _type_of(cls, f.name)
+    key = _where(where, name)
+    if 'overrides' in f.metadata:
+        # A table of optional overrides of another field's table: kept as
+        # given, checked by loading that field's values with it merged in.
+        sub = table.get(name, {})
+        if not isinstance(sub, dict):
+            raise InputError(f'{source_for(source, key)}: {key} must be a table, got {sub!r}')
+        base = fields[f.metadata['overrides']]
+        if base.name in kwargs and base.name not in bad:    # its errors: reported once
+            load(_type_of(cls, base.name), merge(to_table(kwargs[base.name]), sub),
+                 where=key, source=source)
+        kwargs[f.name] = merge({}, sub)
+        return
+    if dataclasses.is_dataclass(tp):
+        sub = table.get(name, {})
+        if not isinstance(sub, dict):
+            raise InputError(f'{source_for(source, key)}: {key} = {sub!r} must be a table')
+        # The field's own default (e.g. a suction valve's values) is the
+        # base that the table's keys override, not the class defaults.
+        if f.default_factory is not dataclasses.MISSING:
+            sub = merge(to_table(f.default_factory()), sub)
+        kwargs[f.name] = load(tp, sub, where=key, source=source)
+        return
+    if name not in table:
+        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise InputError(f'{source_for(source, key)}: missing key {key!r}')
+        return
+    value = _coerce(table[name], tp, key, source)
+    if isinstance(value, tuple):
+        for i, item in enumerate(value):
+            _check_range(item, f.metadata, f'{key}[{i}]', source)
+    else:
+        _check_range(value, f.metadata, key, source)
+    kwargs[f.name] = value
 
 
 def _unit(key: str) -> tuple[str, tuple[tuple[str, float], ...]]:
@@ -385,6 +477,20 @@ def set_dotted(table: dict, key: str, value, source: str) -> None:
             raise InputError(f'{source}: {key!r}: {part!r} is a value, not a table')
         node = nxt
     node[parts[-1]] = value
+
+
+def without_dotted(table: dict, key: str) -> dict:
+    """``table`` without the dotted ``key`` (the tables on its way copied,
+    ``table`` itself unchanged)."""
+    head, _, rest = key.partition('.')
+    if head not in table:
+        return table
+    out = dict(table)
+    if not rest:
+        del out[head]
+    elif isinstance(out[head], dict):
+        out[head] = without_dotted(out[head], rest)
+    return out
 
 
 def merge(base: dict, over: dict) -> dict:

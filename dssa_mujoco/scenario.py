@@ -5,7 +5,8 @@ interface document (``[scenario]``, ``[road]``, ``[vehicle]``, ``[damper]``,
 ``[output]``).  ``load_scenario`` merges ``--params`` files over it, in
 order, then every ``--set`` override, and validates the result once: the
 order of the overrides does not matter, and an error names the layer that set
-the offending key (``Origins``).  A layer that changes ``road.type`` drops the
+the offending key (``Origins``); every bad key and value is reported at
+once (``params.collecting``), one line each.  A layer that changes ``road.type`` drops the
 keys only the old road type had (a note says which); the new type's other
 keys take their defaults.  A valid scenario with values far outside what
 vehicles have loads with a note per value (``params.plausibility_notes``).
@@ -136,7 +137,7 @@ def build(table: dict, source, base_dir: Path | None = None,
         return build_scenario(table, source, base_dir, default_name)
     for key in table:
         if key not in SECTIONS:
-            raise P.unknown_key_error(key, SECTIONS, '', source)
+            P.report(P.unknown_key_error(key, SECTIONS, '', source))
     info = dict(_section(table, 'scenario', source))
     info.setdefault('name', default_name)
     road = _section(table, 'road', source)
@@ -313,14 +314,23 @@ def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str |
     for source, layer in layers:
         table = merge_layer(table, layer, source, pending)
         origins.record(layer, source)
-    if over:
-        type_source = next((src for k, src in set_keys if k == 'road.type'), '--set')
-        table = merge_layer(table, over, type_source, pending)
-        for key, source in set_keys:
-            origins.set(key, source)
-        for key, source in set_keys:
-            _check_override_key(table, key, source)
-    scn = build(table, origins, base, path.stem)
+    with P.collecting() as found:     # every error of the input, not only the first
+        if over:
+            type_source = next((src for k, src in set_keys if k == 'road.type'), '--set')
+            table = merge_layer(table, over, type_source, pending)
+            for key, source in set_keys:
+                origins.set(key, source)
+            for key, source in set_keys:
+                try:
+                    _check_override_key(table, key, source)
+                except InputError as e:
+                    found.add(e)
+                    table = P.without_dotted(table, key)    # reported once, here
+        try:
+            scn = build(table, origins, base, path.stem)
+        except InputError as e:     # one that stops the building, after those found
+            found.add(e)
+        found.check()
     if notes is not None:
         notes.extend(pending + plausibility_notes(scn))
     return scn, table

@@ -272,3 +272,72 @@ def test_a_check_across_keys_carries_the_unit_slip_that_caused_it():
     assert message.startswith('--set damper.hydraulic.rod_diameter_m=20: ')
     assert '(note: damper.hydraulic.rod_diameter_m = 20 is above' in message
     assert 'if it was given in mm, that is 0.02 m' in message and '\n' not in message
+
+
+BAD_FILE = '''
+[scenario]
+duration_s = -1
+timestep_s = 0.5
+
+[road]
+type = "bump"
+height_m = "high"
+lenght_m = 3
+
+[vehicle]
+body_mass_kg = -300
+
+[damper]
+mode = "magic"
+
+[output]
+fps = 0
+'''
+BAD_LINES = ('scenario.duration_s = -1.0 must be > 0', 'scenario.timestep_s = 0.5 must be <=',
+             "unknown key 'road.lenght_m'", "road.height_m = 'high' must be a number",
+             'vehicle.body_mass_kg = -300.0 must be >=', "damper.mode = 'magic' must be one of",
+             'output.fps = 0 must be > 0')
+
+
+def test_every_bad_key_and_value_of_a_file_is_reported_at_once(tmp_path):
+    path = tmp_path / 'bad.toml'
+    path.write_text(BAD_FILE)
+    with pytest.raises(InputError) as info:
+        load_scenario(str(path), overrides=['vehicle.bogus_kg=1', 'output.sample_hz=-1'])
+    lines = str(info.value).splitlines()
+    assert len(lines) == len(BAD_LINES) + 2 and len(set(lines)) == len(lines)
+    for want in BAD_LINES:
+        (line,) = [ln for ln in lines if want in ln]
+        assert line.startswith(f'{path}: ')
+    (line,) = [ln for ln in lines if 'vehicle.bogus_kg' in ln]     # reported once
+    assert line.startswith('--set vehicle.bogus_kg=1: unknown key')
+    (line,) = [ln for ln in lines if 'output.sample_hz' in ln]
+    assert line.startswith('--set output.sample_hz=-1: output.sample_hz = -1.0 must be >= 1')
+
+
+def test_one_bad_value_is_still_one_line_and_a_check_across_keys_of_a_bad_table_is_not_run(
+        tmp_path):
+    path = tmp_path / 'one.toml'
+    # n_max_per_m is out of range: the check n_max > n_min would judge its default
+    path.write_text('[road]\ntype = "iso8608"\nn_min_per_m = 5.0\nn_max_per_m = 500.0\n')
+    with pytest.raises(InputError) as info:
+        load_scenario(str(path))
+    assert str(info.value) == f'{path}: road.n_max_per_m = 500.0 must be <= 100'
+    assert type(info.value) is InputError
+
+
+def test_outside_a_scenario_the_first_error_is_raised_as_before():
+    with pytest.raises(InputError, match='output.sample_hz = -1') as info:
+        P.load(OutputParams, {'fps': 0, 'sample_hz': -1}, where='output', source='x.toml')
+    assert '\n' not in str(info.value)
+
+
+def test_the_command_line_prints_every_error_one_line_each(tmp_path, capsys):
+    path = tmp_path / 'bad.toml'
+    path.write_text(BAD_FILE)
+    out = tmp_path / 'out'
+    assert main(['run', str(path), '--out', str(out), '--quiet']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == len(BAD_LINES)
+    assert all(line.startswith(f'error: {path}: ') for line in err)
+    assert not out.exists()

@@ -408,7 +408,7 @@ def execute(command, args) -> int:
         with (stop.installed() if stoppable else nullcontext()), outputs.command_folders():
             return command(args)
     except InputError as e:
-        print(f'error: {e}', file=sys.stderr)
+        _print_input_error(e)
         return 2
     except Interrupted as e:     # stopped on request; what it did is written
         print(f'error: {e}', file=sys.stderr)
@@ -428,6 +428,12 @@ def execute(command, args) -> int:
         return 141
 
 
+def _print_input_error(e: InputError) -> None:
+    """One ``error:`` line per error the input has (``InputErrors``)."""
+    for line in str(e).splitlines() or ['']:
+        print(f'error: {line}', file=sys.stderr)
+
+
 def _silence_stdout() -> None:
     """Point stdout at the null device so that the interpreter's final flush
     of what is still buffered does not fail again."""
@@ -443,7 +449,7 @@ def main(argv=None) -> int:
     try:
         args = parser().parse_args(argv)
     except InputError as e:
-        print(f'error: {e}', file=sys.stderr)
+        _print_input_error(e)
         return 2
     except BrokenPipeError:     # `dssa --help | head`
         _silence_stdout()
