@@ -465,6 +465,34 @@ def parse_value(text: str) -> Any:
         return text
 
 
+def is_path_key(key: str) -> bool:
+    """Whether a dotted key holds a file path (``road.path``,
+    ``damper.table.path``, ``*_path``, ``*_file``, ``vehicle.mjcf``)."""
+    leaf = key.rsplit('.', 1)[-1]
+    return leaf in ('path', 'file', 'mjcf') or leaf.endswith(('_path', '_file'))
+
+
+def absolute_path(key: str, value, base) -> Any:
+    """``value`` of ``key`` with a relative file path made absolute against
+    the folder ``base``; any other value unchanged."""
+    from pathlib import Path
+    if not is_path_key(key) or not isinstance(value, str) or not value:
+        return value
+    path = Path(value).expanduser()
+    return value if path.is_absolute() else str(Path(base).resolve() / path)
+
+
+def absolute_paths(table: dict, base, prefix: str = '') -> dict:
+    """``table`` with every relative file path (``is_path_key``) made
+    absolute against ``base``: for a fragment whose paths are relative to
+    its own folder, merged over a scenario from elsewhere."""
+    out = {}
+    for k, v in table.items():
+        key = _where(prefix, k)
+        out[k] = absolute_paths(v, base, key) if isinstance(v, dict) else absolute_path(key, v, base)
+    return out
+
+
 def set_dotted(table: dict, key: str, value, source: str) -> None:
     """Set ``a.b.c = value`` in a nested dict, creating tables on the way."""
     parts = key.split('.')

@@ -238,9 +238,11 @@ def merge_layer(table: dict, layer: dict, source: str, notes: list[str] | None =
     return P.merge(table, layer)
 
 
-def _overrides_layer(overrides, damper_mode: str | None) -> tuple[dict, list[tuple[str, str]]]:
+def _overrides_layer(overrides, damper_mode: str | None,
+                     paths_from: Path | None = None) -> tuple[dict, list[tuple[str, str]]]:
     """The ``--set`` overrides (and ``--damper``) as one table, and their
-    (key, source) pairs."""
+    (key, source) pairs; relative file paths made absolute against
+    ``paths_from`` when given."""
     layer, keys = {}, []
     for item in overrides:
         if '=' not in item:
@@ -248,7 +250,10 @@ def _overrides_layer(overrides, damper_mode: str | None) -> tuple[dict, list[tup
         key, value = item.split('=', 1)
         key = key.strip()
         source = f'--set {item}'
-        P.set_dotted(layer, key, P.parse_value(value.strip()), source)
+        value = P.parse_value(value.strip())
+        if paths_from is not None:
+            value = P.absolute_path(key, value, paths_from)
+        P.set_dotted(layer, key, value, source)
         keys.append((key, source))
     if damper_mode is not None:
         P.set_dotted(layer, 'damper.mode', damper_mode, '--damper')
@@ -288,7 +293,8 @@ def read_toml(path: Path) -> dict:
 
 
 def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str | None = None,
-                  notes: list[str] | None = None) -> tuple[Scenario, dict]:
+                  notes: list[str] | None = None,
+                  paths_from: Path | str | None = None) -> tuple[Scenario, dict]:
     """Load, merge and validate a scenario.
 
     Args:
@@ -299,6 +305,10 @@ def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str |
       damper_mode: shorthand for ``damper.mode=...``, applied with them.
       notes: if given, receives one line per note: dropped road keys and
         implausible values (``plausibility_notes``).
+      paths_from: the folder relative file paths of the overrides are
+        taken from (the command line's: the working directory); None: the
+        scenario file's, as for the paths inside it.  Those of a params file
+        are taken from its own folder.
 
     Returns:
       (the scenario, the merged raw table).
@@ -307,8 +317,9 @@ def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str |
     base = path.resolve().parent
     origins = Origins(str(path))
     layers = [(str(path), read_toml(path))]
-    layers += [(str(pf), read_toml(Path(pf))) for pf in params_files]
-    over, set_keys = _overrides_layer(overrides, damper_mode)
+    layers += [(str(pf), P.absolute_paths(read_toml(Path(pf)), Path(pf).resolve().parent))
+               for pf in params_files]
+    over, set_keys = _overrides_layer(overrides, damper_mode, paths_from)
     pending: list[str] = []
     table: dict = {}
     for source, layer in layers:

@@ -260,3 +260,50 @@ def test_compare_with_video_records_it_in_every_run(tmp_path, monkeypatch):
     for run in runs:
         assert tomllib.loads((run / 'scenario.resolved.toml').read_text())['output']['video']
     assert calls == [out]
+
+
+def test_relative_paths_on_the_command_line_are_taken_from_the_working_directory(
+        tmp_path, monkeypatch, capsys):
+    import tomllib
+    work = tmp_path / 'work'
+    work.mkdir()
+    (work / 'sheet.csv').write_text('vel_mps,force_N\n-1,-800\n1,1500\n')
+    (work / 'road.csv').write_text('x_m,z_mm\n' + ''.join(f'{x},{x % 3}\n' for x in range(40)))
+    monkeypatch.chdir(work)
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--quiet', '--out', str(out), '--damper', 'table',
+                 '--set', 'scenario.duration_s=0.3', '--set', 'damper.table.path=sheet.csv',
+                 '--set', 'road.type="csv"', '--set', 'road.path="road.csv"']) == 0, \
+        capsys.readouterr().err
+    resolved = tomllib.loads((out / 'scenario.resolved.toml').read_text())
+    assert resolved['damper']['table']['path'] == str(work / 'sheet.csv')
+    assert resolved['road']['path'] == str(work / 'road.csv')
+
+
+def test_a_missing_command_line_path_names_the_working_directory(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(['run', 'bump_30kmh', '--quiet', '--out', str(tmp_path / 'run'),
+                 '--set', 'road.type="csv"', '--set', 'road.path="nowhere.csv"']) == 2
+    err = capsys.readouterr().err
+    assert str(tmp_path / 'nowhere.csv') in err and 'road.path' in err
+
+
+def test_paths_in_a_scenario_or_params_file_are_taken_from_its_folder(tmp_path, monkeypatch,
+                                                                        capsys):
+    import tomllib
+    scn_dir, params_dir = tmp_path / 'scn', tmp_path / 'params'
+    scn_dir.mkdir()
+    params_dir.mkdir()
+    (scn_dir / 'road.csv').write_text('x_m,z_m\n' + ''.join(f'{x},0\n' for x in range(40)))
+    (scn_dir / 'mine.toml').write_text('[scenario]\nduration_s = 0.3\n'
+                                       '[road]\ntype = "csv"\npath = "road.csv"\n')
+    (params_dir / 'sheet.csv').write_text('vel_mps,force_N\n-1,-800\n1,1500\n')
+    (params_dir / 'mine.toml').write_text('[damper]\nmode = "table"\n'
+                                          '[damper.table]\npath = "sheet.csv"\n')
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / 'run'
+    assert main(['run', 'scn/mine.toml', '--params', 'params/mine.toml', '--quiet',
+                 '--out', str(out)]) == 0, capsys.readouterr().err
+    resolved = tomllib.loads((out / 'scenario.resolved.toml').read_text())
+    assert resolved['road']['path'] == str(scn_dir / 'road.csv')
+    assert resolved['damper']['table']['path'] == str(params_dir / 'sheet.csv')

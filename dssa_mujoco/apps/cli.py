@@ -133,11 +133,15 @@ def parser() -> argparse.ArgumentParser:
 
 def _load(args, **kw):
     """``load_scenario`` with the command's --params and --set; its notes go
-    to stderr, one line each."""
+    to stderr, one line each.  A relative path given on the command line is
+    taken from the working directory."""
+    from pathlib import Path
+
     from ..scenario import load_scenario
     notes: list[str] = []
     scn, table = load_scenario(args.scenario, params_files=args.params,
-                               overrides=args.overrides, notes=notes, **kw)
+                               overrides=args.overrides, notes=notes, paths_from=Path.cwd(),
+                               **kw)
     for note in notes:
         print(f'note: {note}', file=sys.stderr)
     return scn, table
