@@ -489,7 +489,8 @@ def absolute_paths(table: dict, base, prefix: str = '') -> dict:
     out = {}
     for k, v in table.items():
         key = _where(prefix, k)
-        out[k] = absolute_paths(v, base, key) if isinstance(v, dict) else absolute_path(key, v, base)
+        out[k] = (absolute_paths(v, base, key) if isinstance(v, dict)
+                  else absolute_path(key, v, base))
     return out
 
 

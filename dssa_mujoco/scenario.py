@@ -24,7 +24,7 @@ from .damper.damper_params import DamperParams
 from .damper.dyno import DynoParams
 from .errors import InputError
 from .resources import scenarios_dir
-from .vehicles.roads import ROAD_TYPES, Profile, load_road, profile
+from .vehicles.roads import ROAD_TYPES, SPEED_KEYS, Profile, load_road, profile, replace_speed
 from .vehicles.vehicle import VehicleParams
 
 KINDS = ('road', 'rig', 'dyno', 'full_car')
@@ -227,7 +227,7 @@ def merge_layer(table: dict, layer: dict, source: str, notes: list[str] | None =
     if isinstance(road, dict) and isinstance(new_road, dict) and 'type' in new_road:
         old_type, new_type = road.get('type', 'flat'), new_road['type']
         if new_type != old_type and new_type in ROAD_TYPES:
-            keep = set(P.valid_keys(ROAD_TYPES[new_type]))
+            keep = set(P.valid_keys(ROAD_TYPES[new_type])) | set(SPEED_KEYS)
             dropped = [k for k in road if k not in keep]
             if dropped:
                 table = dict(table, road={k: v for k, v in road.items() if k in keep})
@@ -235,6 +235,9 @@ def merge_layer(table: dict, layer: dict, source: str, notes: list[str] | None =
                     notes.append(f'{source}: road.type {old_type!r} -> {new_type!r} drops '
                                  + ', '.join(f'road.{k}' for k in dropped)
                                  + f' (keys a {new_type} road does not have)')
+    road = table.get('road')
+    if isinstance(road, dict) and isinstance(new_road, dict):
+        table = dict(table, road=replace_speed(road, new_road))   # km/h or m/s: the later
     return P.merge(table, layer)
 
 
@@ -359,7 +362,7 @@ def _check_override_key(table: dict, key: str, source: str) -> None:
         from .vehicles.full_car_params import valid_keys
         from .vehicles.roads import TWO_TRACK_ROAD_TYPES as types
         valid = (valid - set(P.valid_keys(VehicleParams, 'vehicle'))) | set(valid_keys())
-    valid |= set(P.valid_keys(types.get(road_type, types['flat']), 'road'))
+    valid |= set(P.valid_keys(types.get(road_type, types['flat']), 'road')) | {'road.speed_kmh'}
     if key not in valid:
         close = difflib.get_close_matches(key, sorted(valid), n=3, cutoff=0.6)
         hint = f' (closest: {", ".join(close)})' if close else ''

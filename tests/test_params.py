@@ -341,3 +341,50 @@ def test_the_command_line_prints_every_error_one_line_each(tmp_path, capsys):
     assert len(err) == len(BAD_LINES)
     assert all(line.startswith(f'error: {path}: ') for line in err)
     assert not out.exists()
+
+
+# --- road speed in km/h ----------------------------------------------------------
+
+def test_road_speed_may_be_given_in_kmh(tmp_path):
+    scn, _ = load_scenario('bump_30kmh', overrides=['road.speed_kmh=36'])
+    assert scn.road.speed_mps == pytest.approx(10.0)
+    path = tmp_path / 'kmh.toml'
+    path.write_text('[road]\ntype = "iso8608"\nspeed_kmh = 90\n')
+    scn, _ = load_scenario(str(path))
+    assert scn.road.speed_mps == pytest.approx(25.0)
+    # a later layer's speed replaces the other key of an earlier one
+    again, _ = load_scenario(str(path), overrides=['road.speed_mps=5.0'])
+    assert again.road.speed_mps == 5.0
+    scn, _ = load_scenario('full_car_bump_30kmh', overrides=['road.speed_kmh=72'])
+    assert scn.road.speed_mps == pytest.approx(20.0)
+
+
+def test_road_speed_in_both_units_is_an_error_naming_both(tmp_path):
+    path = tmp_path / 'both.toml'
+    path.write_text('[road]\ntype = "bump"\nspeed_kmh = 30\nspeed_mps = 8.0\n')
+    with pytest.raises(InputError) as info:
+        load_scenario(str(path))
+    message = str(info.value)
+    assert message.startswith(f'{path}: ') and '\n' not in message
+    assert 'road.speed_kmh = 30' in message and 'road.speed_mps = 8.0' in message
+    with pytest.raises(InputError, match='road.speed_kmh = 30 and road.speed_mps = 2'):
+        load_scenario('bump_30kmh', overrides=['road.speed_kmh=30', 'road.speed_mps=2'])
+
+
+@pytest.mark.parametrize('value, expect', [('-5', 'road.speed_kmh = -5 must be >= 0'),
+                                           ('"fast"', "road.speed_kmh = 'fast' must be"),
+                                           ('5000', 'road.speed_kmh = 5000 must be')])
+def test_a_bad_speed_in_kmh_names_the_key(value, expect):
+    with pytest.raises(InputError, match=expect):
+        load_scenario('bump_30kmh', overrides=[f'road.speed_kmh={value}'])
+
+
+def test_the_resolved_scenario_states_the_speed_in_mps(tmp_path):
+    import tomllib
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--quiet', '--out', str(out), '--set',
+                 'scenario.duration_s=0.3', '--set', 'road.speed_kmh=18']) == 0
+    road = tomllib.loads((out / 'scenario.resolved.toml').read_text())['road']
+    assert road['speed_mps'] == pytest.approx(5.0) and 'speed_kmh' not in road
+    scn, _ = load_scenario(str(out / 'scenario.resolved.toml'))
+    assert scn.road.speed_mps == pytest.approx(5.0)

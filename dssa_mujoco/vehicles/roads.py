@@ -3,8 +3,8 @@
 Each road type is a parameter dataclass; ``profile(road, ...)`` turns one into
 a ``Profile`` whose ``evaluate(t)`` gives the road height (m) and its rate
 (m/s) under the tire at times ``t``.  Spatial profiles are defined over
-distance and played at ``speed_mps``; ``sine`` and ``chirp`` are defined in
-time (a shaker under the wheel).  For the rig (``kind = "rig"``) the same
+distance and played at ``speed_mps`` (or ``speed_kmh`` in the table);
+``sine`` and ``chirp`` are defined in time (a shaker under the wheel).  For the rig (``kind = "rig"``) the same
 profile is the base motion x0.
 """
 
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..params import bounds, load, non_negative, positive
+from ..params import bounds, load, non_negative, positive, report, source_for
 
 # ISO 8608:2016 Table 1 (waviness w = 2): geometric mean of the class band of
 # the displacement PSD Gd(n0) at n0 = 0.1 cycles/m, m^3.
@@ -148,15 +148,52 @@ ROAD_TYPES = {cls.type: cls for cls in (FlatRoad, Iso8608Road, BumpRoad, Pothole
                                           StepRoad, SineRoad, ChirpRoad, CsvRoad)}
 
 
+# The road's speed may be given in km/h instead: ``speed_kmh``, converted to
+# ``speed_mps`` when loaded (one of the two; a later layer's replaces an
+# earlier layer's other one, ``replace_speed``).
+SPEED_KEYS = ('speed_mps', 'speed_kmh')
+SPEED_KMH_MAX = 3.6 * SPEED['le']
+
+
+def replace_speed(road: dict, layer_road: dict) -> dict:
+    """``road`` (a merged ``[road]`` table) without its speed key when the
+    layer about to be merged over it gives the other one."""
+    given = [k for k in SPEED_KEYS if k in layer_road]
+    if len(given) != 1:
+        return road
+    other = SPEED_KEYS[1 - SPEED_KEYS.index(given[0])]
+    return {k: v for k, v in road.items() if k != other}
+
+
+def speed_in_mps(table: dict, source) -> dict:
+    """The ``[road]`` table with ``speed_kmh`` converted to ``speed_mps``."""
+    if 'speed_kmh' not in table:
+        return table
+    out = {k: v for k, v in table.items() if k != 'speed_kmh'}
+    kmh = table['speed_kmh']
+    where = source_for(source, 'road.speed_kmh')
+    if 'speed_mps' in table:
+        report(InputError(f'{where}: road.speed_kmh = {kmh!r} and road.speed_mps = '
+                          f'{table["speed_mps"]!r}: give the speed once, in one of them'))
+    elif isinstance(kmh, bool) or not isinstance(kmh, (int, float)) or not math.isfinite(kmh):
+        report(InputError(f'{where}: road.speed_kmh = {kmh!r} must be a finite number'))
+    elif not 0 <= kmh <= SPEED_KMH_MAX:
+        report(InputError(f'{where}: road.speed_kmh = {kmh!r} must be >= 0 and '
+                          f'<= {SPEED_KMH_MAX:g}'))
+    else:
+        out['speed_mps'] = kmh / 3.6
+    return out
+
+
 def load_road(table: dict, source: str, types: dict | None = None):
     """The road dataclass of ``table['type']`` (``types``: the one-track
     ``ROAD_TYPES`` unless given, e.g. ``TWO_TRACK_ROAD_TYPES``)."""
     types = ROAD_TYPES if types is None else types
     kind = table.get('type', 'flat')
     if kind not in types:
-        raise InputError(f'{source}: road.type = {kind!r} must be one of '
-                         f'{", ".join(map(repr, types))}')
-    return load(types[kind], table, where='road', source=source)
+        raise InputError(f'{source_for(source, "road.type")}: road.type = {kind!r} must be '
+                         f'one of {", ".join(map(repr, types))}')
+    return load(types[kind], speed_in_mps(table, source), where='road', source=source)
 
 
 class Profile:
