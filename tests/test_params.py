@@ -388,3 +388,76 @@ def test_the_resolved_scenario_states_the_speed_in_mps(tmp_path):
     assert road['speed_mps'] == pytest.approx(5.0) and 'speed_kmh' not in road
     scn, _ = load_scenario(str(out / 'scenario.resolved.toml'))
     assert scn.road.speed_mps == pytest.approx(5.0)
+
+
+# --- CSV roads without a header, columns by index ---------------------------------
+
+ROWS = [(0.0, 0.0), (1.0, 5.0), (2.0, 2.0), (3.0, 0.0), (4.0, 0.0)]
+
+
+def headerless(tmp_path, rows=ROWS, **keys):
+    return csv_profile(tmp_path, ''.join(f'{a},{z}\n' for a, z in rows), **keys)
+
+
+def test_a_headerless_csv_road_is_read_with_header_false(tmp_path):
+    prof = headerless(tmp_path, header=False)        # distance in column 0, height in 1, m
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(5.0)
+    swapped = [(z, a) for a, z in ROWS]
+    prof = headerless(tmp_path, swapped, header=False, x_column=1, z_column=0)
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(5.0)
+    timed = headerless(tmp_path, header=False, t_column=0, speed_mps=0.0)
+    assert timed.evaluate(np.array([2.0]))[0][0] == pytest.approx(2.0)
+
+
+def test_a_headerless_csv_without_header_false_says_what_to_set(tmp_path):
+    with pytest.raises(InputError, match='the first row is numbers: .*road.header = false'):
+        headerless(tmp_path)
+
+
+def test_columns_by_index_in_a_file_with_a_header_take_the_unit_of_the_name(tmp_path):
+    text = 'distance,h_mm,height\n' + ''.join(f'{a},{1000 * z},{z}\n' for a, z in ROWS)
+    prof = csv_profile(tmp_path, text, x_column=0, z_column=1)
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(5.0)    # mm -> m
+    prof = csv_profile(tmp_path, text, x_column=0, z_column=2)            # no unit: m
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(5.0)
+
+
+@pytest.mark.parametrize('keys, expect', [
+    ({'header': False, 'z_column': 2}, 'road.z_column = 2 is beyond the last column'),
+    ({'header': False, 'x_column': 'x_m'}, "road.x_column: 'x_m' names a column, but"),
+    ({'header': False, 'z_column': -1}, 'road.z_column: -1 must be >= 0'),
+    ({'header': False, 'z_column': 1.5}, 'road.z_column = 1.5 must be a string or an integer'),
+    ({'header': 'no'}, "road.header = 'no' must be true or false"),
+])
+def test_bad_column_indices_name_the_key(tmp_path, keys, expect):
+    with pytest.raises(InputError, match=expect):
+        headerless(tmp_path, **keys)
+
+
+def test_a_headerless_road_from_a_scenario_file_runs_and_resolves(tmp_path, capsys):
+    import tomllib
+    (tmp_path / 'road.csv').write_text(''.join(f'{x},{(x % 3) / 100}\n' for x in range(40)))
+    (tmp_path / 'mine.toml').write_text(
+        '[scenario]\nduration_s = 0.5\n[road]\ntype = "csv"\npath = "road.csv"\n'
+        'header = false\nx_column = 0\nz_column = 1\nspeed_kmh = 36\n')
+    out = tmp_path / 'run'
+    assert main(['run', str(tmp_path / 'mine.toml'), '--quiet', '--out', str(out)]) == 0, \
+        capsys.readouterr().err
+    road = tomllib.loads((out / 'scenario.resolved.toml').read_text())['road']
+    assert road['header'] is False and road['x_column'] == 0 and road['z_column'] == 1
+    assert road['speed_mps'] == pytest.approx(10.0)
+    again, _ = load_scenario(str(out / 'scenario.resolved.toml'))
+    assert again.road.z_column == 1 and again.road.header is False
+
+
+def test_a_full_car_reads_both_tracks_of_a_headerless_file_by_index(tmp_path):
+    path = tmp_path / 'tracks.csv'
+    path.write_text(''.join(f'{x},{0.001 * x},{0.002 * x}\n' for x in range(60)))
+    scn, _ = load_scenario('full_car_bump_30kmh', overrides=[
+        'road.type="csv"', f'road.path="{path}"', 'road.header=false', 'road.x_column=0',
+        'road.z_left_column=1', 'road.z_right_column=2', 'road.speed_mps=10.0',
+        'scenario.duration_s=1.0'])
+    tracks = roads.track_profiles(scn.road, wheelbase_m=2.0, track_m=1.5, duration_s=1.0,
+                                  seed=0)
+    fl, fr = (tracks[w].evaluate(np.array([0.5]))[0][0] for w in ('fl', 'fr'))
+    assert fl == pytest.approx(0.005) and fr == pytest.approx(0.010)

@@ -4,15 +4,15 @@ Each road type is a parameter dataclass; ``profile(road, ...)`` turns one into
 a ``Profile`` whose ``evaluate(t)`` gives the road height (m) and its rate
 (m/s) under the tire at times ``t``.  Spatial profiles are defined over
 distance and played at ``speed_mps`` (or ``speed_kmh`` in the table);
-``sine`` and ``chirp`` are defined in time (a shaker under the wheel).  For the rig (``kind = "rig"``) the same
-profile is the base motion x0.
+``sine`` and ``chirp`` are defined in time (a shaker under the wheel).  For
+the rig (``kind = "rig"``) the same profile is the base motion x0.
 """
 
 from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -124,24 +124,43 @@ class ChirpRoad:
     fade_in_s: float = field(default=0.5, metadata=non_negative)
 
 
+def _given(column) -> bool:
+    """Whether a ``*_column`` key names or numbers a column ('': not given)."""
+    return column != ''
+
+
 @dataclass(frozen=True)
 class CsvRoad:
     """Measured profile: a distance (``x_column``) or time (``t_column``)
     column and a height column, units in the column names (``_m``, ``_mm``,
     ``_s``).  Columns not given are found in the file: ``x_m``, ``x_mm`` or
-    ``t_s`` (in that order), and ``z_m`` or ``z_mm``.  A relative path is
-    taken from the scenario file's folder."""
+    ``t_s`` (in that order), and ``z_m`` or ``z_mm``.  A column may also be
+    given by its index (0: the first); such a column is in m (or s for
+    ``t_column``) unless its name in the header states ``_mm``.  A file
+    without a header row needs ``header = false``: its columns are given by
+    index, by default distance in column 0 and height in column 1, in m.  A
+    relative path is taken from the folder of the file that gives it."""
 
     type: str = 'csv'
     speed_mps: float = field(default=16.667, metadata=SPEED)
     path: str = ''
-    x_column: str = ''
-    t_column: str = ''
-    z_column: str = ''
+    header: bool = True
+    x_column: str | int = ''
+    t_column: str | int = ''
+    z_column: str | int = ''
 
     def problems(self):
         if not self.path:
             yield 'path', 'is required for a csv road'
+        for f in fields(self):
+            if not f.name.endswith('_column'):
+                continue
+            value = getattr(self, f.name)
+            if isinstance(value, int) and value < 0:
+                yield f.name, f'{value!r} must be >= 0 (0: the first column)'
+            elif isinstance(value, str) and value and not self.header:
+                yield f.name, (f'{value!r} names a column, but the file has no header '
+                               '(header = false): give its index (0: the first column)')
 
 
 ROAD_TYPES = {cls.type: cls for cls in (FlatRoad, Iso8608Road, BumpRoad, PotholeRoad,
@@ -370,57 +389,99 @@ def _read_csv_profile(road: CsvRoad, base_dir: Path | None, source: str):
         path = base_dir / path
     try:
         with open(path, newline='') as f:
-            rows = list(csv.DictReader(f))
+            rows = [(line, [c.strip() for c in cells])
+                    for line, cells in enumerate(csv.reader(f), 1) if any(c.strip() for c in cells)]
     except OSError as e:
         raise InputError(f'{source}: road.path = {road.path!r}: {e.strerror}') from None
-    header = list(rows[0]) if rows else []
-    have = ', '.join(header) if rows else 'no rows'
+    header = None
+    if road.header:
+        header = rows[0][1] if rows else []
+        rows = rows[1:]
+    width = len(header) if header is not None else (len(rows[0][1]) if rows else 0)
+    have = (', '.join(header) if header else 'no rows') if header is not None else (
+        f'{width} columns, no header row' if rows else 'no rows')
 
-    def column(given: str, key: str, found: tuple[str, ...]) -> str:
+    def numeric_header() -> bool:
+        try:
+            return bool(header) and all(math.isfinite(float(c)) for c in header)
+        except ValueError:
+            return False
+
+    def column(given, key: str, found: tuple[str, ...], default: int) -> tuple[int, str | None]:
+        """(index, name in the header or None) of a column."""
+        if isinstance(given, int):
+            if given >= width:
+                raise InputError(f'{path}: {key} = {given} is beyond the last column '
+                                 f'({have}; 0 is the first)')
+            return given, header[given] if header is not None else None
+        if header is None:
+            if default >= width:
+                raise InputError(f'{path}: no column {default} ({have}); give the columns '
+                                 f'by index with {key}')
+            return default, None
         if given:
             if given not in header:
                 raise InputError(f'{path}: {key} = {given!r} is not a column ({have})')
-            return given
+            return header.index(given), given
         col = next((c for c in found if c in header), None)
         if col is None:
-            raise InputError(f'{path}: no {" or ".join(found)} column ({have}); name the '
-                             f'column with {key}')
-        return col
-    if road.t_column:
-        axis = column(road.t_column, 'road.t_column', ())
+            hint = (f'; the first row is numbers: for a file without a header row set '
+                    f'road.header = false and give the columns by index (0: the first)'
+                    if numeric_header() else
+                    f'; name the column with {key}, or give its index (0: the first)')
+            raise InputError(f'{path}: no {" or ".join(found)} column ({have}){hint}')
+        return header.index(col), col
+    if _given(road.t_column):
+        axis, axis_name = column(road.t_column, 'road.t_column', (), 0)
     else:
-        axis = column(road.x_column, 'road.x_column', ('x_m', 'x_mm', 't_s'))
-    timed = bool(road.t_column) or (not road.x_column and axis == 't_s')
+        axis, axis_name = column(road.x_column, 'road.x_column', ('x_m', 'x_mm', 't_s'), 0)
+    timed = _given(road.t_column) or (not _given(road.x_column) and axis_name == 't_s')
     key = 'road.t_column' if timed else 'road.x_column'
-    z_col = column(road.z_column, 'road.z_column', ('z_m', 'z_mm'))
-    if not road.z_column and {'z_m', 'z_mm'} <= set(header):
+    z_col, z_name = column(road.z_column, 'road.z_column', ('z_m', 'z_mm'), 1 if axis != 1 else 0)
+    if header is not None and not _given(road.z_column) and {'z_m', 'z_mm'} <= set(header):
         raise InputError(f'{path}: both z_m and z_mm are columns; choose one with '
                          'road.z_column')
     scales = {'_m': 1.0, '_mm': 1e-3, '_s': 1.0}
-    units = {}
-    for col, k in ((axis, key), (z_col, 'road.z_column')):
-        suffix = next((s for s in ('_mm', '_m', '_s') if col.endswith(s)), None)
-        if suffix is None or (col == axis and (suffix == '_s') != timed) or (
-                col == z_col and suffix == '_s'):
-            raise InputError(f'{path}: {k} = {col!r} must state its unit '
-                             f'({"_s" if col == axis and timed else "_m or _mm"})')
-        units[col] = scales[suffix]
+    units = []
+    for col, name, k, given in ((axis, axis_name, key, road.t_column if timed else road.x_column),
+                                (z_col, z_name, 'road.z_column', road.z_column)):
+        by_index = header is None or isinstance(given, int)
+        suffix = next((s for s in ('_mm', '_m', '_s') if name and name.endswith(s)), None)
+        is_axis = col == axis and k == key
+        if by_index and suffix is None:       # a column by index: SI unless named in mm
+            units.append(1.0)
+            continue
+        if suffix is None or (is_axis and (suffix == '_s') != timed) or (
+                not is_axis and suffix == '_s'):
+            raise InputError(f'{path}: {k} = {name!r} must state its unit '
+                             f'({"_s" if is_axis and timed else "_m or _mm"})')
+        units.append(scales[suffix])
     try:
-        a = np.array([float(r[axis]) for r in rows]) * units[axis]
-        z = np.array([float(r[z_col]) for r in rows]) * units[z_col]
-    except (TypeError, ValueError):
-        raise InputError(f'{path}: a value in {axis!r} or {z_col!r} '
-                         'is not a number') from None
+        a = np.array([float(cells[axis]) for _, cells in rows]) * units[0]
+        z = np.array([float(cells[z_col]) for _, cells in rows]) * units[1]
+    except (TypeError, ValueError, IndexError):
+        bad = next(line for line, cells in rows if not _numbers(cells, (axis, z_col)))
+        raise InputError(f'{path}: line {bad}: a value of column {axis_name or axis!r} or '
+                         f'{z_name or z_col!r} is missing or not a number') from None
     bad = np.flatnonzero(~(np.isfinite(a) & np.isfinite(z)))
     if bad.size:
-        raise InputError(f'{path}: row {bad[0] + 2} is not finite')
+        raise InputError(f'{path}: line {rows[bad[0]][0]} is not finite')
     if len(a) < 4:
         raise InputError(f'{path}: a measured profile needs at least 4 rows')
     dec = np.flatnonzero(np.diff(a) <= 0)
     if dec.size:
-        raise InputError(f'{path}: column {axis!r} must increase strictly '
-                         f'(row {dec[0] + 3} does not)')
+        raise InputError(f'{path}: column {axis_name or axis!r} must increase strictly '
+                         f'(line {rows[dec[0] + 1][0]} does not)')
     return path, a, z, timed
+
+
+def _numbers(cells: list[str], columns) -> bool:
+    try:
+        for c in columns:
+            float(cells[c])
+    except (ValueError, IndexError):
+        return False
+    return True
 
 
 def _iso8608_length(road: Iso8608Road, duration_s: float, source: str) -> float:
@@ -615,8 +676,8 @@ class TwoTrackCsvRoad(CsvRoad):
     """A measured profile per track: ``z_left_column`` and ``z_right_column``
     (empty: ``z_column`` for that track)."""
 
-    z_left_column: str = ''
-    z_right_column: str = ''
+    z_left_column: str | int = ''
+    z_right_column: str | int = ''
 
 
 TWO_TRACK_ROAD_TYPES = {**ROAD_TYPES, 'iso8608': TwoTrackIso8608Road, 'bump': TwoTrackBumpRoad,
@@ -632,7 +693,8 @@ def _track_roads(road, side: str):
     if getattr(road, 'side', side) not in ('both', side):
         return FlatRoad(speed_mps=road.speed_mps)
     if isinstance(road, TwoTrackCsvRoad):
-        column = getattr(road, f'z_{side}_column') or road.z_column
+        column = getattr(road, f'z_{side}_column')
+        column = column if _given(column) else road.z_column
         return dataclasses.replace(road, z_column=column)
     return road
 
