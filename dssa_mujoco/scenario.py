@@ -5,7 +5,8 @@ interface document (``[scenario]``, ``[road]``, ``[vehicle]``, ``[damper]``,
 ``[output]``).  ``load_scenario`` merges ``--params`` files over it, in
 order, then every ``--set`` override, and validates the result once: the
 order of the overrides does not matter, and an error names the layer that set
-the offending key (``Origins``).  A layer that changes ``road.type`` drops the
+the offending key (``Origins``); every bad key and value is reported at
+once (``params.collecting``), one line each.  A layer that changes ``road.type`` drops the
 keys only the old road type had (a note says which); the new type's other
 keys take their defaults.  A valid scenario with values far outside what
 vehicles have loads with a note per value (``params.plausibility_notes``).
@@ -22,7 +23,7 @@ from .errors import InputError
 from .resources import scenarios_dir
 from .scenario_tables import OutputParams, Scenario, ScenarioInfo
 from .vehicles import kinds
-from .vehicles.roads import ROAD_TYPES
+from .vehicles.roads import ROAD_TYPES, SPEED_KEYS, replace_speed
 
 __all__ = ['OutputParams', 'Scenario', 'ScenarioInfo', 'build', 'load_scenario', 'bundled',
            'resolve_path', 'read_toml', 'dumps', 'plausibility_notes']
@@ -105,7 +106,7 @@ def merge_layer(table: dict, layer: dict, source: str, notes: list[str] | None =
     if isinstance(road, dict) and isinstance(new_road, dict) and 'type' in new_road:
         old_type, new_type = road.get('type', 'flat'), new_road['type']
         if new_type != old_type and new_type in ROAD_TYPES:
-            keep = set(P.valid_keys(ROAD_TYPES[new_type]))
+            keep = set(P.valid_keys(ROAD_TYPES[new_type])) | set(SPEED_KEYS)
             dropped = [k for k in road if k not in keep]
             if dropped:
                 table = dict(table, road={k: v for k, v in road.items() if k in keep})
@@ -113,12 +114,17 @@ def merge_layer(table: dict, layer: dict, source: str, notes: list[str] | None =
                     notes.append(f'{source}: road.type {old_type!r} -> {new_type!r} drops '
                                  + ', '.join(f'road.{k}' for k in dropped)
                                  + f' (keys a {new_type} road does not have)')
+    road = table.get('road')
+    if isinstance(road, dict) and isinstance(new_road, dict):
+        table = dict(table, road=replace_speed(road, new_road))   # km/h or m/s: the later
     return P.merge(table, layer)
 
 
-def _overrides_layer(overrides, damper_mode: str | None) -> tuple[dict, list[tuple[str, str]]]:
+def _overrides_layer(overrides, damper_mode: str | None,
+                     paths_from: Path | None = None) -> tuple[dict, list[tuple[str, str]]]:
     """The ``--set`` overrides (and ``--damper``) as one table, and their
-    (key, source) pairs."""
+    (key, source) pairs; relative file paths made absolute against
+    ``paths_from`` when given."""
     layer, keys = {}, []
     for item in overrides:
         if '=' not in item:
@@ -126,7 +132,10 @@ def _overrides_layer(overrides, damper_mode: str | None) -> tuple[dict, list[tup
         key, value = item.split('=', 1)
         key = key.strip()
         source = f'--set {item}'
-        P.set_dotted(layer, key, P.parse_value(value.strip()), source)
+        value = P.parse_value(value.strip())
+        if paths_from is not None:
+            value = P.absolute_path(key, value, paths_from)
+        P.set_dotted(layer, key, value, source)
         keys.append((key, source))
     if damper_mode is not None:
         P.set_dotted(layer, 'damper.mode', damper_mode, '--damper')
@@ -166,7 +175,8 @@ def read_toml(path: Path) -> dict:
 
 
 def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str | None = None,
-                  notes: list[str] | None = None) -> tuple[Scenario, dict]:
+                  notes: list[str] | None = None,
+                  paths_from: Path | str | None = None) -> tuple[Scenario, dict]:
     """Load, merge and validate a scenario.
 
     Args:
@@ -177,6 +187,10 @@ def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str |
       damper_mode: shorthand for ``damper.mode=...``, applied with them.
       notes: if given, receives one line per note: dropped road keys and
         implausible values (``plausibility_notes``).
+      paths_from: the folder relative file paths of the overrides are
+        taken from (the command line's: the working directory); None: the
+        scenario file's, as for the paths inside it.  Those of a params file
+        are taken from its own folder.
 
     Returns:
       (the scenario, the merged raw table).
@@ -185,21 +199,31 @@ def load_scenario(ref: str, *, params_files=(), overrides=(), damper_mode: str |
     base = path.resolve().parent
     origins = Origins(str(path))
     layers = [(str(path), read_toml(path))]
-    layers += [(str(pf), read_toml(Path(pf))) for pf in params_files]
-    over, set_keys = _overrides_layer(overrides, damper_mode)
+    layers += [(str(pf), P.absolute_paths(read_toml(Path(pf)), Path(pf).resolve().parent))
+               for pf in params_files]
+    over, set_keys = _overrides_layer(overrides, damper_mode, paths_from)
     pending: list[str] = []
     table: dict = {}
     for source, layer in layers:
         table = merge_layer(table, layer, source, pending)
         origins.record(layer, source)
-    if over:
-        type_source = next((src for k, src in set_keys if k == 'road.type'), '--set')
-        table = merge_layer(table, over, type_source, pending)
-        for key, source in set_keys:
-            origins.set(key, source)
-        for key, source in set_keys:
-            _check_override_key(table, key, source)
-    scn = build(table, origins, base, path.stem)
+    with P.collecting() as found:     # every error of the input, not only the first
+        if over:
+            type_source = next((src for k, src in set_keys if k == 'road.type'), '--set')
+            table = merge_layer(table, over, type_source, pending)
+            for key, source in set_keys:
+                origins.set(key, source)
+            for key, source in set_keys:
+                try:
+                    _check_override_key(table, key, source)
+                except InputError as e:
+                    found.add(e)
+                    table = P.without_dotted(table, key)    # reported once, here
+        try:
+            scn = build(table, origins, base, path.stem)
+        except InputError as e:     # one that stops the building, after those found
+            found.add(e)
+        found.check()
     if notes is not None:
         notes.extend(pending + plausibility_notes(scn))
     return scn, table
@@ -214,7 +238,8 @@ def _check_override_key(table: dict, key: str, source: str) -> None:
     road_type = road.get('type', 'flat') if isinstance(road, dict) else 'flat'
     types = kind.road_types
     if types:
-        valid |= set(P.valid_keys(types.get(road_type, types['flat']), 'road'))
+        valid |= set(P.valid_keys(types.get(road_type, types['flat']), 'road')) | {
+            'road.speed_kmh'}
     if key not in valid:
         close = difflib.get_close_matches(key, sorted(valid), n=3, cutoff=0.6)
         hint = f' (closest: {", ".join(close)})' if close else ''

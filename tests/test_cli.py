@@ -184,3 +184,126 @@ def test_a_run_too_big_for_memory_is_one_line(capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('error: the run does not fit in memory')
     assert '7.28 TiB' in err[0]
+
+
+def test_run_help_names_every_vehicle_it_runs():
+    from dssa_mujoco.apps.cli import parser
+    run = dict(_subparsers(parser()))['run']
+    text = ' '.join(run.format_help().split())
+    assert 'road or rig scenario' not in text
+    for words in ('quarter car', 'absorber rig', 'full car', 'kind = "full_car"',
+                  'kind = "mjcf"'):
+        assert words in text, words
+
+
+def test_scenarios_list_lines_up_for_every_bundled_scenario(capsys):
+    from dssa_mujoco.scenario import bundled, read_toml
+    assert main(['scenarios']) == 0
+    lines = capsys.readouterr().out.splitlines()
+    names = bundled()
+    assert len(lines) == len(names)
+    kind_at, desc_at = set(), set()
+    for line, (name, path) in zip(lines, names.items()):
+        info = read_toml(path)['scenario']
+        kind, desc = info.get('kind', 'road'), info.get('description', '')
+        assert line.startswith(name + ' ')
+        k = line.index('  ' + kind + ' ') + 2
+        kind_at.add(k)
+        desc_at.add(line.index(desc, k + len(kind)) if desc else None)
+        assert line[k + len(kind):].strip() == desc
+    assert len(kind_at) == 1          # one column for the kinds, full_car included
+    assert len(desc_at - {None}) == 1
+
+
+def test_the_table_is_as_wide_as_its_widest_cells():
+    from dssa_mujoco.apps.cli import scenario_table
+    lines = scenario_table([('a', 'road', 'x'), ('longer_name', 'full_car', 'y')])
+    assert lines == ['a            road      x', 'longer_name  full_car  y']
+
+
+def _fake_render(calls):
+    def render_dir(folder, **kw):
+        from pathlib import Path
+        calls.append(Path(folder))
+        (Path(folder) / 'video.mp4').write_bytes(b'not a video')
+        return Path(folder) / 'video.mp4'
+    return render_dir
+
+
+@pytest.mark.parametrize('video', [True, False])
+def test_the_resolved_scenario_says_whether_a_video_was_made(tmp_path, monkeypatch, video):
+    import tomllib
+
+    from dssa_mujoco.apps import render
+    calls = []
+    monkeypatch.setattr(render, 'render_dir', _fake_render(calls))
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--out', str(out), '--quiet',
+                 '--set', 'scenario.duration_s=0.3'] + (['--video'] if video else [])) == 0
+    resolved = tomllib.loads((out / 'scenario.resolved.toml').read_text())
+    assert resolved['output']['video'] is video
+    assert calls == ([out] if video else [])
+
+
+def test_compare_with_video_records_it_in_every_run(tmp_path, monkeypatch):
+    import tomllib
+
+    from dssa_mujoco.apps import render
+    calls = []
+    monkeypatch.setattr(render, 'render_dir', _fake_render(calls))
+    out = tmp_path / 'cmp'
+    assert main(['compare', 'bump_30kmh', '--dampers', 'passive,linear', '--out', str(out),
+                 '--quiet', '--workers', '1', '--set', 'scenario.duration_s=0.3',
+                 '--video']) == 0
+    runs = sorted(p.parent for p in out.glob('*/scenario.resolved.toml'))
+    assert len(runs) == 2
+    for run in runs:
+        assert tomllib.loads((run / 'scenario.resolved.toml').read_text())['output']['video']
+    assert calls == [out]
+
+
+def test_relative_paths_on_the_command_line_are_taken_from_the_working_directory(
+        tmp_path, monkeypatch, capsys):
+    import tomllib
+    work = tmp_path / 'work'
+    work.mkdir()
+    (work / 'sheet.csv').write_text('vel_mps,force_N\n-1,-800\n1,1500\n')
+    (work / 'road.csv').write_text('x_m,z_mm\n' + ''.join(f'{x},{x % 3}\n' for x in range(40)))
+    monkeypatch.chdir(work)
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--quiet', '--out', str(out), '--damper', 'table',
+                 '--set', 'scenario.duration_s=0.3', '--set', 'damper.table.path=sheet.csv',
+                 '--set', 'road.type="csv"', '--set', 'road.path="road.csv"']) == 0, \
+        capsys.readouterr().err
+    resolved = tomllib.loads((out / 'scenario.resolved.toml').read_text())
+    assert resolved['damper']['table']['path'] == str(work / 'sheet.csv')
+    assert resolved['road']['path'] == str(work / 'road.csv')
+
+
+def test_a_missing_command_line_path_names_the_working_directory(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(['run', 'bump_30kmh', '--quiet', '--out', str(tmp_path / 'run'),
+                 '--set', 'road.type="csv"', '--set', 'road.path="nowhere.csv"']) == 2
+    err = capsys.readouterr().err
+    assert str(tmp_path / 'nowhere.csv') in err and 'road.path' in err
+
+
+def test_paths_in_a_scenario_or_params_file_are_taken_from_its_folder(tmp_path, monkeypatch,
+                                                                        capsys):
+    import tomllib
+    scn_dir, params_dir = tmp_path / 'scn', tmp_path / 'params'
+    scn_dir.mkdir()
+    params_dir.mkdir()
+    (scn_dir / 'road.csv').write_text('x_m,z_m\n' + ''.join(f'{x},0\n' for x in range(40)))
+    (scn_dir / 'mine.toml').write_text('[scenario]\nduration_s = 0.3\n'
+                                       '[road]\ntype = "csv"\npath = "road.csv"\n')
+    (params_dir / 'sheet.csv').write_text('vel_mps,force_N\n-1,-800\n1,1500\n')
+    (params_dir / 'mine.toml').write_text('[damper]\nmode = "table"\n'
+                                          '[damper.table]\npath = "sheet.csv"\n')
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / 'run'
+    assert main(['run', 'scn/mine.toml', '--params', 'params/mine.toml', '--quiet',
+                 '--out', str(out)]) == 0, capsys.readouterr().err
+    resolved = tomllib.loads((out / 'scenario.resolved.toml').read_text())
+    assert resolved['road']['path'] == str(scn_dir / 'road.csv')
+    assert resolved['damper']['table']['path'] == str(params_dir / 'sheet.csv')

@@ -272,3 +272,192 @@ def test_a_check_across_keys_carries_the_unit_slip_that_caused_it():
     assert message.startswith('--set damper.hydraulic.rod_diameter_m=20: ')
     assert '(note: damper.hydraulic.rod_diameter_m = 20 is above' in message
     assert 'if it was given in mm, that is 0.02 m' in message and '\n' not in message
+
+
+BAD_FILE = '''
+[scenario]
+duration_s = -1
+timestep_s = 0.5
+
+[road]
+type = "bump"
+height_m = "high"
+lenght_m = 3
+
+[vehicle]
+body_mass_kg = -300
+
+[damper]
+mode = "magic"
+
+[output]
+fps = 0
+'''
+BAD_LINES = ('scenario.duration_s = -1.0 must be > 0', 'scenario.timestep_s = 0.5 must be <=',
+             "unknown key 'road.lenght_m'", "road.height_m = 'high' must be a number",
+             'vehicle.body_mass_kg = -300.0 must be >=', "damper.mode = 'magic' must be one of",
+             'output.fps = 0 must be > 0')
+
+
+def test_every_bad_key_and_value_of_a_file_is_reported_at_once(tmp_path):
+    path = tmp_path / 'bad.toml'
+    path.write_text(BAD_FILE)
+    with pytest.raises(InputError) as info:
+        load_scenario(str(path), overrides=['vehicle.bogus_kg=1', 'output.sample_hz=-1'])
+    lines = str(info.value).splitlines()
+    assert len(lines) == len(BAD_LINES) + 2 and len(set(lines)) == len(lines)
+    for want in BAD_LINES:
+        (line,) = [ln for ln in lines if want in ln]
+        assert line.startswith(f'{path}: ')
+    (line,) = [ln for ln in lines if 'vehicle.bogus_kg' in ln]     # reported once
+    assert line.startswith('--set vehicle.bogus_kg=1: unknown key')
+    (line,) = [ln for ln in lines if 'output.sample_hz' in ln]
+    assert line.startswith('--set output.sample_hz=-1: output.sample_hz = -1.0 must be >= 1')
+
+
+def test_one_bad_value_is_still_one_line_and_a_check_across_keys_of_a_bad_table_is_not_run(
+        tmp_path):
+    path = tmp_path / 'one.toml'
+    # n_max_per_m is out of range: the check n_max > n_min would judge its default
+    path.write_text('[road]\ntype = "iso8608"\nn_min_per_m = 5.0\nn_max_per_m = 500.0\n')
+    with pytest.raises(InputError) as info:
+        load_scenario(str(path))
+    assert str(info.value) == f'{path}: road.n_max_per_m = 500.0 must be <= 100'
+    assert type(info.value) is InputError
+
+
+def test_outside_a_scenario_the_first_error_is_raised_as_before():
+    with pytest.raises(InputError, match='output.sample_hz = -1') as info:
+        P.load(OutputParams, {'fps': 0, 'sample_hz': -1}, where='output', source='x.toml')
+    assert '\n' not in str(info.value)
+
+
+def test_the_command_line_prints_every_error_one_line_each(tmp_path, capsys):
+    path = tmp_path / 'bad.toml'
+    path.write_text(BAD_FILE)
+    out = tmp_path / 'out'
+    assert main(['run', str(path), '--out', str(out), '--quiet']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == len(BAD_LINES)
+    assert all(line.startswith(f'error: {path}: ') for line in err)
+    assert not out.exists()
+
+
+# --- road speed in km/h ----------------------------------------------------------
+
+def test_road_speed_may_be_given_in_kmh(tmp_path):
+    scn, _ = load_scenario('bump_30kmh', overrides=['road.speed_kmh=36'])
+    assert scn.road.speed_mps == pytest.approx(10.0)
+    path = tmp_path / 'kmh.toml'
+    path.write_text('[road]\ntype = "iso8608"\nspeed_kmh = 90\n')
+    scn, _ = load_scenario(str(path))
+    assert scn.road.speed_mps == pytest.approx(25.0)
+    # a later layer's speed replaces the other key of an earlier one
+    again, _ = load_scenario(str(path), overrides=['road.speed_mps=5.0'])
+    assert again.road.speed_mps == 5.0
+    scn, _ = load_scenario('full_car_bump_30kmh', overrides=['road.speed_kmh=72'])
+    assert scn.road.speed_mps == pytest.approx(20.0)
+
+
+def test_road_speed_in_both_units_is_an_error_naming_both(tmp_path):
+    path = tmp_path / 'both.toml'
+    path.write_text('[road]\ntype = "bump"\nspeed_kmh = 30\nspeed_mps = 8.0\n')
+    with pytest.raises(InputError) as info:
+        load_scenario(str(path))
+    message = str(info.value)
+    assert message.startswith(f'{path}: ') and '\n' not in message
+    assert 'road.speed_kmh = 30' in message and 'road.speed_mps = 8.0' in message
+    with pytest.raises(InputError, match='road.speed_kmh = 30 and road.speed_mps = 2'):
+        load_scenario('bump_30kmh', overrides=['road.speed_kmh=30', 'road.speed_mps=2'])
+
+
+@pytest.mark.parametrize('value, expect', [('-5', 'road.speed_kmh = -5 must be >= 0'),
+                                           ('"fast"', "road.speed_kmh = 'fast' must be"),
+                                           ('5000', 'road.speed_kmh = 5000 must be')])
+def test_a_bad_speed_in_kmh_names_the_key(value, expect):
+    with pytest.raises(InputError, match=expect):
+        load_scenario('bump_30kmh', overrides=[f'road.speed_kmh={value}'])
+
+
+def test_the_resolved_scenario_states_the_speed_in_mps(tmp_path):
+    import tomllib
+    out = tmp_path / 'run'
+    assert main(['run', 'bump_30kmh', '--quiet', '--out', str(out), '--set',
+                 'scenario.duration_s=0.3', '--set', 'road.speed_kmh=18']) == 0
+    road = tomllib.loads((out / 'scenario.resolved.toml').read_text())['road']
+    assert road['speed_mps'] == pytest.approx(5.0) and 'speed_kmh' not in road
+    scn, _ = load_scenario(str(out / 'scenario.resolved.toml'))
+    assert scn.road.speed_mps == pytest.approx(5.0)
+
+
+# --- CSV roads without a header, columns by index ---------------------------------
+
+ROWS = [(0.0, 0.0), (1.0, 5.0), (2.0, 2.0), (3.0, 0.0), (4.0, 0.0)]
+
+
+def headerless(tmp_path, rows=ROWS, **keys):
+    return csv_profile(tmp_path, ''.join(f'{a},{z}\n' for a, z in rows), **keys)
+
+
+def test_a_headerless_csv_road_is_read_with_header_false(tmp_path):
+    prof = headerless(tmp_path, header=False)        # distance in column 0, height in 1, m
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(5.0)
+    swapped = [(z, a) for a, z in ROWS]
+    prof = headerless(tmp_path, swapped, header=False, x_column=1, z_column=0)
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(5.0)
+    timed = headerless(tmp_path, header=False, t_column=0, speed_mps=0.0)
+    assert timed.evaluate(np.array([2.0]))[0][0] == pytest.approx(2.0)
+
+
+def test_a_headerless_csv_without_header_false_says_what_to_set(tmp_path):
+    with pytest.raises(InputError, match='the first row is numbers: .*road.header = false'):
+        headerless(tmp_path)
+
+
+def test_columns_by_index_in_a_file_with_a_header_take_the_unit_of_the_name(tmp_path):
+    text = 'distance,h_mm,height\n' + ''.join(f'{a},{1000 * z},{z}\n' for a, z in ROWS)
+    prof = csv_profile(tmp_path, text, x_column=0, z_column=1)
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(5.0)    # mm -> m
+    prof = csv_profile(tmp_path, text, x_column=0, z_column=2)            # no unit: m
+    assert prof.evaluate(np.array([1.0]))[0][0] == pytest.approx(5.0)
+
+
+@pytest.mark.parametrize('keys, expect', [
+    ({'header': False, 'z_column': 2}, 'road.z_column = 2 is beyond the last column'),
+    ({'header': False, 'x_column': 'x_m'}, "road.x_column: 'x_m' names a column, but"),
+    ({'header': False, 'z_column': -1}, 'road.z_column: -1 must be >= 0'),
+    ({'header': False, 'z_column': 1.5}, 'road.z_column = 1.5 must be a string or an integer'),
+    ({'header': 'no'}, "road.header = 'no' must be true or false"),
+])
+def test_bad_column_indices_name_the_key(tmp_path, keys, expect):
+    with pytest.raises(InputError, match=expect):
+        headerless(tmp_path, **keys)
+
+
+def test_a_headerless_road_from_a_scenario_file_runs_and_resolves(tmp_path, capsys):
+    import tomllib
+    (tmp_path / 'road.csv').write_text(''.join(f'{x},{(x % 3) / 100}\n' for x in range(40)))
+    (tmp_path / 'mine.toml').write_text(
+        '[scenario]\nduration_s = 0.5\n[road]\ntype = "csv"\npath = "road.csv"\n'
+        'header = false\nx_column = 0\nz_column = 1\nspeed_kmh = 36\n')
+    out = tmp_path / 'run'
+    assert main(['run', str(tmp_path / 'mine.toml'), '--quiet', '--out', str(out)]) == 0, \
+        capsys.readouterr().err
+    road = tomllib.loads((out / 'scenario.resolved.toml').read_text())['road']
+    assert road['header'] is False and road['x_column'] == 0 and road['z_column'] == 1
+    assert road['speed_mps'] == pytest.approx(10.0)
+    again, _ = load_scenario(str(out / 'scenario.resolved.toml'))
+    assert again.road.z_column == 1 and again.road.header is False
+
+
+def test_a_full_car_reads_both_tracks_of_a_headerless_file_by_index(tmp_path):
+    path = tmp_path / 'tracks.csv'
+    path.write_text(''.join(f'{x},{0.001 * x},{0.002 * x}\n' for x in range(60)))
+    scn, _ = load_scenario('full_car_bump_30kmh', overrides=[
+        'road.type="csv"', f'road.path="{path}"', 'road.header=false', 'road.x_column=0',
+        'road.z_left_column=1', 'road.z_right_column=2', 'road.speed_mps=10.0',
+        'scenario.duration_s=1.0'])
+    tracks = roads.track_profiles(scn.road, wheelbase_m=2.0, track_m=1.5, duration_s=1.0,
+                                  seed=0)
+    fl, fr = (tracks[w].evaluate(np.array([0.5]))[0][0] for w in ('fl', 'fr'))
+    assert fl == pytest.approx(0.005) and fr == pytest.approx(0.010)

@@ -39,27 +39,35 @@ def _common(p: argparse.ArgumentParser, *, out: bool = True, scenario: bool = Tr
                    help='no progress bars or chatter (errors and notes still go to stderr)')
 
 
+# What `dssa run` runs: scenario.kind -> the vehicle, in words.
+RUN_KINDS = {'road': 'a quarter car on a road', 'rig': 'the absorber rig',
+             'full_car': 'a full car', 'mjcf': 'a MuJoCo vehicle model of your own'}
+RUN_WHAT = ', '.join(f'{what} (kind = "{kind}")' for kind, what in RUN_KINDS.items())
+
+
 def parser() -> argparse.ArgumentParser:
     from ..damper.damper_params import MODES
     modes = ', '.join(MODES)
     top = _Parser(prog='dssa', description='Displacement-sensitive shock absorber in a '
-                                          'MuJoCo quarter car.',
+                                          'MuJoCo vehicle: a quarter car, the absorber rig, '
+                                          'a full car or a MuJoCo model of your own.',
                   epilog=f'Damper modes: {modes}. `dssa COMMAND --help` for the options of '
                          'a command.')
     sub = top.add_subparsers(dest='command', required=True, parser_class=_Parser,
                              metavar='COMMAND')
 
     p = sub.add_parser('run', help='run one scenario with one damper',
-                       description='Run one road or rig scenario with one damper.')
-    p.add_argument('scenario', help='bundled scenario name or TOML file')
+                       description=f'Run one scenario with one damper: {RUN_WHAT}.')
+    p.add_argument('scenario', help='bundled scenario name or TOML file (`dssa scenarios` '
+                                    'lists them)')
     p.add_argument('--damper', metavar='MODE',
                    help=f'damper mode, overrides damper.mode ({modes})')
     p.add_argument('--video', action='store_true', help='render video.mp4 after the run')
     _common(p)
 
     p = sub.add_parser('compare', help='run a scenario with several dampers and report',
-                       description='Run a scenario once per damper mode and write '
-                                   'comparison.csv and report.html.')
+                       description='Run a quarter-car, rig or full-car scenario once per '
+                                   'damper mode and write comparison.csv and report.html.')
     p.add_argument('scenario', help='bundled scenario name or TOML file')
     p.add_argument('--dampers', default='passive,soft,hard,dssa', metavar='MODE,MODE,...',
                    help=f'damper modes to compare, comma-separated (default: '
@@ -126,11 +134,15 @@ def parser() -> argparse.ArgumentParser:
 
 def _load(args, **kw):
     """``load_scenario`` with the command's --params and --set; its notes go
-    to stderr, one line each."""
+    to stderr, one line each.  A relative path given on the command line is
+    taken from the working directory."""
+    from pathlib import Path
+
     from ..scenario import load_scenario
     notes: list[str] = []
     scn, table = load_scenario(args.scenario, params_files=args.params,
-                               overrides=args.overrides, notes=notes, **kw)
+                               overrides=args.overrides, notes=notes, paths_from=Path.cwd(),
+                               **kw)
     for note in notes:
         print(f'note: {note}', file=sys.stderr)
     return scn, table
@@ -161,7 +173,8 @@ def cmd_run(args) -> int:
     label = kind_of(scn).mode_label(scn)
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'{scn.scenario.name}_{label}')
-    video = args.video or scn.output.video
+    scn = _with_video(scn, args.video)
+    video = scn.output.video
     _, m = write_run(scn, out, progress=not args.quiet, should_stop=args.should_stop)
     tire, travel = m['tire_force_dyn_rms_N'], m['susp_defl_max_m']
     if travel is None:
@@ -186,6 +199,15 @@ def _vehicle_only(args, scn, command: str) -> None:
                          '`dssa dyno` runs the bench')
 
 
+def _with_video(scn, video: bool):
+    """The scenario as it is run: ``--video`` sets ``output.video``, so that
+    the resolved scenario says a video was made."""
+    import dataclasses
+    if not video or scn.output.video:
+        return scn
+    return dataclasses.replace(scn, output=dataclasses.replace(scn.output, video=True))
+
+
 def _video(out, quiet, **kw) -> None:
     from .render import NoBackend, render_dir
     try:
@@ -200,9 +222,10 @@ def cmd_compare(args) -> int:
     modes = _modes(args.dampers, '--dampers')
     scn, _ = _load(args)
     _vehicle_only(args, scn, 'compare')
+    scn = _with_video(scn, args.video)
     out = compare(scn, modes, out=args.out, force=args.force, quiet=args.quiet,
                   workers=args.workers)
-    if args.video or scn.output.video:
+    if scn.output.video:
         _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
     _emit(out / 'report.html')
     return 0
@@ -344,13 +367,25 @@ def cmd_validate(args) -> int:
     return 0
 
 
+def scenario_table(rows) -> list[str]:
+    """(name, kind, description) rows as lines whose columns line up: each
+    column as wide as its widest cell, two spaces between columns."""
+    rows = [tuple(map(str, r)) for r in rows]
+    if not rows:
+        return []
+    widths = [max(len(r[i]) for r in rows) for i in range(2)]
+    return [f'{name:{widths[0]}s}  {kind:{widths[1]}s}  {desc}'.rstrip()
+            for name, kind, desc in rows]
+
+
 def cmd_scenarios(args) -> int:
     from ..scenario import bundled, read_toml
+    rows = []
     for name, path in bundled().items():
-        t = read_toml(path)
-        desc = t.get('scenario', {}).get('description', '')
-        kind = t.get('scenario', {}).get('kind', 'road')
-        _emit(f'{name:28s} {kind:5s} {desc}')
+        info = read_toml(path).get('scenario', {})
+        rows.append((name, info.get('kind', 'road'), info.get('description', '')))
+    for line in scenario_table(rows):
+        _emit(line)
     return 0
 
 
@@ -384,7 +419,7 @@ def execute(command, args) -> int:
         with (stop.installed() if stoppable else nullcontext()), outputs.command_folders():
             return command(args)
     except InputError as e:
-        print(f'error: {e}', file=sys.stderr)
+        _print_input_error(e)
         return 2
     except Interrupted as e:     # stopped on request; what it did is written
         print(f'error: {e}', file=sys.stderr)
@@ -404,6 +439,12 @@ def execute(command, args) -> int:
         return 141
 
 
+def _print_input_error(e: InputError) -> None:
+    """One ``error:`` line per error the input has (``InputErrors``)."""
+    for line in str(e).splitlines() or ['']:
+        print(f'error: {line}', file=sys.stderr)
+
+
 def _silence_stdout() -> None:
     """Point stdout at the null device so that the interpreter's final flush
     of what is still buffered does not fail again."""
@@ -419,7 +460,7 @@ def main(argv=None) -> int:
     try:
         args = parser().parse_args(argv)
     except InputError as e:
-        print(f'error: {e}', file=sys.stderr)
+        _print_input_error(e)
         return 2
     except BrokenPipeError:     # `dssa --help | head`
         _silence_stdout()

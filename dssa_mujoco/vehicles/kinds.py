@@ -86,7 +86,7 @@ def _section(table: dict, name: str, source) -> dict:
 def _check_sections(table: dict, allowed, source) -> None:
     for key in table:
         if key not in allowed:
-            raise P.unknown_key_error(key, allowed, '', source)
+            P.report(P.unknown_key_error(key, allowed, '', source))
 
 
 def _info(table: dict, source, default_name: str) -> ScenarioInfo:
