@@ -119,7 +119,14 @@ CONVERGENCE_TOL = 0.01
 CONVERGENCE_FLOOR = {'body acceleration': 1e-6, 'damper force': 1e-3, 'dynamic tire load': 1e-3}
 
 
-def check_convergence(scn, tol=CONVERGENCE_TOL):
+QUARTER_CAR_SIGNALS = (('body acceleration', 'body_acc_mps2', 'body acceleration'),
+                       ('dynamic tire load', 'tire_force_N', 'dynamic tire load'),
+                       ('damper force', 'damper_force_N', 'damper force'))
+
+
+def check_convergence(scn, tol=CONVERGENCE_TOL, signals=QUARTER_CAR_SIGNALS):
+    """The rms of each of ``signals`` ((label, column, ``CONVERGENCE_FLOOR``
+    key)) at the scenario's step against a 10x finer one."""
     dt = scn.scenario.timestep_s
     coarse = simulate(scn)
     name = 'timestep convergence'
@@ -133,14 +140,12 @@ def check_convergence(scn, tol=CONVERGENCE_TOL):
         with_scenario(scn, timestep_s=dt / 10),
         output=dataclasses.replace(scn.output, sample_hz=1.0 / dt)))
     out = {}
-    for label, col in (('body acceleration', 'body_acc_mps2'), ('dynamic tire load',
-                                                                'tire_force_N'),
-                       ('damper force', 'damper_force_N')):
+    for label, col, floor in signals:
         a, b = coarse[col], fine[col]
         if not np.isfinite(a).all():
             continue
         a, b = a - a.mean(), b - b.mean()
-        out[label] = abs(rms(a) - rms(b)) / max(rms(b), CONVERGENCE_FLOOR[label])
+        out[label] = abs(rms(a) - rms(b)) / max(rms(b), CONVERGENCE_FLOOR[floor])
     worst = max(out, key=out.get)
     return coarse, Check(
         name, out[worst], tol, bool(out[worst] <= tol), 'relative',
@@ -371,8 +376,57 @@ def check_road(scn, tol=0.2):
                  'use a longer road')
 
 
+def check_static_load(scn, rec, tol=1e-3) -> Check:
+    """A post-rig vehicle's posts carry its weight in the ride pose."""
+    loads = rec.static['tire_N']
+    weight = rec.static['weight_N']
+    value = abs(sum(loads.values()) - weight) / weight
+    return Check('static load', value, tol, bool(value <= tol), 'relative',
+                 'the posts\' loads at rest against the weight of every moving body: the '
+                 'static solve of the ride pose', 'the model has a load path the posts do not '
+                 'see (a contact or tendon to the world, an equality constraint)',
+                 {f'{c}_N': round(v, 3) for c, v in loads.items()} | {'weight_N': weight})
+
+
+def check_at_rest(scn, tol=0.01) -> Check:
+    """On a flat road a post-rig vehicle stays in its ride pose: each post's
+    load stays at its static value."""
+    flat = dataclasses.replace(with_scenario(scn, duration_s=min(scn.scenario.duration_s, 2.0)),
+                               road=roads.FlatRoad(speed_mps=scn.road.speed_mps))
+    rec = simulate(flat)
+    worst, details = 0.0, {}
+    for c, static in rec.static['tire_N'].items():
+        drift = float(np.max(np.abs(rec[f'{c}_tire_force_N'] - static))) / abs(static)
+        details[c] = round(drift, 9)
+        worst = max(worst, drift)
+    return Check('at rest', worst, tol, bool(worst <= tol), 'relative',
+                 'largest change of a post\'s load from its static value over 2 s on a flat '
+                 'road', 'the ride pose is not an equilibrium: check the model\'s joints '
+                 'and contacts', details)
+
+
+def validate_post_rig(scn) -> list[Check]:
+    """The checks of a MuJoCo vehicle of the user's own (``kind = "mjcf"``)."""
+    from ..vehicles.kinds import kind_of
+    layout = kind_of(scn).layout(scn)
+    scn = dataclasses.replace(scn, output=dataclasses.replace(
+        scn.output, sample_hz=1.0 / scn.scenario.timestep_s))
+    signals = ((f'{layout.sites[0].name} acceleration', layout.sites[0].acc,
+                'body acceleration'),)
+    signals += tuple((f'{c.name} tire load', c.column('tire_force_N'), 'dynamic tire load')
+                     for c in layout.corners)
+    signals += tuple((f'{c.name} damper force', c.column('damper_force_N'), 'damper force')
+                     for c in layout.corners)
+    rec, conv = check_convergence(scn, signals=signals)
+    checks = [conv, check_static_load(scn, rec), check_at_rest(scn)]
+    checks += [check_dissipation(scn), check_bench(scn), check_weighting(), check_road(scn)]
+    return checks
+
+
 def validate(scn) -> list[Check]:
     """Every check, in order; those that do not apply are skipped with the reason."""
+    if scn.scenario.kind == 'mjcf':
+        return validate_post_rig(scn)
     if scn.scenario.kind == 'full_car':
         from .full_car_validate import validate as validate_full_car
         return validate_full_car(scn)

@@ -183,6 +183,8 @@ class QuarterCar(Kind):
     name, title = 'road', 'quarter car'
     model = 'quarter_car'
     tire = True
+    # A [dyno] table is validated too (one file can run on the road and the bench).
+    sections = ('scenario', 'road', 'vehicle', 'damper', 'output', 'dyno')
 
     def load(self, table, source, base_dir, default_name):
         _check_sections(table, self.sections, source)
@@ -195,13 +197,16 @@ class QuarterCar(Kind):
                           source=source),
             output=P.load(OutputParams, _section(table, 'output', source), where='output',
                           source=source),
+            dyno=P.load(DynoParams, _section(table, 'dyno', source), where='dyno',
+                        source=source),
             base_dir=base_dir,
             tire_contact_length_m=vehicle.tire_contact_length_m if self.tire else 0.0)
         return _check_samples(scn, source)
 
     def valid_keys(self, table):
         return set(P.valid_keys(ScenarioInfo, 'scenario') + P.valid_keys(VehicleParams, 'vehicle')
-                   + P.valid_keys(DamperParams, 'damper') + P.valid_keys(OutputParams, 'output'))
+                   + P.valid_keys(DamperParams, 'damper') + P.valid_keys(OutputParams, 'output')
+                   + P.valid_keys(DynoParams, 'dyno'))
 
     def simulate(self, scn, *, progress=False, on_chunk=None, should_stop=None):
         from .quarter_car import simulate

@@ -418,6 +418,8 @@ def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None):
                   static={'tire_N': dict(vehicle.static_load_N),
                           'damper_N': dict(vehicle.damper_static_N),
                           'damper_energy_J': energy, 'total_mass_kg': vehicle.total_mass_kg,
+                          'weight_N': vehicle.total_mass_kg * float(np.linalg.norm(
+                              vehicle.model.opt.gravity)),
                           'ride_pose_change': vehicle.pose_change,
                           'ride_residual_mps2': vehicle.residual_mps2},
                   damper_energy_J=sum(energy.values()))
