@@ -9,7 +9,8 @@ from dssa_mujoco.apps.cli import main
 from dssa_mujoco.apps.outputs import read_csv
 from dssa_mujoco.damper import hydraulics as hy
 from dssa_mujoco.damper.dampers import make_damper
-from dssa_mujoco.damper.dyno import DEFAULT_PEAK_VELOCITIES, LoadCell, bench_step, loop_area, run_dyno
+from dssa_mujoco.damper.dyno import DEFAULT_PEAK_VELOCITIES, bench_step, loop_area
+from dssa_mujoco.mj.dyno_bench import LoadCell, run_dyno
 from dssa_mujoco.scenario import load_scenario
 
 

@@ -13,7 +13,8 @@ from dssa_mujoco.apps.outputs import read_csv, write_csv
 from dssa_mujoco.damper import fit, hydraulics as hy
 from dssa_mujoco.damper.damper_params import HydraulicParams
 from dssa_mujoco.damper.dampers import make_damper, piecewise_force
-from dssa_mujoco.damper.dyno import loops_table, run_dyno
+from dssa_mujoco.damper.dyno import loops_table
+from dssa_mujoco.mj.dyno_bench import run_dyno
 from dssa_mujoco.params import _toml_value, dumps_toml
 from dssa_mujoco.scenario import load_scenario
 

@@ -26,7 +26,7 @@ def runs():
         scn, _ = load_scenario(name)
         kind = scn.scenario.kind
         if kind == 'dyno':
-            from dssa_mujoco.damper.dyno import run_dyno
+            from dssa_mujoco.mj.dyno_bench import run_dyno
             for mode in ('dssa', 'passive'):
                 tests = run_dyno(scn, mode)
                 yield f'{name}/{mode}', {f'{i}_force_N': t.force_N for i, t in enumerate(tests)}

@@ -9,7 +9,8 @@ import numpy as np
 
 from ..analysis import plots as P
 from ..analysis.metrics import versions
-from ..damper.dyno import characteristic_table, loop_area, loops_table, run_dyno
+from ..damper.dyno import characteristic_table, loop_area, loops_table
+from ..mj.dyno_bench import run_dyno
 from ..params import dumps_toml
 from . import outputs
 

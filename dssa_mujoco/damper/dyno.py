@@ -1,10 +1,13 @@
 """The damper test bench (seed section G): test programmes and their results.
 
 A hydraulic actuator moves the tube through a prescribed stroke; the rod is
-held by a load cell.  ``run_dyno`` drives the damper model through each test
-of the programme with ``dampers.run_stroke`` and reads the load cell of the
-MuJoCo bench (``models/damper_dyno.xml``), which with the rod's weight tared
-is the damper force, tension positive.
+held by a load cell.  This module is the bench's programme and its results
+(no MuJoCo): ``cases`` gives each test's stroke, ``measured`` makes a
+``Test`` of a stroke's damper forces and load-cell reading, and the tables
+are the files the bench writes.  ``mj.dyno_bench.run_dyno`` drives the damper
+model through each test with ``dampers.run_stroke`` and reads the load cell of
+the MuJoCo bench (``models/damper_dyno.xml``), which with the rod's weight
+tared is the damper force, tension positive.
 
 Programmes (``[dyno]``):
   ``sine``      each amplitude at each frequency, ``frequencies_hz``, or at the
@@ -30,12 +33,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 from .. import params as P
-from ..mj.models import load_spec, plain_force_actuator
-from .dampers import make_damper, run_stroke
 
 
 DEFAULT_PEAK_VELOCITIES = (0.05, 0.13, 0.26, 0.52, 1.04)   # m/s
@@ -141,64 +141,35 @@ def random_stroke(p: DynoParams, dt: float, seed: int):
     return t, x, t >= 0.5
 
 
-class LoadCell:
-    """The MuJoCo bench: stroke and damper force in, load-cell reading out."""
-
-    def __init__(self, timestep_s: float):
-        spec = load_spec('damper_dyno')
-        spec.option.timestep = timestep_s
-        plain_force_actuator(spec, 'damper')     # the force run_stroke gave, applied
-        self.model = spec.compile()
-        self.data = mujoco.MjData(self.model)
-        m = self.model
-        self.q_stroke = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
-                                                            'stroke_z')])
-        self.s_force = int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR,
-                                                          'damper_on_rod')])
-
-    def read(self, stroke_m: np.ndarray, vel_mps: np.ndarray, force_N: np.ndarray) -> np.ndarray:
-        """Load-cell force (tension positive, rod weight tared) for each sample."""
-        m, d = self.model, self.data
-        out = np.empty(len(stroke_m))
-        for k in range(len(stroke_m)):
-            d.qpos[self.q_stroke] = -stroke_m[k]      # the ram moves down in extension
-            d.qvel[self.q_stroke] = -vel_mps[k]
-            d.ctrl[0] = -force_N[k]                   # actuator pushes the stroke apart
-            mujoco.mj_forward(m, d)
-            out[k] = -d.sensordata[self.s_force]
-        return out
-
-
-def run_dyno(scn, mode: str | None = None) -> list[Test]:
-    """Every test of the scenario's programme with one damper mode."""
-    p: DynoParams = scn.dyno
-    base_dt = scn.scenario.timestep_s
-    damper = make_damper(scn.damper, mode, base_dir=scn.base_dir)
-    cell = LoadCell(base_dt)    # a static reading: the bench's step does not enter it
-    tests = []
+def cases(p: DynoParams, timestep_s: float, seed: int):
+    """The strokes of the programme: (amplitude, frequency or velocity, step,
+    (t, x, record mask)) per test (``q`` is NaN for the random test)."""
     if p.test == 'random':
-        dt = bench_step(p.random_band_hz[1], base_dt)
-        cases = [(p.random_rms_m, math.nan, dt, random_stroke(p, dt, scn.scenario.seed))]
+        dt = bench_step(p.random_band_hz[1], timestep_s)
+        return [(p.random_rms_m, math.nan, dt, random_stroke(p, dt, seed))]
+    make = sine_stroke if p.test == 'sine' else triangle_stroke
+    out = []
+    for a, q in programme(p):
+        dt = bench_step(q if p.test == 'sine' else q / (4 * a), timestep_s)
+        out.append((a, q, dt, make(a, q, p.settle_cycles, p.cycles, dt)))
+    return out
+
+
+def measured(p: DynoParams, a: float, q: float, t: np.ndarray, x: np.ndarray,
+             rec: np.ndarray, r: dict, force_N: np.ndarray) -> Test:
+    """The ``Test`` of one case: ``r`` is ``dampers.run_stroke``'s result on the
+    whole stroke ``x``, ``force_N`` the load cell's reading on the recorded
+    samples ``rec``."""
+    pressures = np.column_stack([r['p_comp_Pa'][rec], r['p_reb_Pa'][rec],
+                                 r['p_res_Pa'][rec]])
+    if p.test == 'sine':
+        f, v_peak, cycles = q, 2 * math.pi * q * a, p.cycles
+    elif p.test == 'triangle':
+        f, v_peak, cycles = q / (4 * a), q, p.cycles
     else:
-        make = sine_stroke if p.test == 'sine' else triangle_stroke
-        cases = []
-        for a, q in programme(p):
-            dt = bench_step(q if p.test == 'sine' else q / (4 * a), base_dt)
-            cases.append((a, q, dt, make(a, q, p.settle_cycles, p.cycles, dt)))
-    for a, q, dt, (t, x, rec) in cases:
-        r = run_stroke(damper, x, dt)
-        force = cell.read(x[rec], r['vel_mps'][rec], r['force_N'][rec])
-        pressures = np.column_stack([r['p_comp_Pa'][rec], r['p_reb_Pa'][rec],
-                                     r['p_res_Pa'][rec]])
-        if p.test == 'sine':
-            f, v_peak, cycles = q, 2 * math.pi * q * a, p.cycles
-        elif p.test == 'triangle':
-            f, v_peak, cycles = q / (4 * a), q, p.cycles
-        else:
-            f, v_peak, cycles = math.nan, float(np.abs(r['vel_mps'][rec]).max()), 1
-        tests.append(Test(a, f, v_peak, t[rec] - t[rec][0], x[rec], r['vel_mps'][rec], force,
-                          pressures, cycles))
-    return tests
+        f, v_peak, cycles = math.nan, float(np.abs(r['vel_mps'][rec]).max()), 1
+    return Test(a, f, v_peak, t[rec] - t[rec][0], x[rec], r['vel_mps'][rec], force_N,
+                pressures, cycles)
 
 
 def loops_table(tests: list[Test]) -> dict[str, np.ndarray]:
