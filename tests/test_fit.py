@@ -309,3 +309,29 @@ def test_too_few_points_for_the_hydraulic_model_is_a_clear_error(tmp_path, capsy
                  '--quiet']) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and 'too little data for the hydraulic model' in err[0]
+
+
+def test_the_damper_layer_imports_no_mujoco_and_no_layer_above():
+    """damper/ (the physics, its bench programme and its fitting) imports
+    neither MuJoCo nor mj/, vehicles/, analysis/ or apps/."""
+    import ast
+
+    import dssa_mujoco.damper as pkg
+    above = ('mujoco', 'dssa_mujoco.mj', 'dssa_mujoco.vehicles', 'dssa_mujoco.analysis',
+             'dssa_mujoco.apps')
+    found = []
+    for path in sorted(Path(pkg.__file__).parent.glob('*.py')):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ''
+                if node.level:   # relative: from the damper package
+                    up = 'dssa_mujoco.damper'.split('.')[:3 - node.level]
+                    base = '.'.join(up + ([base] if base else []))
+                names = [base] + [f'{base}.{a.name}' for a in node.names]
+            else:
+                continue
+            found += [(path.name, n) for n in names
+                      if any(n == a or n.startswith(a + '.') for a in above)]
+    assert found == []

@@ -302,15 +302,15 @@ def cmd_optimize(args) -> int:
 
 def cmd_fit(args) -> int:
     from ..damper import fit
-    from . import outputs
+    from . import fit_run, outputs
     from pathlib import Path
     if args.model not in fit.MODELS:
         raise InputError(f'--model {args.model}: must be one of {", ".join(fit.MODELS)}')
-    data = fit.read_data(args.data)
+    data = fit_run.read_data(args.data)
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'fit_{Path(args.data).stem}_{args.model}')
     result = fit.fit(data, args.model)
-    fit.write(result, data, out)
+    fit_run.write(result, data, out)
     _say(args, f'{args.model} fit to {len(data.force_N)} points: rms residual '
                f'{result.rms_residual_N:.1f} N ({100 * result.rel_rms_residual:.1f} % of the '
                f'rms force)')

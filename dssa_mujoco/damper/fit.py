@@ -90,16 +90,16 @@ class Data:
         return np.flatnonzero(np.abs(self.vel_mps) <= ZERO_VELOCITY_MPS)
 
 
-def _read_rows(path: Path) -> tuple[list[dict], np.ndarray]:
-    """The data rows of a CSV (``#`` lines skipped) or a Parquet table, and
-    their line (row) numbers."""
-    if path.suffix == '.parquet':
-        from ..apps.outputs import read_table
-        table = read_table(path)
+def _read_rows(path: Path, table: dict | None = None) -> tuple[list[dict], np.ndarray]:
+    """The data rows of a CSV (``#`` lines skipped) or of a table already read
+    (``{column: values}``, e.g. a Parquet file's), and their line (row) numbers."""
+    if table is not None:
         n = len(next(iter(table.values()), ()))
         if not n:
             raise InputError(f'{path}: no data rows')
         return [dict(zip(table, r)) for r in zip(*table.values())], np.arange(1, n + 1)
+    if path.suffix == '.parquet':
+        raise InputError(f'{path}: not a CSV file: read_data needs its columns (table=)')
     try:
         with open(path, newline='') as f:
             kept = [(i + 1, ln) for i, ln in enumerate(f)
@@ -121,10 +121,15 @@ def _column(path, rows, lines, c) -> np.ndarray:
                          'number') from None
 
 
-def read_data(path: str | Path) -> Data:
-    """Read and check a measured time series or characteristic table."""
+def read_data(path: str | Path, table: dict | None = None) -> Data:
+    """Read and check a measured time series or characteristic table.
+
+    ``table``: the file's columns already read (``{column: values}``, as
+    ``apps.outputs.read_table`` gives a Parquet file's); without it ``path``
+    is read as CSV.
+    """
     path = Path(path)
-    rows, lines = _read_rows(path)
+    rows, lines = _read_rows(path, table)
     cols = set(rows[0])
     if {'t_s', 'stroke_m', 'force_N'} <= cols:
         kind, need = 'timeseries', ['t_s', 'stroke_m', 'force_N']
@@ -522,7 +527,7 @@ def fit_hydraulic(data: Data, base: HydraulicParams | None = None) -> Fit:
                    {**notes, 'values': hydraulic_parameters(p, notes['fitted'])})
 
 
-def _subset(n: int, m: int, seed: int) -> np.ndarray:
+def subset(n: int, m: int, seed: int) -> np.ndarray:
     """Sorted indices of at most m of n items, chosen at random (seeded)."""
     if n <= m:
         return np.arange(n)
@@ -533,7 +538,7 @@ def subsample(data: Data, n: int = MAX_POINTS, seed: int = 0) -> Data:
     """At most n points of the data, chosen at random (seeded)."""
     if len(data.force_N) <= n:
         return data
-    idx = _subset(len(data.force_N), n, seed)
+    idx = subset(len(data.force_N), n, seed)
     return dataclasses.replace(data, vel_mps=data.vel_mps[idx], force_N=data.force_N[idx],
                                stroke_m=None if data.stroke_m is None else data.stroke_m[idx],
                                weight=data.weight[idx], rows=data.rows[idx], tests=[])
@@ -546,41 +551,3 @@ def fit(data: Data, model: str) -> Fit:
         return fit_hydraulic(data)
     fun = {'linear': fit_linear, 'piecewise': fit_piecewise}[model]
     return fun(subsample(data))
-
-
-def write(result: Fit, data: Data, out: Path) -> None:
-    """fitted.toml, fit.json and a plot of the data against the model."""
-    from ..apps import outputs
-    from ..params import dumps_toml
-    mode = result.damper.mode
-    outputs.write_text(out / 'fitted.toml', dumps_toml(
-        {'damper': {'mode': mode, **result.table}},
-        header=f'Fitted {result.model} damper from {Path(data.path).name}.\n'
-               'Use with: dssa run SCENARIO --params fitted.toml'))
-    used = data if len(result.predicted_N) == len(data.force_N) else subsample(data)
-    outputs.write_json(out / 'fit.json', plain({
-        'model': result.model, 'damper_mode': mode, 'parameters': result.table,
-        'rms_residual_N': result.rms_residual_N, 'rel_rms_residual': result.rel_rms_residual,
-        'worst_rel_error': result.worst['rel_error'], 'worst_point': result.worst,
-        'weighting': f'relative: each point by max(|F|, {FLOOR:g} max|F|), times its weight',
-        'notes': result.notes,
-        'data': {'path': str(data.path), 'kind': data.kind, 'points': int(len(data.force_N)),
-                 'points_fitted': int(len(used.force_N)),
-                 'stroke_amplitudes': data.amplitudes}}))
-    from ..analysis import plots as P
-    plt = P._plt()
-    fig, ax = plt.subplots(figsize=(7.5, 4.8), layout='constrained')
-    idx = _subset(len(used.force_N), MAX_POINTS, 0)
-    vel, force, pred = used.vel_mps[idx], used.force_N[idx], result.predicted_N[idx]
-    ax.scatter(vel, force, s=4 if len(idx) > 50 else 20, color='0.4', alpha=0.6, label='data')
-    order = np.argsort(vel)
-    ax.plot(vel[order], pred[order], color=P.color(mode), lw=1.2,
-            marker='.' if data.stroke_m is None else None,
-            label=f'{result.model} fit (rms residual {result.rms_residual_N:.1f} N, '
-                  f'{100 * result.rel_rms_residual:.1f} %; worst point '
-                  f'{100 * result.worst["rel_error"]:.1f} %)')
-    ax.set_xlabel('stroke velocity (m/s), + extension')
-    ax.set_ylabel('damper force (N), + tension')
-    ax.legend()
-    ax.set_title(f'{Path(data.path).name}: {result.model} fit')
-    P._save(fig, out / 'fit.png')
