@@ -10,6 +10,7 @@ import pytest
 
 from dssa_mujoco.apps.cli import main
 from dssa_mujoco.apps.outputs import read_csv, write_csv
+from dssa_mujoco.errors import InputError
 from dssa_mujoco.damper import fit, hydraulics as hy
 from dssa_mujoco.damper.damper_params import HydraulicParams
 from dssa_mujoco.damper.dampers import make_damper, piecewise_force
@@ -335,3 +336,87 @@ def test_the_damper_layer_imports_no_mujoco_and_no_layer_above():
             found += [(path.name, n) for n in names
                       if any(n == a or n.startswith(a + '.') for a in above)]
     assert found == []
+
+
+FOUR = SIX[:2] + SIX[3:5]
+XC90_NO_ZERO = [(v, f) for v, f in zip(*np.loadtxt(XC90, delimiter=',', skiprows=9,
+                                                    unpack=True)) if v != 0]
+
+
+@pytest.mark.parametrize('points', [FOUR, SIX, XC90_NO_ZERO], ids=['four', 'six', 'xc90'])
+def test_a_data_sheet_without_a_zero_velocity_point_keeps_no_static_force(tmp_path, points):
+    """The sheet cannot tell the force at rest: it is kept at 0 (not fitted into
+    a tension at rest that pulls at small compression speeds)."""
+    r = fit.fit(fit.read_data(_sheet(tmp_path, points)), 'piecewise')
+    damper = make_damper(r.damper)
+    assert abs(damper.static_force()) <= 1.0
+    assert damper.steady_force(-0.02) < 0 < damper.steady_force(0.02)
+    assert r.worst['rel_error'] <= 0.10
+    assert r.notes['static_force'].startswith('fixed at 0 N') and '--static-force' in \
+        r.notes['static_force']
+    lin = fit.fit(fit.read_data(_sheet(tmp_path, points, 'l.csv')), 'linear')
+    assert lin.damper.linear.static_force_N == 0.0
+
+
+def test_a_hydraulic_fit_of_a_sheet_says_the_gas_force_is_kept(tmp_path):
+    """The hydraulic model's static force is its gas force: a sheet that cannot
+    tell it keeps the precharge and says so; a given static force sets it."""
+    data = fit.read_data(_sheet(tmp_path, XC90_NO_ZERO))
+    r = fit.fit(data, 'hydraulic')
+    assert r.damper.hydraulic.gas_precharge_Pa == HydraulicParams().gas_precharge_Pa
+    assert 'cannot tell the static force' in r.notes['static_force']
+    assert '--static-force' in r.notes['static_force']
+    r = fit.fit(data, 'hydraulic', static_force_N=-300.0)
+    a_rod = np.pi / 4 * r.damper.hydraulic.rod_diameter_m ** 2
+    p = r.damper.hydraulic
+    assert -(p.gas_precharge_Pa - p.atmospheric_pressure_Pa) * a_rod == pytest.approx(-300.0)
+    assert 'as given' in r.notes['static_force']
+
+
+@pytest.mark.parametrize('model', ['linear', 'piecewise'])
+def test_static_force_option_fixes_the_force_at_rest(tmp_path, model):
+    out = tmp_path / 'fit'
+    assert main(['fit', str(_sheet(tmp_path, SIX)), '--model', model, '--out', str(out),
+                 '--static-force', '-150', '--quiet']) == 0
+    toml = tomllib.loads((out / 'fitted.toml').read_text())
+    assert toml['damper'][model]['static_force_N'] == -150.0
+    info = json.loads((out / 'fit.json').read_text())
+    assert info['notes']['static_force'] == 'fixed at -150 N as given (--static-force)'
+
+
+def test_a_time_series_still_fits_its_static_force(tmp_path):
+    t = np.arange(0, 2, 1e-3)
+    x = 0.03 * np.sin(2 * np.pi * 1.5 * t)
+    v = np.gradient(x, t)
+    _write_series(tmp_path / 's.csv', t, x, -80 + 1500 * v)
+    r = fit.fit(fit.read_data(tmp_path / 's.csv'), 'linear')
+    assert r.damper.linear.static_force_N == pytest.approx(-80, abs=3)
+    assert r.notes['static_force'] == 'fitted'
+
+
+@pytest.mark.parametrize('points, side', [
+    ([(v, abs(f)) for v, f in SIX], 'every compression force is positive'),
+    ([(v, -abs(f)) for v, f in SIX], 'every rebound force is negative'),
+])
+def test_a_sheet_in_another_sign_convention_is_refused(tmp_path, capsys, points, side):
+    data = _sheet(tmp_path, points)
+    assert main(['fit', str(data), '--out', str(tmp_path / 'o'), '--quiet']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and side in err[0] and 'sheet.csv' in err[0]
+    assert 'compression: negative velocity, negative force' in err[0]
+    assert 'line 7' in err[0] if side.startswith('every compression') else 'line 4' in err[0]
+
+
+def test_a_dyno_characteristic_with_compression_magnitudes_is_refused(tmp_path):
+    path = tmp_path / 'characteristic.csv'
+    path.write_text('peak_vel_mps,force_rebound_N,force_compression_N\n'
+                    '0.1,300,144\n0.5,900,144\n1.0,1500,144\n')
+    with pytest.raises(InputError, match='every compression force is positive'):
+        fit.read_data(path)
+
+
+def test_static_force_that_is_not_finite_is_an_input_error(tmp_path, capsys):
+    assert main(['fit', str(_sheet(tmp_path, SIX)), '--out', str(tmp_path / 'o'),
+                 '--static-force', 'nan', '--quiet']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and '--static-force' in err[0]

@@ -108,6 +108,10 @@ def parser() -> argparse.ArgumentParser:
                         '(vel_mps, force_N) or the dyno\'s characteristic.csv')
     p.add_argument('--model', default='piecewise',
                    help='linear, piecewise or hydraulic (default: piecewise)')
+    p.add_argument('--static-force', type=float, default=None, metavar='N',
+                   help='the force at rest, N (tension positive), kept by the fit '
+                        '(default: a zero-velocity point\'s; without one 0 for a '
+                        'characteristic, which cannot tell it; fitted for a time series)')
     _common(p, scenario=False)
 
     p = sub.add_parser('validate', help='verification checks on your own parameters',
@@ -309,7 +313,7 @@ def cmd_fit(args) -> int:
     data = fit_run.read_data(args.data)
     out = outputs.prepare_dir(args.out, force=args.force,
                               default_name=f'fit_{Path(args.data).stem}_{args.model}')
-    result = fit.fit(data, args.model)
+    result = fit.fit(data, args.model, args.static_force)
     fit_run.write(result, data, out)
     _say(args, f'{args.model} fit to {len(data.force_N)} points: rms residual '
                f'{result.rms_residual_N:.1f} N ({100 * result.rel_rms_residual:.1f} % of the '

@@ -16,8 +16,21 @@ An optional ``weight`` column scales each point's weight (default 1).
 Residuals are relative, so that every point counts, the low-speed points
 where ride comfort lives as much as the large forces: point i enters the
 least squares as ``w_i (F_model - F_i) / s_i`` with ``s_i = max(|F_i|,
-FLOOR * max |F|)``.  A characteristic's point at zero velocity fixes the
-static force; without one it is fitted.
+FLOOR * max |F|)``.
+
+Static force ``F0`` (N, the force at rest; ``static_force``): a value the
+user gives (``dssa fit --static-force N``) is kept; else a characteristic's
+point at zero velocity fixes it; a characteristic without one cannot tell
+it (every point has the damping in it), so it is kept at 0; a time series,
+which passes through zero velocity, fits it.  ``fit.json``'s notes say
+which.
+
+Signs (``docs/interface.md``): tension positive, velocity positive in
+extension, so compression points have negative velocity and negative force.
+A characteristic whose compression forces are all positive (magnitudes, as
+some data sheets print them) or whose rebound forces are all negative is
+refused (``check_signs``): fitted as written it would be a damper that does
+not damp in that direction.
 
 Models:
   ``linear``     F = F0 + c v, one c per direction (weighted linear least squares);
@@ -173,6 +186,7 @@ def read_data(path: str | Path, table: dict | None = None) -> Data:
             if n < MIN_PER_DIRECTION:
                 raise InputError(f'{path}: {n} {side} points is too little data (at least '
                                  f'{MIN_PER_DIRECTION} per direction)')
+        check_signs(path, v, data['force_N'], rows_idx)
         return Data(v, data['force_N'], None, 1, kind, str(path), weight=weight, rows=rows_idx)
     groups = _groups(data, extra)
     v = np.empty(len(rows))
@@ -190,6 +204,31 @@ def read_data(path: str | Path, table: dict | None = None) -> Data:
     amps = len({round(float(np.ptp(data['stroke_m'][idx])), 4) for idx in groups})
     return Data(v, data['force_N'], data['stroke_m'], amps, kind, str(path), weight=weight,
                 tests=tests, rows=lines)
+
+
+def check_signs(path, vel_mps: np.ndarray, force_N: np.ndarray, lines: np.ndarray) -> None:
+    """Refuse a characteristic written in another sign convention.
+
+    Tension positive, velocity positive in extension: a damper's rebound
+    points (v > 0) pull (F > 0) and its compression points (v < 0) push
+    (F < 0), apart from a static force smaller than the damping.  All
+    compression forces positive (or all rebound forces negative) is a sheet
+    of magnitudes, which fitted as written has no damping in that
+    direction.
+
+    Raises:
+      InputError: naming the file, a line and the convention.
+    """
+    for side, sel, wrong in (('compression', vel_mps < -ZERO_VELOCITY_MPS, force_N > 0),
+                             ('rebound', vel_mps > ZERO_VELOCITY_MPS, force_N < 0)):
+        if sel.any() and wrong[sel].all():
+            i = int(np.flatnonzero(sel)[np.argmax(np.abs(vel_mps[sel]))])
+            sign = 'positive' if side == 'compression' else 'negative'
+            raise InputError(
+                f'{path}: every {side} force is {sign} (line {int(lines[i])}: vel_mps = '
+                f'{vel_mps[i]:g}, force_N = {force_N[i]:g}): the sign convention is rebound: '
+                'positive velocity, positive force (tension); compression: negative velocity, '
+                'negative force; write compression forces as negative values')
 
 
 def _is_number(s) -> bool:
@@ -247,16 +286,54 @@ def _result(model, damper, table, data, pred, notes=None) -> Fit:
                rms / float(np.sqrt(np.mean(data.force_N ** 2))), worst, notes or {})
 
 
-def _static_force(data: Data) -> float | None:
-    """The static force fixed by the points at zero velocity, or None."""
+@dataclass(frozen=True)
+class StaticForce:
+    """The static force a fit keeps: ``value_N`` (None: fitted) and why.
+
+    ``source``: ``'given'`` (``--static-force``), ``'data'`` (the mean of
+    the zero-velocity points), ``'unknown'`` (a characteristic without one:
+    kept at 0 N) or ``'fitted'`` (a time series).
+    """
+
+    value_N: float | None
+    source: str
+
+    @property
+    def note(self) -> str:
+        if self.source == 'given':
+            return f'fixed at {self.value_N:g} N as given (--static-force)'
+        if self.source == 'data':
+            return f'fixed by the zero-velocity point ({self.value_N:g} N)'
+        if self.source == 'unknown':
+            return ('fixed at 0 N: the data have no zero-velocity point and cannot tell the '
+                    'static force (give it with --static-force N)')
+        return 'fitted'
+
+
+def static_force(data: Data, given_N: float | None = None) -> StaticForce:
+    """The static force ``F0`` (N) of a fit: ``given_N`` if given; else the mean
+    force of a characteristic's points at zero velocity; else 0 for a
+    characteristic (it cannot tell ``F0``: ``F(v) = F0 + F_d(v)`` at v != 0 only
+    ever shows the sum); a time series' is fitted (None)."""
+    if given_N is not None:
+        if not math.isfinite(given_N):
+            raise InputError(f'--static-force {given_N}: must be a finite force in N')
+        return StaticForce(float(given_N), 'given')
     idx = data.static_points
-    return float(np.mean(data.force_N[idx])) if idx.size else None
+    if idx.size:
+        return StaticForce(float(np.mean(data.force_N[idx])), 'data')
+    if data.kind == 'characteristic':
+        return StaticForce(0.0, 'unknown')
+    return StaticForce(None, 'fitted')
 
 
-def fit_linear(data: Data) -> Fit:
+def fit_linear(data: Data, static_force_N: float | None = None) -> Fit:
+    """F = F0 + c_r v (v > 0), F0 + c_c v (v <= 0), N; c >= 0 (N s/m) by weighted
+    linear least squares, F0 by ``static_force`` (fitted with them if None)."""
     v, f = data.vel_mps, data.force_N
     w = point_weights(data)
-    f0 = _static_force(data)
+    static = static_force(data, static_force_N)
+    f0 = static.value_N
     basis = np.column_stack([np.where(v > 0, v, 0.0), np.where(v <= 0, v, 0.0)])
     if f0 is None:   # F0, c_rebound, c_compression; dissipative slopes
         sol = optimize.lsq_linear(np.column_stack([np.ones_like(v), basis]) * w[:, None],
@@ -269,8 +346,7 @@ def fit_linear(data: Data) -> Fit:
     pred = np.array([linear_force(a, x)[0] for x in v])
     return _result('linear', DamperParams(mode='linear', linear=p),
                    {'linear': dataclasses.asdict(p)}, data, pred,
-                   {'static_force': 'fixed by the zero-velocity point'
-                    if data.static_points.size else 'fitted'})
+                   {'static_force': static.note})
 
 
 def _side_basis(s, k1, k2):
@@ -320,11 +396,14 @@ def _fit_side(s, df, w):
     return (float(a1), float(a1 + d)), tuple(float(x) for x in sl)
 
 
-def fit_piecewise(data: Data) -> Fit:
+def fit_piecewise(data: Data, static_force_N: float | None = None) -> Fit:
+    """Three slopes per direction through (0, F0) (``dampers.piecewise_force``);
+    F0 by ``static_force`` (searched with the slopes if None)."""
     v, f = data.vel_mps, data.force_N
     w = point_weights(data)
     reb, com = v > ZERO_VELOCITY_MPS, v < -ZERO_VELOCITY_MPS
-    fixed = _static_force(data)
+    static = static_force(data, static_force_N)
+    fixed = static.value_N
 
     def sides(f0):
         kr, sr = _fit_side(v[reb], f[reb] - f0, w[reb])
@@ -339,7 +418,7 @@ def fit_piecewise(data: Data) -> Fit:
     if fixed is not None:
         p = sides(fixed)
     else:
-        f0 = fit_linear(data).damper.linear.static_force_N
+        f0 = fit_linear(data, static_force_N).damper.linear.static_force_N
         if min(reb.sum(), com.sum()) > 3:
             # The static force with the knees and slopes: a one-dimensional
             # search around the linear fit's, each direction refitted.
@@ -351,8 +430,7 @@ def fit_piecewise(data: Data) -> Fit:
     table = {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(p).items()}
     return _result('piecewise', DamperParams(mode='piecewise', piecewise=p),
                    {'piecewise': table}, data, predict(p),
-                   {'static_force': 'fixed by the zero-velocity point' if fixed is not None
-                    else 'fitted',
+                   {'static_force': static.note,
                     'knees': 'at the data points (exact interpolation)'
                     if min(reb.sum(), com.sum()) <= 3 else 'fitted'})
 
@@ -449,8 +527,15 @@ def _stroke_forces(carr, tests, n, fit_step: bool):
     return out
 
 
-def fit_hydraulic(data: Data, base: HydraulicParams | None = None) -> Fit:
-    """Fit the valves (and, where the data can show it, the orifice)."""
+def fit_hydraulic(data: Data, base: HydraulicParams | None = None,
+                  static_force_N: float | None = None) -> Fit:
+    """Fit the valves (and, where the data can show it, the orifice).
+
+    The static force is the gas force ``-(p_g0 - p_atm) A_rod``: one the data
+    or the user give fixes the precharge ``p_g0``; otherwise the precharge
+    of ``base`` is kept (a twin tube's gas force, which the data cannot
+    tell), and the notes say so.
+    """
     from . import hydraulics as hy
     base = base or HydraulicParams()
     series = data.stroke_m is not None
@@ -459,8 +544,15 @@ def fit_hydraulic(data: Data, base: HydraulicParams | None = None) -> Fit:
                          f'hydraulic model (at least {len(VALVE_FIT)}, one per fitted '
                          'parameter); fit linear or piecewise instead')
     weight = point_weights(data)
-    static = _static_force(data)
+    known = static_force(data, static_force_N)
+    static = known.value_N if known.source in ('given', 'data') else None
     gas_note = None
+    if known.source == 'unknown':
+        a_rod = math.pi / 4 * base.rod_diameter_m ** 2
+        gas = -(base.gas_precharge_Pa - base.atmospheric_pressure_Pa) * a_rod
+        gas_note = ('the data have no zero-velocity point and cannot tell the static force: '
+                    f'the gas precharge is kept at {base.gas_precharge_Pa:.6g} Pa, a static gas '
+                    f'force of {gas:.4g} N (give the static force with --static-force N)')
     if static is not None:
         # The static force is the gas force -(p_g0 - p_atm) A_rod: it fixes the precharge.
         a_rod = math.pi / 4 * base.rod_diameter_m ** 2
@@ -468,9 +560,9 @@ def fit_hydraulic(data: Data, base: HydraulicParams | None = None) -> Fit:
         if p_g0 > 1.2 * base.atmospheric_pressure_Pa:
             base = dataclasses.replace(base, gas_precharge_Pa=p_g0)
             gas_note = (f'gas precharge {p_g0:.6g} Pa fixed by the static force '
-                        f'{static:.4g} N at zero velocity')
+                        f'{static:.4g} N ({known.note})')
         else:
-            gas_note = (f'the static force {static:.4g} N at zero velocity is below the gas '
+            gas_note = (f'the static force {static:.4g} N ({known.note}) is below the gas '
                         'force of a pressurised twin tube (the data may have the gas force '
                         'subtracted); the precharge is kept at '
                         f'{base.gas_precharge_Pa:.6g} Pa')
@@ -544,10 +636,16 @@ def subsample(data: Data, n: int = MAX_POINTS, seed: int = 0) -> Data:
                                weight=data.weight[idx], rows=data.rows[idx], tests=[])
 
 
-def fit(data: Data, model: str) -> Fit:
+def fit(data: Data, model: str, static_force_N: float | None = None) -> Fit:
     """Fit ``model``: the velocity-only models on at most ``MAX_POINTS`` of the data,
-    the hydraulic model on all of it."""
+    the hydraulic model on all of it; ``static_force_N`` as in ``static_force``."""
     if model == 'hydraulic':
-        return fit_hydraulic(data)
+        return fit_hydraulic(data, static_force_N=static_force_N)
     fun = {'linear': fit_linear, 'piecewise': fit_piecewise}[model]
-    return fun(subsample(data))
+    return fun(subsample(data), static_force_N)
+
+
+def velocity_range(data: Data) -> tuple[float, float]:
+    """The data's stroke velocities, (most negative, most positive), m/s: beyond
+    them a fitted damper is extrapolated (``dampers.extrapolation_note``)."""
+    return float(np.min(data.vel_mps)), float(np.max(data.vel_mps))
