@@ -216,3 +216,22 @@ def test_validate_fails_a_sign_flipped_damper_table_end_to_end(tmp_path, capsys)
     assert status['damper dissipation'] == 'FAIL'
     assert status['fluid conservation'] == 'skipped' and status['road PSD'] == 'skipped'
     assert status['linear limit'] == 'skipped'     # no stable linear limit to compare with
+
+
+@pytest.mark.parametrize('side', ['compression', 'rebound'])
+def test_a_damper_without_damping_on_one_side_fails_the_dissipation_check(tmp_path, side):
+    """A sheet of magnitudes fitted as written: no compression damping (a
+    constant 144 N at every compression speed) passed as "0 %"."""
+    slopes = '[1e-10, 1e-10, 1e-10]'
+    damped = '[3000.0, 1500.0, 800.0]'
+    over = {'damper.mode': '"piecewise"', 'damper.piecewise.static_force_N': '144.0',
+            'damper.piecewise.compression_slopes_Ns_per_m':
+                slopes if side == 'compression' else damped,
+            'damper.piecewise.rebound_slopes_Ns_per_m':
+                slopes if side == 'rebound' else damped}
+    c = V.check_dissipation(car('small car', **over))
+    assert not c.passed and c.value == pytest.approx(1.0, abs=1e-6)
+    assert f'no {side} damping' in c.meaning
+    assert c.details['damping_share'][side] < 1e-9
+    over[f'damper.piecewise.{side}_slopes_Ns_per_m'] = '[1000.0, 500.0, 200.0]'
+    assert V.check_dissipation(car('small car', **over)).passed

@@ -303,9 +303,15 @@ def check_linear_limit(scn, tol=LINEAR_LIMIT_TOL):
                   'theory': np.abs(spectra.linear_response(*mats, dense)[:, body]).tolist()})
 
 
+SIDE_DAMPING_MIN = 0.01    # each direction's largest damping force / the largest
+
+
 def check_dissipation(scn, rec=None, tol=1e-6):
     """The damper opposes the motion: ``(F(v) - F(0)) v >= 0`` on its steady
-    characteristic over +-2 m/s, and it took energy out over the run."""
+    characteristic over +-2 m/s, it damps in both directions (on each side
+    the largest ``(F(v) - F(0)) sign(v)`` is at least ``SIDE_DAMPING_MIN`` of
+    the largest force: a side without it does no work over a cycle), and it
+    took energy out over the run."""
     damper = make_damper(scn.damper, base_dir=scn.base_dir)
     f0 = damper.static_force()
     v = np.concatenate([-np.geomspace(2.0, 1e-3, 30), np.geomspace(1e-3, 2.0, 30)])
@@ -322,6 +328,15 @@ def check_dissipation(scn, rec=None, tol=1e-6):
                '(F(v) - F(0) with the sign of -v), relative to the largest damper force')
     if value > tol:
         meaning += f'; at {v[worst]:+.3g} m/s: {f[worst] - f0:+.4g} N'
+    share = {side: float(np.max(np.maximum((f - f0) * np.sign(v), 0.0)[sel])) / scale
+             for side, sel in (('compression', v < 0), ('rebound', v > 0))}
+    details['damping_share'] = share
+    weak = min(share, key=share.get)
+    if share[weak] < SIDE_DAMPING_MIN:     # the value: 1 for a side without damping
+        value = max(value, 1.0 - share[weak] / SIDE_DAMPING_MIN)
+        meaning += (f'; no {weak} damping: its largest force against the motion is '
+                    f'{100 * share[weak]:.3g} % of the largest (at least '
+                    f'{100 * SIDE_DAMPING_MIN:g} %)')
     passed = value <= tol
     if rec is not None and rec.complete:
         x, force = rec['damper_stroke_m'], rec['damper_force_N']
