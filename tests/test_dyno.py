@@ -132,3 +132,19 @@ def test_frequencies_and_peak_velocities_together_are_an_input_error(capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('error:')
     assert 'dyno.frequencies_hz' in err[0] and 'peak_velocities_mps' in err[0]
+
+
+def test_a_table_damper_run_beyond_its_table_says_it_extrapolates(tmp_path):
+    table = tmp_path / 'sheet.csv'
+    table.write_text('vel_mps,force_N\n-0.3,-500\n-0.1,-250\n0,0\n0.1,300\n0.3,700\n')
+    common = ['--quiet', '--set', 'damper.mode="table"', '--set',
+              f'damper.table.path="{table}"', '--set', 'dyno.amplitudes_m=[0.01]']
+    out = tmp_path / 'beyond'
+    assert main(['dyno', 'dyno_sine_series', '--out', str(out), '--set',
+                 'dyno.peak_velocities_mps=[0.1, 0.6]'] + common) == 0
+    note = json.loads((out / 'metrics.json').read_text())['extrapolation_note']
+    assert 'beyond the table damper' in note and '-0.3 to 0.3 m/s' in note
+    inside = tmp_path / 'inside'
+    assert main(['dyno', 'dyno_sine_series', '--out', str(inside), '--set',
+                 'dyno.peak_velocities_mps=[0.1, 0.2]'] + common) == 0
+    assert 'extrapolation_note' not in json.loads((inside / 'metrics.json').read_text())

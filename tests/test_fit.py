@@ -420,3 +420,27 @@ def test_static_force_that_is_not_finite_is_an_input_error(tmp_path, capsys):
                  '--static-force', 'nan', '--quiet']) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and '--static-force' in err[0]
+
+
+def test_fit_json_records_the_velocity_range_and_runs_beyond_it_say_so(tmp_path):
+    from dssa_mujoco.damper.dampers import extrapolation_note
+    out = tmp_path / 'fit'
+    assert main(['fit', str(_sheet(tmp_path, SIX)), '--model', 'piecewise', '--out', str(out),
+                 '--quiet']) == 0
+    info = json.loads((out / 'fit.json').read_text())
+    assert info['data']['velocity_range_mps'] == [-0.832, 0.832]
+    assert '-0.832 to 0.832 m/s' in info['notes']['velocity_range']
+    assert '-0.832 to 0.832 m/s' in (out / 'fitted.toml').read_text()
+    scn, _ = load_scenario('bump_30kmh', params_files=[out / 'fitted.toml'])
+    damper = make_damper(scn.damper)
+    rng = info['data']['velocity_range_mps']
+    note = extrapolation_note(damper, 2.67, rng)
+    assert note and '2.67 m/s' in note and 'extrapolated' in note
+    assert extrapolation_note(damper, 0.8, rng) is None
+    assert extrapolation_note(damper, 2.67) is None          # no range known
+    table = tmp_path / 'table.csv'
+    table.write_text('vel_mps,force_N\n-1.0,-800\n0,0\n0.5,600\n1.0,1700\n')
+    t = make_damper(dataclasses.replace(scn.damper, mode='table', table=dataclasses.replace(
+        scn.damper.table, path=str(table))))
+    assert extrapolation_note(t, 0.99) is None
+    assert '-1 to 1 m/s' in extrapolation_note(t, 1.2)

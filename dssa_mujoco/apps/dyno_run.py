@@ -9,6 +9,7 @@ import numpy as np
 
 from ..analysis import plots as P
 from ..analysis.metrics import versions
+from ..damper.dampers import extrapolation_note, make_damper
 from ..damper.dyno import characteristic_table, loop_area, loops_table
 from ..mj.dyno_bench import run_dyno
 from ..params import dumps_toml
@@ -38,6 +39,10 @@ def write_dyno(scn, mode: str, out: Path) -> list:
         'timestep_min_s': min(float(t.t_s[1] - t.t_s[0]) for t in tests), 'wall_s': wall,
         'seed': s.scenario.seed, 'versions': versions(),
     }
+    note = extrapolation_note(make_damper(s.damper, base_dir=s.base_dir),
+                              max(float(np.abs(t.vel_mps).max()) for t in tests))
+    if note:
+        m['extrapolation_note'] = note
     outputs.write_json(out / 'metrics.json', m)
     title = f'{s.scenario.name}: {mode} damper'
     pl = out / 'plots'

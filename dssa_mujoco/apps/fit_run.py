@@ -24,24 +24,31 @@ def read_data(path: str | Path) -> F.Data:
 
 def fit_json(result: F.Fit, data: F.Data, used: F.Data) -> dict:
     """The contents of fit.json."""
+    v_min, v_max = F.velocity_range(data)
     return plain({
         'model': result.model, 'damper_mode': result.damper.mode,
         'parameters': result.table,
         'rms_residual_N': result.rms_residual_N, 'rel_rms_residual': result.rel_rms_residual,
         'worst_rel_error': result.worst['rel_error'], 'worst_point': result.worst,
         'weighting': f'relative: each point by max(|F|, {F.FLOOR:g} max|F|), times its weight',
-        'notes': result.notes,
+        'notes': {**result.notes,
+                  'velocity_range': (f'the data span {v_min:g} to {v_max:g} m/s; beyond, the '
+                                     'fitted damper is extrapolated')},
         'data': {'path': str(data.path), 'kind': data.kind, 'points': int(len(data.force_N)),
                  'points_fitted': int(len(used.force_N)),
-                 'stroke_amplitudes': data.amplitudes}})
+                 'stroke_amplitudes': data.amplitudes,
+                 'velocity_range_mps': [v_min, v_max]}})
 
 
 def write(result: F.Fit, data: F.Data, out: Path) -> None:
     """fitted.toml, fit.json and a plot of the data against the model."""
     mode = result.damper.mode
+    v_min, v_max = F.velocity_range(data)
     outputs.write_text(out / 'fitted.toml', dumps_toml(
         {'damper': {'mode': mode, **result.table}},
         header=f'Fitted {result.model} damper from {Path(data.path).name}.\n'
+               f'The data span {v_min:g} to {v_max:g} m/s; beyond, the force is '
+               'extrapolated.\n'
                'Use with: dssa run SCENARIO --params fitted.toml'))
     used = data if len(result.predicted_N) == len(data.force_N) else F.subsample(data)
     outputs.write_json(out / 'fit.json', fit_json(result, data, used))

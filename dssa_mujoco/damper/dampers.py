@@ -191,6 +191,40 @@ def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None 
     raise InputError(f'damper.mode = {mode!r} is not a damper mode ({", ".join(MODES)})')
 
 
+def data_range(damper: Damper,
+               velocity_range_mps: tuple[float, float] | None = None) -> tuple[float, float] | None:
+    """The stroke velocities (m/s, most negative, most positive) that a damper's
+    force law was made from: a table damper's first and last row, else
+    ``velocity_range_mps`` (a fit's data, ``fit.json``'s
+    ``data.velocity_range_mps``); None where neither is known."""
+    if damper.kind == TABLE:
+        return float(damper.tv[0]), float(damper.tv[-1])
+    if velocity_range_mps is None:
+        return None
+    lo, hi = (float(x) for x in velocity_range_mps)
+    return lo, hi
+
+
+def extrapolation_note(damper: Damper, speed_max_mps: float,
+                       velocity_range_mps: tuple[float, float] | None = None) -> str | None:
+    """A note when a run's largest stroke speed ``speed_max_mps`` = max |v| (m/s)
+    went beyond the velocities the damper's force was made from
+    (``data_range``): there its force is extrapolated (a table with its end
+    slopes, a fitted law with its last slopes).  None when it stayed within
+    ``min(-v_lo, v_hi)`` (both directions' data reach it) or the range is
+    unknown."""
+    rng = data_range(damper, velocity_range_mps)
+    if rng is None or not np.isfinite(speed_max_mps):
+        return None
+    lo, hi = rng
+    reach = min(-lo, hi)
+    if abs(speed_max_mps) <= reach * (1 + 1e-9):
+        return None
+    what = f'the {damper.mode} damper' + ("'s table" if damper.kind == TABLE else "'s data")
+    return (f'the stroke speed reached {abs(speed_max_mps):.3g} m/s, beyond {what} '
+            f'({lo:.3g} to {hi:.3g} m/s): its force there is extrapolated')
+
+
 def run_stroke(damper, x: np.ndarray, dt: float) -> dict[str, np.ndarray]:
     """Drive a damper through a prescribed stroke history (an ideal dyno).
 
