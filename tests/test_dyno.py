@@ -69,7 +69,9 @@ def test_dyno_command_writes_the_contract(tmp_path):
     assert loops == 'amplitude_m,frequency_hz,t_s,stroke_m,vel_mps,force_N'
     ch = read_csv(out / 'characteristic.csv')
     assert list(ch) == ['amplitude_m', 'frequency_hz', 'peak_vel_mps', 'force_rebound_N',
-                        'force_compression_N', 'energy_per_cycle_J']
+                        'force_compression_N', 'energy_per_cycle_J', 'static_force_N',
+                        'force_rebound_gas_compensated_N',
+                        'force_compression_gas_compensated_N']
     assert (ch['force_compression_N'] < 0).all() and (ch['energy_per_cycle_J'] > 0).all()
     assert json.loads((out / 'metrics.json').read_text())['tests'] == 2
     for p in ('force_velocity', 'characteristic', 'restoring_force_surface', 'pressures'):
@@ -148,3 +150,29 @@ def test_a_table_damper_run_beyond_its_table_says_it_extrapolates(tmp_path):
     assert main(['dyno', 'dyno_sine_series', '--out', str(inside), '--set',
                  'dyno.peak_velocities_mps=[0.1, 0.2]'] + common) == 0
     assert 'extrapolation_note' not in json.loads((inside / 'metrics.json').read_text())
+
+
+def test_the_characteristic_has_gas_compensated_forces(tmp_path):
+    """A dyno reports the damping without the gas force: at 0.05 m/s the passive
+    damper's raw rebound force (+60 N) is smaller than its compression force
+    (-248 N) because the gas pushes the rod out; less the static force, both
+    directions damp."""
+    out = tmp_path / 'd'
+    assert main(['dyno', 'dyno_sine_series', '--damper', 'passive', '--out', str(out),
+                 '--quiet', '--set', 'dyno.amplitudes_m=[0.025]', '--set',
+                 'dyno.peak_velocities_mps=[0.05, 0.5]']) == 0
+    ch = read_csv(out / 'characteristic.csv')
+    scn, _ = load_scenario('dyno_sine_series')
+    damper = make_damper(scn.damper, 'passive')
+    h = damper.params
+    gas = -(h.gas_precharge_Pa - h.atmospheric_pressure_Pa) * np.pi / 4 * h.rod_diameter_m ** 2
+    np.testing.assert_allclose(ch['static_force_N'], damper.static_force(), rtol=1e-6)
+    assert ch['static_force_N'][0] == pytest.approx(gas, rel=0.02)
+    np.testing.assert_allclose(ch['force_rebound_gas_compensated_N'],
+                               ch['force_rebound_N'] - ch['static_force_N'], rtol=1e-6)
+    np.testing.assert_allclose(ch['force_compression_gas_compensated_N'],
+                               ch['force_compression_N'] - ch['static_force_N'], rtol=1e-6)
+    slow = int(np.argmin(ch['peak_vel_mps']))
+    assert ch['force_rebound_N'][slow] < -ch['force_compression_N'][slow]
+    assert ch['force_rebound_gas_compensated_N'][slow] > 0 > \
+        ch['force_compression_gas_compensated_N'][slow]

@@ -82,6 +82,7 @@ class Test:
     force_N: np.ndarray
     pressures: np.ndarray         # (n, 3) p_comp, p_reb, p_res; NaN without hydraulics
     cycles: int
+    static_force_N: float = math.nan   # the damper's force at rest at mid-stroke (gas force)
 
     @property
     def energy_per_cycle_J(self) -> float:
@@ -156,10 +157,12 @@ def cases(p: DynoParams, timestep_s: float, seed: int):
 
 
 def measured(p: DynoParams, a: float, q: float, t: np.ndarray, x: np.ndarray,
-             rec: np.ndarray, r: dict, force_N: np.ndarray) -> Test:
+             rec: np.ndarray, r: dict, force_N: np.ndarray,
+             static_force_N: float = math.nan) -> Test:
     """The ``Test`` of one case: ``r`` is ``dampers.run_stroke``'s result on the
     whole stroke ``x``, ``force_N`` the load cell's reading on the recorded
-    samples ``rec``."""
+    samples ``rec``, ``static_force_N`` the damper's force at rest at
+    mid-stroke (N; for a gas-charged damper its gas force)."""
     pressures = np.column_stack([r['p_comp_Pa'][rec], r['p_reb_Pa'][rec],
                                  r['p_res_Pa'][rec]])
     if p.test == 'sine':
@@ -169,7 +172,7 @@ def measured(p: DynoParams, a: float, q: float, t: np.ndarray, x: np.ndarray,
     else:
         f, v_peak, cycles = math.nan, float(np.abs(r['vel_mps'][rec]).max()), 1
     return Test(a, f, v_peak, t[rec] - t[rec][0], x[rec], r['vel_mps'][rec], force_N,
-                pressures, cycles)
+                pressures, cycles, float(static_force_N))
 
 
 def loops_table(tests: list[Test]) -> dict[str, np.ndarray]:
@@ -182,13 +185,27 @@ def loops_table(tests: list[Test]) -> dict[str, np.ndarray]:
 
 
 def characteristic_table(tests: list[Test]) -> dict[str, np.ndarray]:
-    """The columns of characteristic.csv: one row per test."""
+    """The columns of characteristic.csv: one row per test.
+
+    ``force_rebound_N`` / ``force_compression_N`` are the largest and the
+    smallest force of the recorded cycles (tension positive, N); the
+    ``*_gas_compensated_N`` columns are the same less the static force
+    ``F_s`` (the force at rest at mid-stroke, for a gas-charged damper
+    ``-(p_g0 - p_atm) A_rod``), as a dyno reports the damping alone:
+    ``F_gc = F - F_s``.
+    """
+    static = np.array([t.static_force_N for t in tests])
+    reb = np.array([t.force_N.max() for t in tests])
+    com = np.array([t.force_N.min() for t in tests])
     return {'amplitude_m': np.array([t.amplitude_m for t in tests]),
             'frequency_hz': np.array([t.frequency_hz for t in tests]),
             'peak_vel_mps': np.array([t.peak_vel_mps for t in tests]),
-            'force_rebound_N': np.array([t.force_N.max() for t in tests]),
-            'force_compression_N': np.array([t.force_N.min() for t in tests]),
-            'energy_per_cycle_J': np.array([t.energy_per_cycle_J for t in tests])}
+            'force_rebound_N': reb,
+            'force_compression_N': com,
+            'energy_per_cycle_J': np.array([t.energy_per_cycle_J for t in tests]),
+            'static_force_N': static,
+            'force_rebound_gas_compensated_N': reb - static,
+            'force_compression_gas_compensated_N': com - static}
 
 
 def loop_area(test: Test) -> float:

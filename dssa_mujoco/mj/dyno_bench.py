@@ -50,9 +50,10 @@ def run_dyno(scn, mode: str | None = None) -> list[Test]:
     base_dt = scn.scenario.timestep_s
     damper = make_damper(scn.damper, mode, base_dir=scn.base_dir)
     cell = LoadCell(base_dt)    # a static reading: the bench's step does not enter it
+    static = float(cell.read(np.zeros(1), np.zeros(1), np.array([damper.static_force()]))[0])
     tests = []
     for a, q, dt, (t, x, rec) in cases(p, base_dt, scn.scenario.seed):
         r = run_stroke(damper, x, dt)
         force = cell.read(x[rec], r['vel_mps'][rec], r['force_N'][rec])
-        tests.append(measured(p, a, q, t, x, rec, r, force))
+        tests.append(measured(p, a, q, t, x, rec, r, force, static))
     return tests
