@@ -272,3 +272,23 @@ def test_a_check_across_keys_carries_the_unit_slip_that_caused_it():
     assert message.startswith('--set damper.hydraulic.rod_diameter_m=20: ')
     assert '(note: damper.hydraulic.rod_diameter_m = 20 is above' in message
     assert 'if it was given in mm, that is 0.02 m' in message and '\n' not in message
+
+
+@pytest.mark.parametrize('override, bound', [
+    ('damper.hydraulic.piston_valve.compression.port_area_m2=1e-300', '>= 1e-12'),
+    ('damper.hydraulic.body_valve.bleed_area_m2=1e-13', '>= 1e-12'),
+    ('damper.hydraulic.rebound_chamber_length_m=1e-9', '>= 1e-06'),
+    ('damper.hydraulic.orifice.width_m=5e-324', '>= 1e-06'),
+    ('damper.hydraulic.gas_volume_m3=1e-12', '>= 1e-09'),
+    ('damper.hydraulic.piston_valve.rebound.max_flow_m3ps=1e-20', '>= 1e-09'),
+])
+def test_degenerate_areas_lengths_and_volumes_are_input_errors(override, bound, tmp_path,
+                                                                capsys):
+    """Below a physical floor the model degenerates (a port coefficient that
+    overflows, a chamber of nothing): exit 2, one line with the key and the range."""
+    assert main(['run', 'bump_30kmh', '--quiet', '--out', str(tmp_path / 'r'),
+                 '--set', override]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    key = override.split('=')[0]
+    assert len(err) == 1 and err[0].startswith('error: ') and key in err[0] and bound in err[0]
+    assert not (tmp_path / 'r').exists()

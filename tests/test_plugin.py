@@ -151,7 +151,7 @@ def test_a_model_file_carries_its_dampers_and_its_errors_name_instance_key_and_v
     qpos, d = run(m, 200)
     assert plugin.read(d)['d']['p_comp_Pa'] > 1e5
     bad = [('<config key="hydraulic.orifice.width_m" value="-1"/>',
-            r"front_left.*hydraulic.orifice.width_m = -1 must be > 0"),
+            r"front_left.*hydraulic.orifice.width_m = -1 must be >= 1e-06"),
            ('<config key="linear.c_rebound_Ns_per_m" value="fast"/>',
             r"front_left.*linear.c_rebound_Ns_per_m = 'fast' must be 1 number"),
            ('<config key="hydraulic.orfice.width_m" value="0.002"/>',

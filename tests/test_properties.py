@@ -153,6 +153,10 @@ def assert_input_error(err: InputError, key: Key, text: str) -> None:
 @example((Key('scenario.duration_s', float, False, {}, None), 1e300))
 @example((Key('scenario.timestep_s', float, False, {}, None), 1e-300))
 @example((Key('vehicle.body_mass_kg', float, False, {}, None), 10 ** 400))
+@example((Key('damper.hydraulic.piston_valve.compression.port_area_m2', float, False, {},
+             None), 1e-300))
+@example((Key('damper.hydraulic.compression_chamber_length_m', float, False, {}, None), 1e-300))
+@example((Key('damper.hydraulic.gas_volume_m3', float, False, {}, None), 5e-324))
 def test_invalid_values_are_input_errors_naming_the_key(case):
     key, value = case
     text = toml(value)
@@ -220,6 +224,39 @@ def run_or_stop(sets):
 @given(valid_scenario())
 def test_valid_scenarios_run_or_stop_with_a_reason(sets):
     run_or_stop(sets)
+
+
+# Keys of the hydraulic geometry with a physical lower bound (an area, a length, a
+# volume, a flow): the smallest valid values give a run or a clean input error.
+FLOOR_KEYS = [k for k in SCHEMA if k.dotted.startswith('damper.hydraulic.')
+              and k.meta.get('ge', 0.0) > 0.0 and k.dotted.endswith(('_m2', '_m', '_m3', '_m3ps'))]
+
+
+def test_the_hydraulic_geometry_has_physical_lower_bounds():
+    from dssa_mujoco.damper import damper_params as D
+    floors = {k.dotted: k.meta['ge'] for k in FLOOR_KEYS}
+    assert floors['damper.hydraulic.piston_valve.compression.port_area_m2'] == D.AREA_MIN_M2
+    assert floors['damper.hydraulic.rod_diameter_m'] == D.LENGTH_MIN_M
+    assert floors['damper.hydraulic.gas_volume_m3'] == D.VOLUME_MIN_M3
+    assert all(k.endswith('_m3ps') or k in floors for k in (
+        f'damper.hydraulic.{v}.{a}.port_area_m2' for v in ('piston_valve', 'body_valve')
+        for a in ('rebound', 'compression')))
+
+
+@RUNS
+@given(st.sampled_from(FLOOR_KEYS), st.floats(1.0, 100.0), st.sampled_from(['dssa', 'passive']))
+def test_the_smallest_valid_geometry_runs_or_is_an_input_error(key, factor, mode):
+    """A tiny area, length or volume at (or just above) its lower bound: a valid
+    run, a run stopped with its reason, or an input error of one line that
+    names a key, never another exception."""
+    value = key.meta['ge'] * factor
+    sets = [f'damper.mode="{mode}"', 'road.type="bump"', 'road.start_m=0.2',
+            'scenario.duration_s=0.1', f'{key.dotted}={value!r}']
+    try:
+        run_or_stop(sets)
+    except InputError as e:
+        message = str(e)
+        assert '\n' not in message and 'damper.' in message
 
 
 # --- through the command line: exit status and stderr, never a traceback ----------

@@ -19,6 +19,16 @@ import numpy as np
 from ..params import bounds, load, merge, non_negative, numeric_leaves, positive, to_table
 from . import _core
 
+# Physically meaningful lower bounds of the hydraulic geometry: below them the
+# model degenerates (a port coefficient rho / (2 Cd^2 A^2) that overflows, a
+# chamber or a gas volume of nothing), so smaller values are input errors.
+AREA_MIN_M2 = 1e-12        # 1 um^2: a port or bleed area
+LENGTH_MIN_M = 1e-6        # 1 um: a diameter, chamber length, orifice width or taper
+VOLUME_MIN_M3 = 1e-9       # 1 mm^3: the gas volume
+FLOW_MIN_M3PS = 1e-9       # 1 mm^3/s: a valve's flow at full opening
+area = bounds(ge=AREA_MIN_M2)
+length = bounds(ge=LENGTH_MIN_M)
+
 MODES = ('dssa', 'passive', 'soft', 'hard', 'linear', 'piecewise', 'table')
 HYDRAULIC_MODES = ('dssa', 'passive', 'soft', 'hard')
 
@@ -29,8 +39,8 @@ class ValveParams:
 
     crack_Pa: float = field(default=5e5, metadata=non_negative)
     full_open_Pa: float = field(default=25e5, metadata=positive)
-    max_flow_m3ps: float = field(default=4e-4, metadata=positive)
-    port_area_m2: float = field(default=2.5e-5, metadata=positive)
+    max_flow_m3ps: float = field(default=4e-4, metadata=bounds(ge=FLOW_MIN_M3PS))
+    port_area_m2: float = field(default=2.5e-5, metadata=area)
 
     def problems(self):
         if self.full_open_Pa <= self.crack_Pa:
@@ -65,8 +75,8 @@ class PistonValveParams:
     """
 
     # 1.2 mm^2 bleed: ~250 N at 0.1 m/s rebound before the blow-off opens.
-    bleed_area_m2: float = field(default=1.2e-6, metadata=positive)
-    bleed_port_area_m2: float = field(default=2.5e-5, metadata=positive)
+    bleed_area_m2: float = field(default=1.2e-6, metadata=area)
+    bleed_port_area_m2: float = field(default=2.5e-5, metadata=area)
     # Blow-off: cracks at 6 bar, full open at 30 bar passing 5.5e-4 m^3/s
     # (1.1 m/s of stroke over the 4.9 cm^2 annulus).
     rebound: ValveParams = field(default_factory=lambda: ValveParams(
@@ -86,8 +96,8 @@ class BodyValveParams:
     has its own port (A_d4, eq. 19).
     """
 
-    bleed_area_m2: float = field(default=0.8e-6, metadata=positive)
-    bleed_port_area_m2: float = field(default=2e-5, metadata=positive)
+    bleed_area_m2: float = field(default=0.8e-6, metadata=area)
+    bleed_port_area_m2: float = field(default=2e-5, metadata=area)
     # Suction: opens at 0.2 bar so the compression chamber refills without
     # cavitating in rebound.
     rebound: ValveParams = field(default_factory=lambda: ValveParams(
@@ -108,10 +118,10 @@ class OrificeParams:
     (sprung-mass motion, bumps) run into the hard zone.
     """
 
-    width_m: float = field(default=1.5e-3, metadata=positive)
-    height_m: float = field(default=1.0e-3, metadata=positive)
+    width_m: float = field(default=1.5e-3, metadata=length)
+    height_m: float = field(default=1.0e-3, metadata=length)
     soft_half_length_m: float = field(default=8e-3, metadata=non_negative)
-    taper_length_m: float = field(default=6e-3, metadata=positive)
+    taper_length_m: float = field(default=6e-3, metadata=length)
     center_m: float = field(default=0.0, metadata=bounds(ge=-1.0, le=1.0))
 
 
@@ -120,14 +130,14 @@ class HydraulicParams:
     """The twin-tube damper's geometry, fluid, valves, orifice and gas."""
 
     piston_diameter_m: float = field(default=0.032, metadata=bounds(
-        gt=0.0, plausible=(0.01, 0.1)))
+        ge=LENGTH_MIN_M, plausible=(0.01, 0.1)))
     rod_diameter_m: float = field(default=0.020, metadata=bounds(
-        gt=0.0, plausible=(0.005, 0.05)))
+        ge=LENGTH_MIN_M, plausible=(0.005, 0.05)))
     # Chamber lengths at the static ride position: +-0.1 m of usable stroke.
     compression_chamber_length_m: float = field(default=0.15, metadata=bounds(
-        gt=0.0, plausible=(0.01, 1.0)))
+        ge=LENGTH_MIN_M, plausible=(0.01, 1.0)))
     rebound_chamber_length_m: float = field(default=0.12, metadata=bounds(
-        gt=0.0, plausible=(0.01, 1.0)))
+        ge=LENGTH_MIN_M, plausible=(0.01, 1.0)))
     # Mineral damper oil: 850 kg/m^3; sharp-edged orifices Cd ~ 0.7.
     oil_density_kg_per_m3: float = field(default=850.0, metadata=bounds(
         gt=0.0, plausible=(600.0, 1100.0)))
@@ -142,7 +152,7 @@ class HydraulicParams:
     atmospheric_pressure_Pa: float = field(default=101325.0, metadata=positive)
     # Low-pressure twin tube: 5 bar absolute precharge, 0.1 l of gas.
     gas_precharge_Pa: float = field(default=5e5, metadata=bounds(gt=0.0, plausible=(1e5, 1e7)))
-    gas_volume_m3: float = field(default=1.0e-4, metadata=positive)
+    gas_volume_m3: float = field(default=1.0e-4, metadata=bounds(ge=VOLUME_MIN_M3))
     # 1 = isothermal (seed eq. 21); 1.4 = adiabatic air.
     gas_polytropic_index: float = field(default=1.0, metadata={'ge': 1.0, 'le': 1.67})
     # The seed neglects friction; seals give ~20-50 N of Coulomb friction.
