@@ -191,8 +191,8 @@ def make_damper(p: DamperParams, mode: str | None = None, base_dir: Path | None 
     raise InputError(f'damper.mode = {mode!r} is not a damper mode ({", ".join(MODES)})')
 
 
-def data_range(damper: Damper,
-               velocity_range_mps: tuple[float, float] | None = None) -> tuple[float, float] | None:
+def data_range(damper: Damper, velocity_range_mps: tuple[float, float] | None = None
+               ) -> tuple[float, float] | None:
     """The stroke velocities (m/s, most negative, most positive) that a damper's
     force law was made from: a table damper's first and last row, else
     ``velocity_range_mps`` (a fit's data, ``fit.json``'s
