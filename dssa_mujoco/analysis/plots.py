@@ -60,8 +60,6 @@ def save_figure(fig, path: Path) -> Path:
     return path
 
 
-# The old names, still used by damper/fit.py until it moves out of damper/.
-_plt, _save = pyplot, save_figure
 
 
 def time_histories(runs: dict, path: Path, title: str, orifice=None, window_s=None) -> Path:

@@ -14,9 +14,6 @@ from contextvars import ContextVar
 from pathlib import Path
 
 from ..errors import InputError
-# damper/fit.py's names for these, until it moves out of damper/; nothing
-# else imports them from here (they are ``dssa_mujoco.files``').
-from ..files import read_table, write_json, write_text  # noqa: F401
 
 
 LOCK_NAME = '.dssa.lock'
