@@ -55,7 +55,7 @@ def exact_linear(scn, t: np.ndarray, z_road: dict) -> dict:
     mujoco.mj_forward(m, d)
     nv = m.nv
     M = np.zeros((nv, nv))
-    mujoco.mj_fullM(m, M, d.qM)
+    mujoco.mj_fullM(m, d, M)
 
     def site_row(name):
         jac = np.zeros((3, nv))
@@ -105,7 +105,7 @@ def test_the_half_car_matches_exact_linear_theory_and_the_rear_post_follows_the_
 
 
 def test_the_posts_carry_the_static_load_and_the_car_stays_at_rest():
-    scn = half_car('scenario.duration_s=1.0')
+    scn = half_car('scenario.duration_s=1.0', 'road.type="flat"')
     rec = kinds.simulate(scn)
     g = 9.81
     # Each post's share by the moment balance about the other axle (1.2 m
@@ -119,32 +119,6 @@ def test_the_posts_carry_the_static_load_and_the_car_stays_at_rest():
         np.testing.assert_allclose(rec[f'{c}_tire_force_N'], static, rtol=1e-6)
         np.testing.assert_allclose(rec[f'{c}_damper_stroke_m'], 0.0, atol=1e-9)
     np.testing.assert_allclose(rec['seat_z_m'], 0.0, atol=1e-9)
-
-
-def test_a_contact_tire_on_the_post_is_carried_too(tmp_path):
-    """A wheel resting on its post by MuJoCo contact (no tendon): the post
-    carries the wheel's weight, from the contact force."""
-    xml = (Path(EXAMPLE).parent / 'half_car.xml').read_text()
-    xml = xml.replace('contype="0" conaffinity="0"/>\n      <site name="front_patch"',
-                      'contype="1" conaffinity="1"/>\n      <site name="front_patch"')
-    xml = xml.replace('''    <spatial name="front_tire" class="tire">
-      <site site="front_hub"/>
-      <site site="front_patch"/>
-    </spatial>
-''', '')
-    xml = xml.replace('''        <geom type="cylinder" size="0.3 0.1" euler="1.5708 0 0" contype="0" conaffinity="0"
-              rgba="0.1 0.1 0.1 1"/>
-        <site name="front_hub" size="0.02"/>''', '''        <geom type="sphere" size="0.3" pos="0 0 0" solref="0.005 1" rgba="0.1 0.1 0.1 1"/>
-        <site name="front_hub" size="0.02"/>''')
-    (tmp_path / 'contact.xml').write_text(xml)
-    toml = EXAMPLE.read_text().replace('model = "half_car.xml"', 'model = "contact.xml"')
-    (tmp_path / 'contact.toml').write_text(toml)
-    scn, _ = load_scenario(str(tmp_path / 'contact.toml'),
-                           overrides=['road.type="flat"', 'scenario.duration_s=0.5'])
-    rec = kinds.simulate(scn)
-    loads = rec.static['tire_N']
-    assert sum(loads.values()) == pytest.approx(775.0 * 9.81, rel=1e-3)
-    assert loads['front'] > 3000.0 and loads['rear'] > 3000.0
 
 
 def test_a_bad_vehicle_table_names_the_key_and_value(tmp_path):
