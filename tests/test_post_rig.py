@@ -158,3 +158,22 @@ def test_compare_and_validate_take_the_half_car(tmp_path):
     checks = json.loads((tmp_path / 'val' / 'validation.json').read_text())
     names = {c['name']: c for c in checks['checks']}
     assert names['static load']['passed'] and names['timestep convergence']['passed']
+
+
+@pytest.mark.slow
+def test_render_draws_the_users_model_moving(tmp_path):
+    """``dssa render`` of a post-rig run: the model itself, posed from the run
+    done again, moving over the bump."""
+    from test_render import _decode, _render_or_skip
+    out = tmp_path / 'run'
+    r = subprocess.run([sys.executable, '-m', 'dssa_mujoco.apps.cli', 'run', str(EXAMPLE),
+                        '--out', str(out), '--quiet', '--set', 'scenario.duration_s=2.0',
+                        *[x for b in BUMP for x in ('--set', b)]],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    path = _render_or_skip(out, fps=10, size='320x240', start=0.0, end=1.9)
+    _, frames = _decode(path)
+    assert frames.shape[1:] == (240, 320, 3) and len(frames) == 19
+    assert frames.std() > 20, 'frames are blank'
+    # the posts rise under the wheels and the body follows: the picture changes
+    assert np.abs(frames[5].astype(int) - frames[0].astype(int)).mean() > 0.2

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from dssa_mujoco.analysis import linear, spectra, validate as V
+from dssa_mujoco.analysis import checks as K, linear, spectra, validate as V
 from dssa_mujoco.apps.cli import main
 from dssa_mujoco.vehicles import kinds as simulation
 from dssa_mujoco.scenario import bundled, load_scenario
@@ -63,7 +63,7 @@ def test_bundled_scenarios_pass_validation(name, tmp_path, capsys):
 @pytest.mark.parametrize('name', sorted(CARS))
 def test_realistic_cars_pass_validation(name):
     checks = V.validate(car(name))
-    assert all(c.passed for c in checks), V.summary(checks)
+    assert all(c.passed for c in checks), K.summary(checks)
     assert by_name(checks)['linear limit'].value < 2e-4
 
 
@@ -78,7 +78,7 @@ def test_linear_limit_explains_the_old_stepped_sine_error():
     c = V.check_linear_limit(scn)
     assert c.passed and c.value < 2e-4
     f = np.array(c.details['f_hz'])
-    c_lin = float(np.mean(V.equivalent_linear(scn)))
+    c_lin = float(np.mean(K.equivalent_linear(scn)))
     mats, body = V.linear_matrices(scn, c_lin)
     steady = np.abs(spectra.linear_response(*mats, f)[:, body])
     old_error = np.abs(np.array(c.details['simulated']) / steady - 1)
@@ -113,18 +113,18 @@ def test_a_coarse_step_fails_with_a_one_line_summary(tmp_path, capsys):
 @pytest.mark.parametrize('name', sorted(CARS))
 def test_a_coarse_step_fails_convergence_on_every_car(name):
     scn = car(name, scenario='pothole_40kmh', duration_s=3.0, **{'scenario.timestep_s': 0.005})
-    _, c = V.check_convergence(scn)
-    assert not c.passed and c.value > 2 * V.CONVERGENCE_TOL
+    _, c = K.check_convergence(scn)
+    assert not c.passed and c.value > 2 * K.CONVERGENCE_TOL
 
 
 def test_a_sign_flipped_damper_fails_the_dissipation_check(tmp_path):
     table = tmp_path / 'flipped.csv'
     table.write_text('vel_mps,force_N\n-1.0,800.0\n0.0,0.0\n1.0,-1700.0\n')
     scn = car('small car', **{'damper.table.path': f'"{table}"', 'damper.mode': '"table"'})
-    c = V.check_dissipation(scn)
+    c = K.check_dissipation(scn)
     assert not c.passed and c.value == pytest.approx(1.0)
     table.write_text('vel_mps,force_N\n-1.0,-800.0\n0.0,0.0\n1.0,1700.0\n')
-    assert V.check_dissipation(scn).passed
+    assert K.check_dissipation(scn).passed
 
 
 def _patched_model(monkeypatch, edit):
@@ -140,13 +140,13 @@ def _patched_model(monkeypatch, edit):
 
 def test_a_non_dissipative_element_fails_the_energy_balance(monkeypatch):
     scn = car('500 kg body, 30 kN/m, 45 kg wheel', duration_s=6.0)
-    ok = V.check_energy(scn, simulation.simulate(scn))
+    ok = K.check_energy(scn, simulation.simulate(scn))
     assert ok.passed
 
     def negative_spring_damping(m):   # the coil spring feeds energy in
         m.tendon_damping[1] = -300.0
     _patched_model(monkeypatch, negative_spring_damping)
-    c = V.check_energy(scn, simulation.simulate(scn))
+    c = K.check_energy(scn, simulation.simulate(scn))
     assert not c.passed and c.value > 10 * c.tolerance
 
 
@@ -169,7 +169,7 @@ def test_output_states_values_against_tolerances_and_skips_what_does_not_apply(t
     assert road.status == 'skipped' and 'ISO 8608' in road.skipped
     assert road.line().startswith('skipped') and 'tolerance' not in road.line()
     conv = by_name(checks)['timestep convergence']
-    assert conv.tolerance == V.CONVERGENCE_TOL     # the value itself, not a fraction of it
+    assert conv.tolerance == K.CONVERGENCE_TOL     # the value itself, not a fraction of it
     assert conv.result().endswith('(tolerance 1 %)') and ' % ' in conv.result()
     V.write(checks, scn, tmp_path)
     data = json.loads((tmp_path / 'validation.json').read_text())
@@ -183,9 +183,9 @@ def test_output_states_values_against_tolerances_and_skips_what_does_not_apply(t
 
 
 def test_summary_names_failed_checks_with_units():
-    c = V.Check('energy balance', 0.0123, 0.005, False)
-    assert V.summary([c]) == '1 of 1 checks failed: energy balance 1.23 % (tolerance 0.5 %)'
-    assert V.summary([V.skipped('road PSD', 'no class')]) == ''
+    c = K.Check('energy balance', 0.0123, 0.005, False)
+    assert K.summary([c]) == '1 of 1 checks failed: energy balance 1.23 % (tolerance 0.5 %)'
+    assert K.summary([K.skipped('road PSD', 'no class')]) == ''
 
 
 def test_energy_balance_closes_to_second_order_on_a_short_run():
@@ -196,7 +196,7 @@ def test_energy_balance_closes_to_second_order_on_a_short_run():
         scn = load_scenario('rig_sine', overrides=['scenario.duration_s=3.0',
                                                    f'scenario.timestep_s={dt}',
                                                    f'output.sample_hz={1 / dt}'])[0]
-        c = V.check_energy(scn, simulation.simulate(scn))
+        c = K.check_energy(scn, simulation.simulate(scn))
         values.append(c.value)
     assert values[0] < 1e-4
     assert values[1] < values[0] / 3       # second order: a quarter per halving
@@ -229,9 +229,9 @@ def test_a_damper_without_damping_on_one_side_fails_the_dissipation_check(tmp_pa
                 slopes if side == 'compression' else damped,
             'damper.piecewise.rebound_slopes_Ns_per_m':
                 slopes if side == 'rebound' else damped}
-    c = V.check_dissipation(car('small car', **over))
+    c = K.check_dissipation(car('small car', **over))
     assert not c.passed and c.value == pytest.approx(1.0, abs=1e-6)
     assert f'no {side} damping' in c.meaning
     assert c.details['damping_share'][side] < 1e-9
     over[f'damper.piecewise.{side}_slopes_Ns_per_m'] = '[1000.0, 500.0, 200.0]'
-    assert V.check_dissipation(car('small car', **over)).passed
+    assert K.check_dissipation(car('small car', **over)).passed

@@ -25,9 +25,9 @@ import dataclasses
 import numpy as np
 
 from .metrics import rms
-from .validate import (CONVERGENCE_FLOOR, Check, check_bench, check_conservation,
-                       check_dissipation, check_road, check_weighting, equivalent_linear,
-                       skipped, with_scenario)
+from .checks import (CONVERGENCE_FLOOR, Check, check_bench, check_conservation,
+                     check_dissipation, check_road, check_weighting, equivalent_linear,
+                     skipped, with_scenario)
 from ..vehicles import full_car
 from ..vehicles.full_car_linear import HEAVE_INPUT, PITCH_INPUT, Q, response, stepped_sine
 from ..vehicles.full_car_model import build

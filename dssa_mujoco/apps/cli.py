@@ -355,6 +355,7 @@ def cmd_fit(args) -> int:
 
 def cmd_validate(args) -> int:
     from ..analysis import validate as V
+    from ..analysis.checks import summary
     from . import outputs
     scn, _ = _load(args)
     out = outputs.prepare_dir(args.out, force=args.force,
@@ -364,7 +365,7 @@ def cmd_validate(args) -> int:
     for c in checks:
         _say(args, f'  {c.line()}')
     _emit(out / 'validation.html')
-    failed = V.summary(checks)
+    failed = summary(checks)
     if failed:
         print(f'error: {failed}', file=sys.stderr)
         return 1

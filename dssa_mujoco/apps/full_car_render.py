@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .render import ZONE_RGBA, Scene, load_run
+from .render_scene import ZONE_RGBA, Scene, load_run
 from ..vehicles.full_car_params import AXLE_OF, CORNERS, FullCarParams
 
 
 class FullCarScene(Scene):
-    """One full-car run's model and renderer (``render.Scene``'s interface)."""
+    """One full-car run's model and renderer (``render_scene.Scene``'s interface)."""
 
     def __init__(self, run: Path, width: int, height: int):
         import mujoco

@@ -42,6 +42,8 @@ from .. import params as P
 from ..damper.damper_params import DamperParams
 from ..errors import InputError
 from ..mj.plugin import DamperPlugin
+from ..mj.driver import CHUNK_STEPS
+from ..mj.status import message
 from ..mj.stepper import Base, Corner, post_load
 from .roads import Post
 
@@ -379,17 +381,10 @@ def columns(s, steps: np.ndarray, vehicle: PostRigVehicle, plugin: DamperPlugin,
     return col
 
 
-def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None):
-    """Run a post-rig scenario (``kind = "mjcf"``): the model's own dynamics,
-    the posts moved by the road, the dampers inside MuJoCo.
-
-    Returns the ``simulation.Record``: its ``static`` holds each post's load
-    at rest (``tire_N``), each damper's static force (``damper_N``) and its
-    dissipated energy (``damper_energy_J``), by corner.
-    """
+def _setup(scn):
+    """(vehicle, stepper, data at the ride pose, road heights, rates) of a run."""
     from ..damper.dampers import make_damper
-    from ..mj.driver import drive
-    from ..mj.record import Record, sample_every
+    from ..mj.record import sample_every
     from ..mj.stepper import Stepper
     dampers = {c: make_damper(d, base_dir=scn.base_dir) for c, d in scn.axle_dampers.items()}
     vehicle = build(scn.vehicle, dampers, base_dir=scn.base_dir,
@@ -402,24 +397,55 @@ def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None):
     mujoco.mj_resetDataKeyframe(m, d, m.key(RIDE_KEY).id)
     every = sample_every(dt, scn.output.sample_hz)
     stepper = Stepper(m, np.zeros((m.nv, m.nv)), vehicle.corners, zr, vr, every,
-                      10000, sites=vehicle.sites, site_z0_m=vehicle.site_z0_m)
-    plugin = stepper.plugin
+                      CHUNK_STEPS, sites=vehicle.sites, site_z0_m=vehicle.site_z0_m)
+    return vehicle, stepper, d, zr, vr
 
+
+def _reason(vehicle, stepper, d):
     def reason(status, corner):
         if corner >= 0:
-            name = vehicle.names[corner]
-            return f'{name} damper: {plugin.status(d, vehicle.corners[corner].damper)}'
-        return 'the state diverged (non-finite, or a body beyond 100 m/s or 10 m)'
+            return (f'{vehicle.names[corner]} damper: '
+                    f'{stepper.plugin.status(d, vehicle.corners[corner].damper)}')
+        return message(status)
+    return reason
+
+
+def simulate(scn, *, progress: bool = False, on_chunk=None, should_stop=None):
+    """Run a post-rig scenario (``kind = "mjcf"``): the model's own dynamics,
+    the posts moved by the road, the dampers inside MuJoCo.
+
+    Returns the ``record.Record``: its ``static`` holds each post's load at
+    rest (``tire_N``), each damper's static force (``damper_N``) and its
+    dissipated energy (``damper_energy_J``), by corner, and the weight the
+    posts carry (``weight_N``).
+    """
+    from ..mj.driver import drive
+    from ..mj.record import Record
+    vehicle, stepper, d, zr, vr = _setup(scn)
+    dt, every = vehicle.model.opt.timestep, stepper.every
+    plugin = stepper.plugin
     run = drive(stepper, d, lambda s, steps: columns(s, steps, vehicle, plugin, zr, vr, dt),
-                reason, progress=progress, on_chunk=on_chunk, should_stop=should_stop)
+                _reason(vehicle, stepper, d), progress=progress, on_chunk=on_chunk,
+                should_stop=should_stop)
     cols = run.columns or {k: np.empty(0) for k in columns_of(scn.vehicle)}
     energy = {c: float(stepper.energy_J[i]) for i, c in enumerate(vehicle.names)}
+    weight = vehicle.total_mass_kg * float(np.linalg.norm(vehicle.model.opt.gravity))
     return Record(cols, dt, dt * every, run.steps, run.wall_s, run.failure,
                   static={'tire_N': dict(vehicle.static_load_N),
                           'damper_N': dict(vehicle.damper_static_N),
                           'damper_energy_J': energy, 'total_mass_kg': vehicle.total_mass_kg,
-                          'weight_N': vehicle.total_mass_kg * float(np.linalg.norm(
-                              vehicle.model.opt.gravity)),
-                          'ride_pose_change': vehicle.pose_change,
+                          'weight_N': weight, 'ride_pose_change': vehicle.pose_change,
                           'ride_residual_mps2': vehicle.residual_mps2},
                   damper_energy_J=sum(energy.values()))
+
+
+def poses(scn) -> tuple[PostRigVehicle, np.ndarray, np.ndarray]:
+    """The run again, for its pictures: (the vehicle, ``qpos`` and the posts'
+    heights at every output sample, shapes (samples, nq) and (samples,
+    corners))."""
+    from ..mj.driver import drive
+    vehicle, stepper, d, zr, _ = _setup(scn)
+    z0 = np.array([c.post_z0_m for c in vehicle.corners])
+    run = drive(stepper, d, lambda s, steps: {'qpos': s.qpos, 'post_z': (zr[:, steps].T + z0)},
+                _reason(vehicle, stepper, d))
+    return vehicle, run.columns['qpos'], run.columns['post_z']

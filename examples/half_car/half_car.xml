@@ -29,6 +29,14 @@
     <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
   </visual>
 
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.85" rgb2="0.95 0.95 0.97"
+             width="256" height="256"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.32 0.32 0.34" rgb2="0.26 0.26 0.28"
+             width="256" height="256"/>
+    <material name="floor" texture="grid" texrepeat="6 6"/>
+  </asset>
+
   <extension>
     <plugin plugin="dssa.damper">
       <instance name="front">
@@ -60,6 +68,8 @@
 
   <worldbody>
     <light pos="0 -3 4" dir="0 0.6 -0.8"/>
+    <geom name="floor" type="plane" size="4 2 0.1" pos="0 0 -0.04" material="floor"
+          contype="0" conaffinity="0"/>
     <body name="front_post" mocap="true" pos="1.2 0 0">
       <geom class="post"/>
       <site name="front_patch" size="0.01"/>
@@ -73,20 +83,21 @@
       <joint name="pitch" type="hinge" axis="0 1 0"/>
       <!-- 700 kg, pitch inertia 1100 kg m^2 (half of a 2200 kg m^2 car). -->
       <inertial pos="0 0 0" mass="700" diaginertia="150 1100 1100"/>
-      <geom type="box" size="1.9 0.4 0.15" contype="0" conaffinity="0" rgba="0.75 0.12 0.1 1"/>
-      <site name="seat" pos="-0.3 0 0.2" size="0.03"/>
+      <geom type="box" size="1.9 0.4 0.12" pos="0 0 0.2" contype="0" conaffinity="0"
+            rgba="0.75 0.12 0.1 1"/>
+      <site name="seat" pos="-0.3 0 0.35" size="0.03"/>
       <body name="front_wheel" pos="1.2 0 -0.3">
         <joint name="front_susp" class="suspension" stiffness="25000"/>
         <inertial pos="0 0 0" mass="40" diaginertia="1 1 1"/>
         <geom type="cylinder" size="0.3 0.1" euler="1.5708 0 0" contype="0" conaffinity="0"
-              rgba="0.1 0.1 0.1 1"/>
+              rgba="0.15 0.15 0.15 1"/>
         <site name="front_hub" size="0.02"/>
       </body>
       <body name="rear_wheel" pos="-1.5 0 -0.3">
         <joint name="rear_susp" class="suspension" stiffness="22000"/>
         <inertial pos="0 0 0" mass="35" diaginertia="1 1 1"/>
         <geom type="cylinder" size="0.3 0.1" euler="1.5708 0 0" contype="0" conaffinity="0"
-              rgba="0.1 0.1 0.1 1"/>
+              rgba="0.15 0.15 0.15 1"/>
         <site name="rear_hub" size="0.02"/>
       </body>
     </body>
