@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import params as P
+from .damper.damper_params import DamperParams
 from .damper.dyno import DynoParams
 from .vehicles.roads import Profile, profile
 
@@ -57,7 +58,7 @@ class OutputParams:
 class Scenario:
     scenario: ScenarioInfo
     road: object
-    vehicle: VehicleParams
+    vehicle: object            # the kind's [vehicle] parameters
     damper: DamperParams
     output: OutputParams
     dyno: DynoParams = field(default_factory=DynoParams)

@@ -121,6 +121,32 @@ def test_the_posts_carry_the_static_load_and_the_car_stays_at_rest():
     np.testing.assert_allclose(rec['seat_z_m'], 0.0, atol=1e-9)
 
 
+def test_a_contact_tire_on_the_post_is_carried_too(tmp_path):
+    """A front wheel resting on its post by MuJoCo contact (no tendon): the
+    post carries its share of the weight, from the contact force."""
+    xml = (EXAMPLE.parent / 'half_car.xml').read_text()
+    post = xml.index('<geom class="post"/>', xml.index('name="front_post"'))
+    xml = (xml[:post] + '<geom class="post" contype="1" conaffinity="1"/>'
+           + xml[post + len('<geom class="post"/>'):])
+    cyl = xml.index('<geom type="cylinder"', xml.index('name="front_wheel"'))
+    end = xml.index('/>', cyl) + 2
+    xml = xml[:cyl] + '<geom type="sphere" size="0.3" rgba="0.15 0.15 0.15 1"/>' + xml[end:]
+    a = xml.index('<spatial name="front_tire"')
+    b = xml.index('</spatial>', a) + len('</spatial>')
+    xml = xml[:a] + xml[b:]
+    assert 'front_tire' not in xml
+    (tmp_path / 'contact.xml').write_text(xml)
+    toml = EXAMPLE.read_text().replace('model = "half_car.xml"', 'model = "contact.xml"')
+    (tmp_path / 'contact.toml').write_text(toml)
+    scn, _ = load_scenario(str(tmp_path / 'contact.toml'),
+                           overrides=['road.type="flat"', 'scenario.duration_s=0.5'])
+    rec = kinds.simulate(scn)
+    loads = rec.static['tire_N']
+    assert sum(loads.values()) == pytest.approx(775.0 * 9.81, rel=1e-3)
+    assert loads['front'] == pytest.approx((700.0 * 1.5 / 2.7 + 40.0) * 9.81, rel=0.01)
+    np.testing.assert_allclose(rec['front_tire_force_N'], loads['front'], rtol=1e-3)
+
+
 def test_a_bad_vehicle_table_names_the_key_and_value(tmp_path):
     toml = EXAMPLE.read_text()
     (tmp_path / 'half_car.xml').write_text((EXAMPLE.parent / 'half_car.xml').read_text())

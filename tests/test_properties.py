@@ -135,6 +135,8 @@ def invalid_override(draw):
                                st.just(3)))
     elif key.scalar is bool:
         value = draw(st.sampled_from(['yes', 1, 0.0]))
+    elif int in typing.get_args(key.scalar):   # a column's name or index
+        value = draw(st.sampled_from([1.5, [1], {'a': 1}]))
     else:  # free strings
         value = draw(st.sampled_from([3, 1.5, True, [1]]))
     return key, value

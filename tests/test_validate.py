@@ -8,7 +8,7 @@ import pytest
 
 from dssa_mujoco.analysis import checks as K, linear, spectra, validate as V
 from dssa_mujoco.apps.cli import main
-from dssa_mujoco.vehicles import kinds as simulation
+from dssa_mujoco.vehicles import kinds as simulation, quarter_car
 from dssa_mujoco.scenario import bundled, load_scenario
 
 SCENARIOS = sorted(bundled())
@@ -129,13 +129,13 @@ def test_a_sign_flipped_damper_fails_the_dissipation_check(tmp_path):
 
 def _patched_model(monkeypatch, edit):
     """Make the compiled model differ from the parameters as ``edit`` says."""
-    original = simulation.trapezoidal_model
+    original = quarter_car.trapezoidal_model
 
     def broken(m):
         m = copy.copy(m)
         edit(m)
         return original(m)
-    monkeypatch.setattr(simulation, 'trapezoidal_model', broken)
+    monkeypatch.setattr(quarter_car, 'trapezoidal_model', broken)
 
 
 def test_a_non_dissipative_element_fails_the_energy_balance(monkeypatch):

@@ -23,9 +23,22 @@
 // tangent cannot reach the integrator: the plugin warns once and the coupling
 // is explicit.
 //
+// End stops (config bump_stop.* and rebound_stop.*; none unless configured):
+// elastomer stops between the damper's ends, progressive,
+//     F = k d + k3 d^3 + c d'   (d the stop's deflection beyond its free travel
+//                                from the ride pose, F >= 0 pushing the ends apart
+//                                at the bump stop, pulling them together at the
+//                                rebound stop),
+// stepped by the trapezoidal rule as the model's linear elements are
+// (stepper.trapezoidal_model), implicit in the end-of-step stroke rate v':
+// the stop applies F(x, v) + (K h/4 + C/2)(v' - v), with K = dF/dx and
+// C = dF/dv, so that a stiff stop stays stable and second-order accurate at
+// the step of the rest of the model.  The explicit part and the tangent join
+// the damper's in the actuator's force and ctrl.
+//
 // State (plugin_state, BLOCK numbers per actuator): whether live, the time and
 // stroke of the last commit, its stroke rate, the force parts, the status,
-// then the damper's workspace.  The state advances once per step: a second
+// the end stops' explicit force and tangent, then the damper's workspace.  The state advances once per step: a second
 // evaluation at the same time changes nothing; a time that goes back or jumps
 // restarts the damper at rest at the current stroke.
 
@@ -41,12 +54,23 @@
 #include "dssa_keys.h"
 
 // A damper's block of plugin_state.
-enum { B_LIVE, B_T, B_X, B_V, B_F0, B_C, B_FORCE, B_STATUS, B_W, BLOCK = B_W + DSSA_WORKSPACE };
+enum { B_LIVE, B_T, B_X, B_V, B_F0, B_C, B_FORCE, B_STATUS, B_STOP, B_STOP_C, B_W,
+       BLOCK = B_W + DSSA_WORKSPACE };
 // Values of B_STATUS.
 enum { LIVE, BOTTOMED, SOLVER };
 
 // Configuration attributes: the special keys, then every key of dssa_keys.h.
-enum { A_MODE, A_FILE, A_RIDE_KEYFRAME, A_TABLE_VEL, A_TABLE_FORCE, A_TABLE_PATH, A_NSPECIAL };
+enum { A_MODE, A_FILE, A_RIDE_KEYFRAME, A_TABLE_VEL, A_TABLE_FORCE, A_TABLE_PATH,
+       A_BUMP_TRAVEL, A_BUMP_K, A_BUMP_K3, A_BUMP_C, A_REBOUND_TRAVEL, A_REBOUND_K,
+       A_REBOUND_K3, A_REBOUND_C, A_NSPECIAL };
+// The end stops' keys, from A_BUMP_TRAVEL on, and the smallest value of each.
+enum { NSTOP = A_NSPECIAL - A_BUMP_TRAVEL };
+
+// An end stop: free travel from the ride pose (m), stiffness (N/m), cubic
+// stiffness (N/m^3), damping (N s/m).
+typedef struct {
+  double travel, k, k3, c;
+} end_stop;
 static const char* attributes[A_NSPECIAL + DSSA_NKEY];
 
 typedef struct {
@@ -57,6 +81,7 @@ typedef struct {
   double* l0;             // their lengths in the ride pose
   int* implicit;          // whether each one's tangent reaches the integrator
   double* table;          // the table mode's velocities and forces
+  end_stop bump, rebound; // travel INFINITY: no stop
 } instance;
 
 //---------------------------------- configuration -------------------------------------------------
@@ -213,6 +238,19 @@ static int configure(const mjModel* m, int id, instance* out, char* err, int siz
     snprintf(err, size, "%s", why);
     return -1;
   }
+  double stop[NSTOP] = {INFINITY, 0.0, 0.0, 0.0, INFINITY, 0.0, 0.0, 0.0};
+  for (int k = 0; k < NSTOP; k++) {
+    const char* s = config(m, id, A_BUMP_TRAVEL + k);
+    if (!*s) continue;
+    double x;
+    if (parse_numbers(s, &x, 1) != 1 || !(x >= 0.0) || !isfinite(x)) {
+      snprintf(err, size, "%s = '%s' must be a number >= 0", attributes[A_BUMP_TRAVEL + k], s);
+      return -1;
+    }
+    stop[k] = x;
+  }
+  out->bump = (end_stop){stop[0], stop[1], stop[2], stop[3]};
+  out->rebound = (end_stop){stop[4], stop[5], stop[6], stop[7]};
   out->lo = -INFINITY;
   out->hi = INFINITY;
   if (out->damper.kind == DSSA_HYDRAULIC) {
@@ -414,8 +452,45 @@ static void destroy(mjData* d, int id) {
   d->plugin_data[id] = 0;
 }
 
+// The end stops' force at stroke x and rate v, pushing the ends apart, with
+// its derivatives in x and v (see the top).
+static double stop_force(const instance* inst, double x, double v, double* dfdx, double* dfdv) {
+  *dfdx = *dfdv = 0.0;
+  const end_stop* b = &inst->bump;
+  const end_stop* r = &inst->rebound;
+  double d = -x - b->travel;     // the bump stop's deflection
+  if (d > 0.0) {
+    double f = b->k * d + b->k3 * d * d * d - b->c * v;
+    if (f <= 0.0) return 0.0;
+    *dfdx = -(b->k + 3.0 * b->k3 * d * d);
+    *dfdv = -b->c;
+    return f;
+  }
+  d = x - r->travel;             // the rebound stop's
+  if (d > 0.0) {
+    double f = r->k * d + r->k3 * d * d * d + r->c * v;
+    if (f <= 0.0) return 0.0;
+    *dfdx = -(r->k + 3.0 * r->k3 * d * d);
+    *dfdv = -r->c;
+    return -f;
+  }
+  return 0.0;
+}
+
+// The end stops' parts of block b at stroke x and rate v: the explicit force
+// and the tangent over the coming step (implicit: whether the tangent reaches
+// the integrator; if not, the stop is explicit).
+static void stop_step(const instance* inst, mjtNum* b, double x, double v, double dt,
+                      int implicit) {
+  double dfdx, dfdv;
+  double f = stop_force(inst, x, v, &dfdx, &dfdv);
+  b[B_STOP] = f;
+  b[B_STOP_C] = implicit ? 0.25 * dfdx * dt + 0.5 * dfdv : 0.0;
+}
+
 // Brings one damper's block b to time t at stroke x and rate v (see the top).
-static void tick(const instance* inst, mjtNum* b, double t, double x, double v, double dt) {
+static void tick(const instance* inst, mjtNum* b, double t, double x, double v, double dt,
+                 int implicit) {
   double t_last = b[B_T];
   dssa_step_result r = {0.0, 0.0, 0.0, 1};
   if (b[B_LIVE] == 0.0 || t < t_last || t > t_last + 1.5 * dt) {
@@ -437,6 +512,7 @@ static void tick(const instance* inst, mjtNum* b, double t, double x, double v, 
   }
   b[B_X] = x;
   b[B_V] = v;
+  stop_step(inst, b, x, v, dt, implicit);
   if (b[B_STATUS] != LIVE) {
     b[B_F0] = b[B_C] = b[B_FORCE] = 0.0;
     return;
@@ -453,16 +529,21 @@ static void compute(const mjModel* m, mjData* d, int id, int capability) {
   for (int j = 0; j < inst->nact; j++) {
     int a = inst->act[j];
     mjtNum* b = state + BLOCK * j;
-    tick(inst, b, d->time, d->actuator_length[a] - inst->l0[j], d->actuator_velocity[a], dt);
-    // the actuator pushes the stroke apart: minus the damper's tension
-    d->actuator_force[a] = -b[B_F0];
-    if (inst->implicit[j]) d->ctrl[m->actuator_ctrladr[a]] = -0.5 * b[B_C];
+    tick(inst, b, d->time, d->actuator_length[a] - inst->l0[j], d->actuator_velocity[a], dt,
+         inst->implicit[j]);
+    // the actuator pushes the stroke apart: minus the damper's tension, plus
+    // the end stops' push
+    d->actuator_force[a] = -b[B_F0] + b[B_STOP];
+    if (inst->implicit[j]) d->ctrl[m->actuator_ctrladr[a]] = -0.5 * b[B_C] + b[B_STOP_C];
   }
 }
 
 mjPLUGIN_LIB_INIT(dssa_damper) {
-  static const char* special[A_NSPECIAL] = {"mode", "file", "ride_keyframe", "table.vel_mps",
-                                           "table.force_N", "table.path"};
+  static const char* special[A_NSPECIAL] = {
+      "mode", "file", "ride_keyframe", "table.vel_mps", "table.force_N", "table.path",
+      "bump_stop.travel_m", "bump_stop.k_N_per_m", "bump_stop.k3_N_per_m3",
+      "bump_stop.c_Ns_per_m", "rebound_stop.travel_m", "rebound_stop.k_N_per_m",
+      "rebound_stop.k3_N_per_m3", "rebound_stop.c_Ns_per_m"};
   for (int i = 0; i < A_NSPECIAL; i++) attributes[i] = special[i];
   for (int i = 0; i < DSSA_NKEY; i++) attributes[A_NSPECIAL + i] = dssa_keys[i].name;
   mjpPlugin plugin;

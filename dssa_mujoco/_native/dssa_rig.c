@@ -39,7 +39,7 @@ enum { K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD, K_Z0, NK };
 // What a corner stands on.
 enum { C_TIRE, C_INPUT, C_POST };
 // A damper's block of plugin_state (dssa_plugin.c): the status field.
-enum { B_STATUS = 7, B_BLOCK = 8 + DSSA_WORKSPACE };
+enum { B_STATUS = 7, B_BLOCK = 10 + DSSA_WORKSPACE };
 
 static const double MAX_SPEED = 100.0;     // m/s of any coordinate: the run diverged
 static const double MAX_EXCURSION = 10.0;  // m (or rad) from the reference pose

@@ -197,19 +197,23 @@ def check_energy(scn, rec, tol=0.005):
         f_bush = (loads.bush_N + v.bush_k_N_per_m * (c['road_m'] - zt)
                   + v.bush_c_Ns_per_m * c['road_vel_mps'])
         w_in = work(f_bush, zt) - damping(v.bush_c_Ns_per_m, zt)
-    f = c['damper_force_N']
-    w_damper = float(np.sum(0.5 * (f[:-1] + f[1:]) * np.diff(c['damper_stroke_m'])))
+    f, dx = c['damper_force_N'], np.diff(c['damper_stroke_m'])
+    w_damper = float(np.sum(0.5 * (f[:-1] + f[1:]) * dx))
+    # The end stops push the ends apart: the work they take is -F dx (their
+    # damping, and their elastic energy where a run ends on a stop).
+    f = c['end_stop_force_N']
+    w_stops = -float(np.sum(0.5 * (f[:-1] + f[1:]) * dx))
     stored = float((ke[-1] + pe[-1]) - (ke[0] + pe[0]))
-    residual = w_in - (stored + d + w_damper)
-    scale = max(abs(w_in), d + abs(w_damper), 1e-9)
+    residual = w_in - (stored + d + w_damper + w_stops)
+    scale = max(abs(w_in), d + abs(w_damper) + abs(w_stops), 1e-9)
     value = abs(residual) / scale
     return Check('energy balance', value, tol, bool(value <= tol), 'relative',
                  'work in through the tire (rig: bush) minus stored change, mount '
-                 'dissipation and damper work, relative to the work in',
+                 'dissipation, damper and end-stop work, relative to the work in',
                  'use a smaller timestep; at an output rate below the step rate the '
                  'integrals lose accuracy (set output.sample_hz to 1/timestep)',
                  {'work_in_J': w_in, 'stored_change_J': stored, 'mount_dissipation_J': d,
-                  'damper_work_J': w_damper})
+                  'damper_work_J': w_damper, 'end_stop_work_J': w_stops})
 
 
 def equivalent_linear(scn) -> tuple[float, float]:

@@ -42,7 +42,7 @@ def finite_or_none(x):
 
 # Columns whose count, sums and extremes the metrics need.
 MOMENTS = ('road_m', 'body_acc_mps2', 'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps',
-           'damper_force_N', 'tire_force_N', 'p_comp_Pa', 'p_reb_Pa')
+           'damper_force_N', 'tire_force_N', 'p_comp_Pa', 'p_reb_Pa', 'end_stop_force_N')
 
 
 class RunMetrics:
@@ -126,6 +126,7 @@ class RunMetrics:
             'damper_force_rms_N': force.rms(about=rec.static['damper_N']),
             'damper_energy_J': rec.damper_energy_J,
             'damper_static_force_N': rec.static['damper_N'],
+            'end_stop_force_max_N': mo['end_stop_force_N'].abs_max,
         }
         if self.corner.tire:
             tire = mo['tire_force_N']
@@ -270,21 +271,23 @@ CORNER_FIELDS = ('road_m', 'road_vel_mps', 'wheel_z_m', 'wheel_vel_mps', 'tube_z
                  'tube_vel_mps', 'piston_z_m', 'piston_vel_mps', 'body_z_m', 'body_vel_mps',
                  'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps', 'damper_force_N',
                  'tire_force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2',
-                 'top_mount_force_N', 'cavitating')
+                 'top_mount_force_N', 'cavitating', 'end_stop_force_N')
 CORNER_KEYS = ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
                'tire_force_min_N', 'tire_liftoff_s', 'susp_defl_rms_m', 'susp_defl_max_m',
                'damper_stroke_max_m', 'damper_stroke_min_m', 'damper_stroke_rms_m',
                'damper_vel_rms_mps', 'orifice_zone_crossed', 'time_soft_s', 'time_transient_s',
                'time_hard_s', 'damper_force_max_N', 'damper_force_rms_N', 'damper_energy_J',
                'damper_static_force_N', 'p_comp_max_Pa', 'p_comp_min_Pa', 'p_reb_max_Pa',
-               'p_reb_min_Pa', 'cavitation_s', 'sprung_resonance_hz', 'unsprung_resonance_hz')
+               'p_reb_min_Pa', 'cavitation_s', 'sprung_resonance_hz', 'unsprung_resonance_hz',
+               'end_stop_force_max_N')
 # The worst corner at the top level: how to combine the corners.
 WORST = {'tire_force_dyn_rms_N': max, 'tire_force_min_N': min, 'tire_liftoff_s': max,
          'susp_defl_rms_m': max, 'susp_defl_max_m': max, 'damper_stroke_max_m': max,
          'damper_stroke_min_m': min, 'damper_stroke_rms_m': max, 'damper_vel_rms_mps': max,
          'damper_force_max_N': max, 'damper_force_rms_N': max, 'damper_energy_J': sum,
          'orifice_zone_crossed': any, 'p_comp_max_Pa': max, 'p_comp_min_Pa': min,
-         'p_reb_max_Pa': max, 'p_reb_min_Pa': min, 'cavitation_s': max}
+         'p_reb_max_Pa': max, 'p_reb_min_Pa': min, 'cavitation_s': max,
+         'end_stop_force_max_N': max}
 # The time in each orifice zone at the top level: the mean of the corners.
 ZONE_KEYS = ('time_soft_s', 'time_transient_s', 'time_hard_s')
 SITE_KEYS = ('acc_rms_mps2', 'acc_wk_rms_mps2', 'acc_vdv_mps1_75')

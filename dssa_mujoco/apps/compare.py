@@ -47,16 +47,18 @@ PLOT_COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'susp
 def vehicle_table(layout) -> tuple:
     """The comparison table of a vehicle of several corners: the comfort
     sites, the body angles and each corner's tire load and stroke."""
-    rows = [(f'{s.name}_acc_wk_rms_mps2' if s.name != 'body' else 'body_acc_wk_rms_mps2',
-             f'weighted acceleration at {s.name} (Wk), rms', 'm/s²', 1, True)
-            for s in layout.sites]
+    rows = [(f'{s.name}_acc_wk_rms_mps2', f'weighted acceleration at {s.where} (Wk), rms',
+             'm/s²', 1, True) for s in layout.sites]
+    rows += [(f'{s.name}_acc_vdv_mps1_75', f'vibration dose value at {s.where}', 'm/s^1.75', 1,
+              True) for s in layout.sites[1:] or layout.sites]
     rows += [(f'{a[:-len("_rad")]}_rms_rad', f'{a[:-len("_rad")].replace("_", " ")}, rms',
               'mrad', 1000, True) for a in layout.angles]
     for key, what, unit, scale, lower in (
             ('tire_force_dyn_rms_N', 'dynamic tire load, rms', 'N', 1, True),
             ('tire_force_min_N', 'minimum tire force', 'N', 1, False),
-            ('damper_stroke_max_m', 'damper stroke, largest extension', 'mm', 1000, True),
-            ('damper_stroke_min_m', 'damper stroke, deepest compression', 'mm', 1000, False),
+            ('damper_stroke_max_m', 'damper stroke, max', 'mm', 1000, True),
+            ('damper_stroke_min_m', 'damper stroke, min (deepest compression)', 'mm', 1000,
+             False),
             ('time_soft_s', 'time in the soft zone', 's', 1, None)):
         rows += [(f'{c.name}_{key}', f'{c.name} {what}', unit, scale, lower)
                  for c in layout.corners]
@@ -273,10 +275,8 @@ def _compare_vehicle(scn, modes, layout, *, out, force, quiet, workers) -> Path:
     if duration >= 4.0 and scn.road.type != 'flat':
         images['power spectral densities'] = PV.psds(cols, layout, out / 'plots' / 'psd.png',
                                                       title)
-    site = layout.sites[0].name
     text = summary(metrics, modes, kind_of(scn).road_description(scn)).replace(
-        'weighted body acceleration', 'weighted acceleration at ' + (
-            'the centre of mass' if site == 'body' else f'the {site}'))
+        'weighted body acceleration', f'weighted acceleration at {layout.sites[0].where}')
     report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics, summary=text,
                  images=images, table=vehicle_table(layout))
     if not quiet:

@@ -48,6 +48,7 @@ from .. import params as P
 from ..damper import damper_keys
 from ..damper.damper_params import MODES, DamperParams
 from ..damper.dampers import TABLE, Damper, make_damper
+from ..damper.end_stops import plugin_config as stop_config
 from ..errors import InputError
 from . import library
 from .status import Status, message
@@ -59,8 +60,10 @@ INTEGRATORS = (int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST),
 READ_KEYS = ('stroke_m', 'vel_mps', 'force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa',
              'cavitating')
 # A damper's block of plugin_state (dssa_plugin.c), the workspace last.
-B_LIVE, B_T, B_X, B_V, B_F0, B_C, B_FORCE, B_STATUS = range(8)
-B_W = 8
+B_LIVE, B_T, B_X, B_V, B_F0, B_C, B_FORCE, B_STATUS, B_STOP, B_STOP_C = range(10)
+B_W = 10
+# Config keys of the end stops (dssa_plugin.c): not part of the damper.
+STOP_PREFIXES = ('bump_stop.', 'rebound_stop.')
 # Values of B_STATUS: status.Status (OK while the damper works).
 
 _ACT = mujoco.mjtObj.mjOBJ_ACTUATOR
@@ -219,7 +222,8 @@ class DamperPlugin:
             if dampers is not None and dampers[name] is not None:
                 wanted = damper_of(dampers[name], name)
                 want = plugin_config(wanted)
-                have = {k: v for k, v in config.items() if k != 'ride_keyframe'}
+                have = {k: v for k, v in config.items()
+                        if k != 'ride_keyframe' and not k.startswith(STOP_PREFIXES)}
                 if want != have:
                     raise ValueError(
                         f'actuator {name!r}: the model was compiled with another damper '
@@ -243,7 +247,8 @@ class DamperPlugin:
         self.block_size = block
 
     @staticmethod
-    def prepare(spec: mujoco.MjSpec, dampers, *, ride_keyframe: str | None = None) -> None:
+    def prepare(spec: mujoco.MjSpec, dampers, *, ride_keyframe: str | None = None,
+                end_stops=None) -> None:
         """Make actuators of ``spec`` carry dampers: each becomes a ``dssa.damper``
         plugin actuator (its transmission and gear kept) of its own instance
         ``dssa:NAME``, configured with the damper.
@@ -254,6 +259,9 @@ class DamperPlugin:
             gives each the default DSSA.
           ride_keyframe: the keyframe of the ride pose strokes are measured
             from (default: ``qpos0``).
+          end_stops: actuator name -> ``end_stops.EndStopParams``: the bump
+            and rebound stops the plugin applies with that damper (default:
+            none).
         """
         library.load()
         if not isinstance(dampers, Mapping):
@@ -273,6 +281,8 @@ class DamperPlugin:
             values = plugin_config(damper)
             if ride_keyframe is not None:
                 values['ride_keyframe'] = ride_keyframe
+            if end_stops is not None and end_stops.get(name) is not None:
+                values.update(stop_config(end_stops[name]))
             instance = INSTANCE_PREFIX + name
             before = act.plugin.name if act.plugin.active else ''
             for old in {instance, before} - {''}:

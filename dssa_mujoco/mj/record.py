@@ -44,11 +44,6 @@ def sample_every(timestep_s: float, sample_hz: float) -> int:
     return max(1, int(round(1.0 / (timestep_s * sample_hz))))
 
 
-def sample_every(timestep_s: float, sample_hz: float) -> int:
-    """Steps between output samples: every step up to ``sample_hz``."""
-    return max(1, int(round(1.0 / (timestep_s * sample_hz))))
-
-
 def hydraulic_columns(block: np.ndarray, damper) -> dict[str, np.ndarray]:
     """The pressures (a cavity at vapour pressure), the orifice's area and the
     cavitation flag of each sample, from the damper's plugin-state blocks
@@ -62,3 +57,16 @@ def hydraulic_columns(block: np.ndarray, damper) -> dict[str, np.ndarray]:
             'p_reb_Pa': np.maximum(w[:, hy.W_PR], p_vap), 'p_res_Pa': w[:, hy.W_PA],
             'ds_orifice_area_m2': hy.ds_areas(damper.constants, block[:, pl.B_X]),
             'cavitating': w[:, hy.W_CAV] > 0.5}
+
+
+def damper_columns(block: np.ndarray, v_end: np.ndarray) -> dict[str, np.ndarray]:
+    """A damper's stroke (m), stroke rate (m/s), force (N, tension positive)
+    and end-stop force (N, pushing the ends apart) at each sample, from its
+    plugin-state blocks (samples x block) and the stroke rate at the end of
+    each sample's step ``v_end``: the rate the trapezoidal mean of the step's
+    two ends, the forces those the step applied, ``F0 + C (v_end - v)``."""
+    v = block[:, pl.B_V]
+    return {'damper_stroke_m': block[:, pl.B_X], 'damper_vel_mps': 0.5 * (v + v_end),
+            'damper_force_N': block[:, pl.B_F0] + 0.5 * block[:, pl.B_C] * (v_end - v),
+            'end_stop_force_N': block[:, pl.B_STOP] + block[:, pl.B_STOP_C] * (v_end - v)}
+

@@ -32,10 +32,9 @@ import numpy as np
 from .. import errors
 from ..damper.dampers import make_damper
 from ..errors import SimulationError
-from ..mj import plugin as pl
 from ..mj.plugin import DamperPlugin
 from ..mj.driver import WARNED
-from ..mj.record import Record, hydraulic_columns, sample_every
+from ..mj.record import Record, damper_columns, hydraulic_columns, sample_every
 from ..mj.status import Status, message
 from ..mj.stepper import Base, Corner, Samples, Stepper, trapezoidal_model, trapezoidal_split
 from ..progress import Progress
@@ -49,7 +48,7 @@ CORNER_COLUMNS = ('road_m', 'road_vel_mps', 'wheel_z_m', 'wheel_vel_mps', 'tube_
                   'tube_vel_mps', 'piston_z_m', 'piston_vel_mps', 'body_z_m', 'body_vel_mps',
                   'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps', 'damper_force_N',
                   'tire_force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2',
-                  'top_mount_force_N', 'cavitating')
+                  'top_mount_force_N', 'cavitating', 'end_stop_force_N')
 HYDRAULIC_COLUMNS = ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2')
 COLUMNS = BODY_COLUMNS + tuple(f'{c}_{k}' for c in CORNERS for k in CORNER_COLUMNS)
 PARTS = ('wheel', 'tube', 'piston', 'body')     # each corner's rows of ``FullCar.heights``
@@ -155,11 +154,7 @@ def columns(s: Samples, steps: np.ndarray, car: FullCar, dampers: dict, zr: np.n
             out[f'{part}_vel_mps'] = 0.5 * (vz0[:, r + j] + vz1[:, r + j])
         out['susp_defl_m'] = z[:, r + 3] - z[:, r]
         b = s.block[:, i]
-        x, v = b[:, pl.B_X], b[:, pl.B_V]
-        v_end = vz1[:, r + 2] - vz1[:, r + 1]
-        out['damper_stroke_m'] = x
-        out['damper_vel_mps'] = 0.5 * (v + v_end)
-        out['damper_force_N'] = b[:, pl.B_F0] + 0.5 * b[:, pl.B_C] * (v_end - v)
+        out.update(damper_columns(b, vz1[:, r + 2] - vz1[:, r + 1]))
         c_i = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)[0]
         out['tire_force_N'] = np.where(
             s.contact[:, i], s.tire_ctrl[:, i] - p.tire_k_N_per_m * z[:, r] - c_i * vz1[:, r], 0.0)

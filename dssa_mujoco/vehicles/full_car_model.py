@@ -117,7 +117,10 @@ def build(v: FullCarParams, damper_tension_N: dict, timestep_s: float, *,
             plain_force_actuator(spec, f'{c}_damper')
     elif dampers is not None:
         from ..mj.plugin import DamperPlugin
-        DamperPlugin.prepare(spec, {f'{c}_damper': dampers[c] for c in CORNERS})
+        from ..damper import end_stops
+        DamperPlugin.prepare(spec, {f'{c}_damper': dampers[c] for c in CORNERS},
+                             end_stops={f'{c}_damper': end_stops.of(v.corner(c))
+                                        for c in CORNERS})
     model = spec.compile()
     return FullCar(model, v, loads, dict(damper_tension_N))
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from .. import params as P
 from ..damper.damper_params import DamperParams
+from ..damper.end_stops import EndStopParams
 from ..errors import InputError
 from .vehicle import VehicleParams
 
@@ -29,8 +30,9 @@ _QUARTER = {f.name: f.metadata for f in dataclasses.fields(VehicleParams)}
 
 
 @dataclass(frozen=True)
-class CornerParams:
-    """One axle's corners: the quarter car's corner keys and the anti-roll bar."""
+class CornerParams(EndStopParams):
+    """One axle's corners: the quarter car's corner keys (its end stops' first)
+    and the anti-roll bar."""
 
     wheel_mass_kg: float = field(default=40.0, metadata=_QUARTER['wheel_mass_kg'])
     tube_mass_kg: float = field(default=2.5, metadata=_QUARTER['tube_mass_kg'])

@@ -51,11 +51,17 @@ class CornerLayout:
 
 @dataclass(frozen=True)
 class SiteLayout:
-    """A comfort site: its vertical acceleration and height columns."""
+    """A comfort site: its vertical acceleration and height columns, and
+    where it is in words (``title``; default: the site's name)."""
 
     name: str
     acc: str
     z: str
+    title: str = ''
+
+    @property
+    def where(self) -> str:
+        return self.title or f'the {self.name.replace("_", " ")}'
 
 
 @dataclass(frozen=True)
@@ -270,8 +276,9 @@ class FullCar(Kind):
         from .full_car_params import AXLE_OF, CORNERS
         return Layout(tuple(CornerLayout(c, f'{c}_', scn.axle_dampers[AXLE_OF[c]])
                             for c in CORNERS),
-                      (SiteLayout('body', 'body_acc_mps2', 'body_z_m'),
-                       SiteLayout('driver', 'driver_acc_mps2', 'driver_z_m')),
+                      (SiteLayout('body', 'body_acc_mps2', 'body_z_m', 'the centre of mass'),
+                       SiteLayout('driver', 'driver_acc_mps2', 'driver_z_m',
+                                  "the driver's seat")),
                       angles=('body_pitch_rad', 'body_roll_rad'),
                       total_mass_kg=scn.vehicle.total_mass_kg)
 
@@ -307,7 +314,7 @@ class PostRig(Kind):
     def valid_keys(self, table):
         from .post_rig import MjcfVehicleParams, PostCorner, valid_keys
         corners = (table.get('vehicle') or {}).get('corners') or {}
-        params = MjcfVehicleParams('', corners={c: PostCorner('', '') for c in corners})
+        params = MjcfVehicleParams('', corners={c: PostCorner(damper='', post='') for c in corners})
         return set(P.valid_keys(ScenarioInfo, 'scenario') + P.valid_keys(DamperParams, 'damper')
                    + P.valid_keys(OutputParams, 'output') + valid_keys(params))
 

@@ -39,7 +39,9 @@ import mujoco
 import numpy as np
 
 from .. import params as P
+from ..damper import end_stops
 from ..damper.damper_params import DamperParams
+from ..damper.end_stops import EndStopParams
 from ..errors import InputError
 from ..mj.plugin import DamperPlugin
 from ..mj.driver import CHUNK_STEPS
@@ -51,9 +53,11 @@ RIDE_KEY = 'dssa_ride'      # the keyframe of the solved ride pose
 NAME = re.compile(r'^[a-z][a-z0-9_]*$')
 
 
-@dataclass(frozen=True)
-class PostCorner:
-    """One wheel of the vehicle: its damper actuator and the post under it."""
+@dataclass(frozen=True, kw_only=True)
+class PostCorner(EndStopParams):
+    """One wheel of the vehicle: its damper actuator, the post under it, and
+    the bump and rebound stops the damper's plugin applies
+    (``EndStopParams``)."""
 
     damper: str
     post: str
@@ -296,7 +300,8 @@ def build(params: MjcfVehicleParams, dampers: dict, *, base_dir: Path | None,
     if model.nmocap:
         key.mpos = data.mocap_pos.ravel().copy()
         key.mquat = data.mocap_quat.ravel().copy()
-    DamperPlugin.prepare(spec, acts, ride_keyframe=RIDE_KEY)
+    stops = {params.corners[c].damper: end_stops.of(params.corners[c]) for c in names}
+    DamperPlugin.prepare(spec, acts, ride_keyframe=RIDE_KEY, end_stops=stops)
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key(RIDE_KEY).id)
@@ -329,7 +334,7 @@ def build(params: MjcfVehicleParams, dampers: dict, *, base_dir: Path | None,
 
 CORNER_COLUMNS = ('road_m', 'road_vel_mps', 'damper_stroke_m', 'damper_vel_mps',
                   'damper_force_N', 'tire_force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa',
-                  'ds_orifice_area_m2', 'cavitating')
+                  'ds_orifice_area_m2', 'cavitating', 'end_stop_force_N')
 SITE_COLUMNS = ('z_m', 'vel_mps', 'acc_mps2')
 
 
@@ -359,18 +364,15 @@ def columns(s, steps: np.ndarray, vehicle: PostRigVehicle, plugin: DamperPlugin,
     velocities the mean over the steps before and after, accelerations their
     difference (as the bundled vehicles'); each post's load from the forces
     the step applied."""
-    from ..mj import plugin as pl
-    from ..mj.record import hydraulic_columns
+    from ..mj.record import damper_columns, hydraulic_columns
     col = {'t_s': steps * dt}
     for i, c in enumerate(vehicle.names):
         act = vehicle.corners[i].damper
         b = s.block[:, i]
-        v, v1 = b[:, pl.B_V], s.qvel1 @ plugin.rows[act]
         col[f'{c}_road_m'] = zr[i, steps]
         col[f'{c}_road_vel_mps'] = vr[i, steps]
-        col[f'{c}_damper_stroke_m'] = b[:, pl.B_X]
-        col[f'{c}_damper_vel_mps'] = 0.5 * (v + v1)
-        col[f'{c}_damper_force_N'] = b[:, pl.B_F0] + 0.5 * b[:, pl.B_C] * (v1 - v)
+        for k, x in damper_columns(b, s.qvel1 @ plugin.rows[act]).items():
+            col[f'{c}_{k}'] = x
         col[f'{c}_tire_force_N'] = s.tire_ctrl[:, i]
         for k, x in hydraulic_columns(b, plugin.dampers[act]).items():
             col[f'{c}_{k}'] = x

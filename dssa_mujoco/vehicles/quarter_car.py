@@ -47,12 +47,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..damper import end_stops
 from ..damper.dampers import make_damper
 from ..mj import plugin as pl
 from ..mj.driver import CHUNK_STEPS, drive
 from ..mj.models import load_spec, plain_force_actuator, set_tendon, strip_to_mechanics
 from ..mj.plugin import DamperPlugin
-from ..mj.record import Record, hydraulic_columns, sample_every
+from ..mj.record import Record, damper_columns, hydraulic_columns, sample_every
 from ..mj.status import message
 from ..mj.stepper import Base, Corner, Samples, Stepper, trapezoidal_model, trapezoidal_split
 from .vehicle import StaticLoads, VehicleParams, static_loads
@@ -61,7 +62,7 @@ COLUMNS = ('t_s', 'road_m', 'body_z_m', 'body_acc_mps2', 'wheel_z_m', 'tube_z_m'
            'susp_defl_m', 'damper_stroke_m', 'damper_vel_mps', 'damper_force_N',
            'tire_force_N', 'p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2',
            'top_mount_force_N', 'body_vel_mps', 'wheel_vel_mps', 'road_vel_mps', 'cavitating',
-           'tube_vel_mps', 'piston_vel_mps')
+           'tube_vel_mps', 'piston_vel_mps', 'end_stop_force_N')
 WHEEL, TUBE, PISTON, BODY = range(4)     # rows of ``Vehicle.heights`` (PARTS)
 
 BODY_MASS = {'wheel': 'wheel_mass_kg', 'tube': 'tube_mass_kg',
@@ -116,7 +117,7 @@ def build(name: str, v: VehicleParams, damper_tension_N: float,
     if not plugin:
         plain_force_actuator(spec, 'damper')
     elif damper is not None:
-        DamperPlugin.prepare(spec, {'damper': damper})
+        DamperPlugin.prepare(spec, {'damper': damper}, end_stops={'damper': end_stops.of(v)})
     model = spec.compile()
     return Vehicle(name, model, v, loads)
 
@@ -245,7 +246,6 @@ def columns(s: Samples, steps: np.ndarray, vehicle: Vehicle, damper, zr: np.ndar
     h = vehicle.heights
     z, vz0, vz1 = s.qpos @ h.T, s.qvel0 @ h.T, s.qvel1 @ h.T
     b = s.block[:, 0]
-    x, v = b[:, pl.B_X], b[:, pl.B_V]
     v1 = s.qvel1[:, vehicle.q_stroke]
     n = len(s)
     nan = np.full(n, np.nan)
@@ -256,9 +256,7 @@ def columns(s: Samples, steps: np.ndarray, vehicle: Vehicle, damper, zr: np.ndar
     col['body_acc_mps2'] = (vz1[:, BODY] - vz0[:, BODY]) / dt
     col['tube_z_m'] = z[:, TUBE]
     col['piston_z_m'] = z[:, PISTON]
-    col['damper_stroke_m'] = x
-    col['damper_vel_mps'] = 0.5 * (v + v1)
-    col['damper_force_N'] = b[:, pl.B_F0] + 0.5 * b[:, pl.B_C] * (v1 - v)
+    col.update(damper_columns(b, v1))
     if vehicle.has_tire:
         c_i = trapezoidal_split(p.tire_k_N_per_m, p.tire_c_Ns_per_m, dt)[0]
         col['wheel_z_m'] = z[:, WHEEL]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..damper.end_stops import EndStopParams
 from ..params import bounds
 
 GRAVITY_MPS2 = 9.81
@@ -28,7 +29,10 @@ def _damping(*plausible):
 
 
 @dataclass(frozen=True)
-class VehicleParams:
+class VehicleParams(EndStopParams):
+    """A quarter car's corner: masses, springs, mounts, tire, and its bump and
+    rebound stops (``EndStopParams``: their keys come first)."""
+
     # A quarter of a 1600 kg car.
     body_mass_kg: float = field(default=400.0, metadata=_mass(30.0, 5000.0))
     # Wheel, tire, hub, knuckle, brake and half the link masses.
