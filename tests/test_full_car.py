@@ -291,10 +291,18 @@ def test_on_chunk_and_should_stop():
     assert sum(chunks) == rec.steps == 20000
 
 
-def test_a_bottomed_damper_stops_the_run_with_the_corner_and_time():
-    scn = scenario({'type': 'step', 'speed_mps': 10.0, 'height_m': 0.4, 'start_m': 1.0,
-                    'ramp_m': 0.1}, duration_s=1.0)
-    rec = full_car.simulate(scn)
+def test_the_bump_stops_hold_a_big_step_and_a_car_without_them_bottoms():
+    road = {'type': 'step', 'speed_mps': 10.0, 'height_m': 0.4, 'start_m': 1.0, 'ramp_m': 0.1}
+    rec = full_car.simulate(scenario(road, duration_s=1.0))
+    assert rec.complete
+    travel = 0.98 * 0.15         # the default compression chamber, less 2 %
+    for c in CORNERS:
+        stroke = rec.columns[f'{c}_damper_stroke_m']
+        assert -travel < stroke.min() < -0.07            # past the bump stop's contact
+        assert rec.columns[f'{c}_end_stop_force_N'].max() > 1000.0
+    no_stops = {a: {'bump_stop_travel_m': 5.0, 'rebound_stop_travel_m': 5.0}
+                for a in ('front', 'rear')}
+    rec = full_car.simulate(scenario(road, duration_s=1.0, vehicle=no_stops))
     assert not rec.complete
     assert 'fl damper' in rec.error and 'bottomed' in rec.error
     assert 0.09 < rec.failure.time_s < 0.3

@@ -25,7 +25,10 @@ def test_the_plugin_takes_every_key_of_the_damper_table():
     names = library.attributes()
     assert names[:6] == ('mode', 'file', 'ride_keyframe', 'table.vel_mps', 'table.force_N',
                          'table.path')
-    assert names[6:] == tuple(k.name for k in damper_keys.keys())
+    from dssa_mujoco.damper.end_stops import EndStopParams, plugin_config
+    stops = tuple(plugin_config(EndStopParams()))
+    assert names[6:6 + len(stops)] == stops
+    assert names[6 + len(stops):] == tuple(k.name for k in damper_keys.keys())
     assert 'hydraulic.orifice.soft_half_length_m' in names
     assert 'passive.piston_valve.rebound.crack_Pa' in names
     assert _core.lib.dssa_param_count() == damper_keys.size()

@@ -219,7 +219,7 @@ def test_the_size_estimate_is_the_size_written_and_refuses_a_full_disk(tmp_path,
     assert (tmp_path / 'timeseries.csv').stat().st_size == pytest.approx(estimate, rel=0.1)
     usage = namedtuple('usage', 'total used free')
     monkeypatch.setattr(shutil, 'disk_usage', lambda p: usage(10 ** 9, 10 ** 9 - 10 ** 5, 10 ** 5))
-    with pytest.raises(InputError, match=r'would take about 1.5 MB \(5e\+03 rows at '
+    with pytest.raises(InputError, match=r'would take about 1.5[0-9]* MB \(5e\+03 rows at '
                                          r'output.sample_hz = 1000 Hz.* has 100 kB free'):
         runner.check_fits(scn, tmp_path / 'not' / 'yet')
     monkeypatch.setattr(runner, '_available_memory', lambda: 5e4)
