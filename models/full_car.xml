@@ -130,7 +130,7 @@
       <joint name="heave" axis="0 0 1"/>
       <joint name="pitch" type="hinge" axis="0 1 0"/>
       <joint name="roll" type="hinge" axis="1 0 0"/>
-      <inertial pos="0 0 0" mass="1400" diaginertia="500 2200 2400"/>
+      <inertial pos="0 0 0" mass="1400" diaginertia="500 2200 2700"/>
       <geom name="body_floor" type="box" size="2.2 0.82 0.04" pos="-0.27 0 0.2" material="paint"/>
       <geom name="body_cabin" type="box" size="1.2 0.72 0.26" pos="-0.45 0 0.5" material="paint"/>
       <site name="body_imu" pos="0 0 0"/>
@@ -335,7 +335,7 @@
     <fixed name="rl_bush" class="full_car" stiffness="1.5e6" damping="1000">
       <joint joint="rl_bush" coef="1"/>
     </fixed>
-    <fixed name="rl_spring" class="full_car" stiffness="25000">
+    <fixed name="rl_spring" class="full_car" stiffness="22000">
       <joint joint="rl_stroke" coef="1"/>
       <joint joint="rl_mount" coef="1"/>
     </fixed>
@@ -361,7 +361,7 @@
     <fixed name="rr_bush" class="full_car" stiffness="1.5e6" damping="1000">
       <joint joint="rr_bush" coef="1"/>
     </fixed>
-    <fixed name="rr_spring" class="full_car" stiffness="25000">
+    <fixed name="rr_spring" class="full_car" stiffness="22000">
       <joint joint="rr_stroke" coef="1"/>
       <joint joint="rr_mount" coef="1"/>
     </fixed>

@@ -102,3 +102,20 @@ def test_a_150_mm_bump_at_40_kmh_meets_the_bump_stop_and_validates():
     for name in ('timestep convergence', 'energy balance', 'fluid conservation'):
         assert checks[name].passed, checks[name].line()
     assert checks['energy balance'].details['end_stop_work_J'] > 0
+
+
+def test_the_tire_touches_the_road_only_where_it_is_compressed():
+    """The tire decides contact on penetration (and never pulls): a wheel in
+    the air over a pothole's far edge, the road rising under it at several
+    m/s, gets no force until the road reaches it."""
+    scn, _ = load_scenario('pothole_40kmh', overrides=['road.speed_kmh=100',
+                                                        'road.depth_m=0.08'])
+    rec = kinds.simulate(scn)
+    k_t = scn.vehicle.tire_k_N_per_m
+    penetration = rec['road_m'] - rec['wheel_z_m'] + rec.static['tire_N'] / k_t
+    force = rec['tire_force_N']
+    assert np.any(penetration < 0)                 # the wheel did leave the road
+    assert np.all(force[penetration <= 0] == 0.0)
+    assert np.all(force >= 0.0)
+    rising = np.abs(rec['road_vel_mps']) > 2.0
+    assert np.any(rising & (penetration < 0))      # a road rising fast under a wheel in the air

@@ -202,8 +202,11 @@ def test_an_absurd_duration_is_refused_up_front_with_the_estimate(tmp_path):
                         'scenario.duration_s=3e7', '--out', str(out)],   # a year
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2
+    from dssa_mujoco.apps.runner import BYTES_PER_VALUE, COLUMNS
+    size = 3e10 * len(COLUMNS) * BYTES_PER_VALUE['csv'] / 1e12        # a row a step: TB
     assert r.stderr.startswith('error: scenario.duration_s = 30000000.0: the time series '
-                               'would take about 8.97 TB (3e+10 rows') and r.stderr.count('\n') == 1
+                               f'would take about {size:.3g} TB (3e+10 rows')
+    assert r.stderr.count('\n') == 1
     assert 'Traceback' not in r.stderr and not out.exists()
 
 

@@ -52,8 +52,10 @@ def test_bad_variant_is_rejected_before_running(tmp_path):
 
 @pytest.mark.slow
 def test_sweep_runs_resumes_and_keeps_going_after_a_failure(tmp_path):
-    # a 0.6 m bump bottoms the damper out: those two variants fail
+    # a 0.6 m bump bottoms the damper out with no bump stop: those two variants fail
     text = GRID.replace('"vehicle.body_mass_kg" = [350.0, 450.0]', '"road.height_m" = [0.05, 0.6]')
+    text = text.replace('"scenario.duration_s" = 0.8', '"scenario.duration_s" = 0.8\n'
+                        '"vehicle.bump_stop_travel_m" = 5.0')
     (tmp_path / 's.toml').write_text(text)
     out = tmp_path / 'out'
     assert main(['sweep', str(tmp_path / 's.toml'), '--out', str(out), '--quiet',

@@ -235,3 +235,27 @@ def test_a_damper_without_damping_on_one_side_fails_the_dissipation_check(tmp_pa
     assert c.details['damping_share'][side] < 1e-9
     over[f'damper.piecewise.{side}_slopes_Ns_per_m'] = '[1000.0, 500.0, 200.0]'
     assert K.check_dissipation(car('small car', **over)).passed
+
+
+HEAVY_CAR = {'vehicle.body_mass_kg': 2500.0,          # inertias scaled with the mass
+             'vehicle.body_pitch_inertia_kg_m2': 2200.0 * 2500 / 1400,
+             'vehicle.body_roll_inertia_kg_m2': 500.0 * 2500 / 1400,
+             'vehicle.front.spring_k_N_per_m': 50000.0, 'vehicle.rear.spring_k_N_per_m': 45000.0}
+
+
+@pytest.mark.slow
+def test_a_heavy_full_car_passes_and_fails_at_a_coarse_step():
+    """A healthy 2500 kg car: its linear limit is the model against the exact
+    solution of the same input (no settling transient in it), so it passes;
+    at a 5 ms step the convergence check still fails it."""
+    sets = [f'{k}={v}' for k, v in HEAVY_CAR.items()] + ['scenario.duration_s=3.0']
+    scn, _ = load_scenario('full_car_left_bump_40kmh', overrides=sets)
+    checks = by_name(V.validate(scn))
+    assert all(c.passed for c in checks.values()), K.summary(list(checks.values()))
+    assert checks['linear limit'].value < 2e-4
+    assert {'heave_relative_difference', 'pitch_relative_difference',
+            'roll_relative_difference'} <= set(checks['linear limit'].details)
+    coarse, _ = load_scenario('full_car_left_bump_40kmh',
+                              overrides=sets + ['scenario.timestep_s=0.005'])
+    conv = by_name(V.validate(coarse))['timestep convergence']
+    assert not conv.passed and conv.value > 0.1

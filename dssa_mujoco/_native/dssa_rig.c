@@ -8,7 +8,7 @@
 // body that the road moves vertically; the model's own contacts and tendons
 // carry the wheel).  Before each step:
 //
-//   tire:   contact = kt (z_r - z_w + delta0) + ct (v_r - v_w) > 0;
+//   tire:   contact = z_r - z_w + delta0 > 0 and kt (z_r - z_w + delta0) + ct (v_r - v_w) > 0;
 //           ctrl[force] = kt (z_r + delta0) + ct v_r - ct_e v_w,
 //           ctrl[stiffness] = -kt, ctrl[damping] = -ct_i    (zero without contact)
 //   input:  ctrl[input] = kd z_r + cd v_r
@@ -140,7 +140,10 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
       } else if (rig->type[i] == C_TIRE) {
         double zw = dot(rig->wheel + nv * i, d->qpos, nv);
         double vw = dot(rig->wheel + nv * i, d->qvel, nv);
-        contact[i] = k[K_KT] * (z_road - zw + k[K_DELTA0]) + k[K_CT] * (v_road - vw) > 0.0;
+        // In contact where the tire is compressed and pushes: not while the
+        // road, rising fast, has not reached the wheel yet; nor pulling.
+        double pen = z_road - zw + k[K_DELTA0];
+        contact[i] = pen > 0.0 && k[K_KT] * pen + k[K_CT] * (v_road - vw) > 0.0;
         if (contact[i]) {
           d->ctrl[a[0]] = k[K_KT] * (z_road + k[K_DELTA0]) + k[K_CT] * v_road - k[K_CT_E] * vw;
           d->ctrl[a[1]] = -k[K_KT];

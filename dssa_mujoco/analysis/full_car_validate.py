@@ -24,12 +24,14 @@ import dataclasses
 
 import numpy as np
 
+from . import linear
 from .metrics import rms
 from .checks import (CONVERGENCE_FLOOR, Check, check_bench, check_conservation,
                      check_dissipation, check_road, check_weighting, equivalent_linear,
                      skipped, with_scenario)
 from ..vehicles import full_car
-from ..vehicles.full_car_linear import HEAVE_INPUT, PITCH_INPUT, Q, response, stepped_sine
+from ..vehicles.full_car_linear import (HEAVE_INPUT, PITCH_INPUT, Q, ROLL_INPUT, matrices,
+                                        response, stepped_sine)
 from ..vehicles.full_car_model import build
 from ..vehicles.full_car_params import AXLE_OF, CORNERS
 
@@ -85,14 +87,15 @@ def energy_terms(scn, rec) -> dict:
                 + v.body_pitch_inertia_kg_m2 * c['body_pitch_rate_radps'] ** 2
                 + v.body_roll_inertia_kg_m2 * c['body_roll_rate_radps'] ** 2)
     pe = G * v.body_mass_kg * c['body_z_m']
-    diss = w_in = w_damper = 0.0
+    diss = w_in = w_damper = w_stops = 0.0
     defl = {}
     for corner in CORNERS:
         p, ld = v.corner(corner), rec.static
         col = {k: c[f'{corner}_{k}'] for k in ('wheel_z_m', 'tube_z_m', 'piston_z_m',
                                                'body_z_m', 'wheel_vel_mps', 'tube_vel_mps',
                                                'piston_vel_mps', 'damper_force_N',
-                                               'damper_stroke_m', 'tire_force_N')}
+                                               'damper_stroke_m', 'tire_force_N',
+                                               'end_stop_force_N')}
         zw, zt, zp, zb = (col[k] for k in ('wheel_z_m', 'tube_z_m', 'piston_z_m', 'body_z_m'))
         kw = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
         cw = p.washer_upper_c_Ns_per_m + p.washer_lower_c_Ns_per_m
@@ -107,30 +110,39 @@ def energy_terms(scn, rec) -> dict:
                    + G * (p.wheel_mass_kg * zw + p.tube_mass_kg * zt + p.piston_mass_kg * zp))
         diss += damping(cw, zp - zb) + damping(p.bush_c_Ns_per_m, zt - zw)
         w_in += work(col['tire_force_N'], zw)
-        f = col['damper_force_N']
-        w_damper += float(np.sum(0.5 * (f[:-1] + f[1:]) * np.diff(col['damper_stroke_m'])))
+        f, dx = col['damper_force_N'], np.diff(col['damper_stroke_m'])
+        w_damper += float(np.sum(0.5 * (f[:-1] + f[1:]) * dx))
+        f = col['end_stop_force_N']            # pushing the ends apart
+        w_stops -= float(np.sum(0.5 * (f[:-1] + f[1:]) * dx))
         defl[corner] = zb - zw
     for axle, (left, right) in (('front', ('fl', 'fr')), ('rear', ('rl', 'rr'))):
         pe = pe + 0.5 * v.anti_roll_k_N_per_m(axle) * (defl[left] - defl[right]) ** 2
     stored = float((ke[-1] + pe[-1]) - (ke[0] + pe[0]))
     return {'work_in_J': w_in, 'stored_change_J': stored, 'mount_dissipation_J': diss,
-            'damper_work_J': w_damper}
+            'damper_work_J': w_damper, 'end_stop_work_J': w_stops}
 
 
 def check_energy(scn, rec, tol=0.005):
     e = energy_terms(scn, rec)
     residual = e['work_in_J'] - (e['stored_change_J'] + e['mount_dissipation_J']
-                                 + e['damper_work_J'])
-    scale = max(abs(e['work_in_J']), e['mount_dissipation_J'] + abs(e['damper_work_J']), 1e-9)
+                                 + e['damper_work_J'] + e['end_stop_work_J'])
+    scale = max(abs(e['work_in_J']), e['mount_dissipation_J'] + abs(e['damper_work_J'])
+                + abs(e['end_stop_work_J']), 1e-9)
     value = abs(residual) / scale
     return Check('energy balance', value, tol, bool(value <= tol), 'relative',
                  'work in through the four tires minus stored change, mount and bush '
-                 'dissipation and the dampers\' work, relative to the work in',
+                 'dissipation and the dampers\' and end stops\' work, relative to the work in',
                  'use a smaller timestep', e)
 
 
-def check_linear_limit(scn, tol=0.02):
-    """Stepped sines, heave and pitch, against exact linear theory."""
+LINEAR_LIMIT_TOL = 1e-3
+LINEAR_LIMIT_HZ = (0.8, 1.2, 2.0, 5.0, 11.0)
+MODES = (('heave', HEAVE_INPUT, 0), ('pitch', PITCH_INPUT, 1), ('roll', ROLL_INPUT, 2))
+
+
+def check_linear_limit(scn, tol=LINEAR_LIMIT_TOL):
+    """Stepped sines in heave, pitch and roll against the exact solution of
+    the linear equations of the same 15-DOF car, read by the same fit."""
     c = {}
     for axle, d in scn.axle_dampers.items():
         c_r, c_c = equivalent_linear(dataclasses.replace(scn, damper=d))
@@ -142,24 +154,33 @@ def check_linear_limit(scn, tol=0.02):
         c_corner[k], c_corner[k], 0.0))) for k in CORNERS}
     dt = min(scn.scenario.timestep_s / 4, 1e-4)
     car = build(scn.vehicle, dict.fromkeys(CORNERS, 0.0), dt)
-    f = np.array([0.8, 1.2, 2.0, 5.0, 11.0])
+    f = np.array(LINEAR_LIMIT_HZ)
+    M, C, K, B_k, B_c = matrices(scn.vehicle, c_corner)
     errors, details = [], {}
-    for name, inputs, col in (('heave', HEAVE_INPUT, 0), ('pitch', PITCH_INPUT, 1)):
-        sim = stepped_sine(car, dampers, f, inputs, 0.002, dt, min_settle_s=3.0)[:, col]
-        theory = response(scn.vehicle, c_corner, f, inputs)[:, Q[name]]
-        errors.append(np.abs(sim / theory - 1))
-        details[f'{name}_simulated'] = np.abs(sim).tolist()
-        details[f'{name}_theory'] = np.abs(theory).tolist()
+    for name, inputs, col in MODES:
+        u = np.asarray(inputs, dtype=float)
+
+        def exact(t, z, zd):
+            x = linear.time_response(M, C, K, B_k @ u, B_c @ u, t, z, zd)
+            return x[:, [Q['heave'], Q['pitch'], Q['roll']]]
+        sim, ref = stepped_sine(car, dampers, f, inputs, 0.002, dt, min_settle_s=3.0,
+                                reference=exact)
+        errors.append(np.abs(sim[:, col] - ref[:, col]) / np.abs(ref[:, col]))
+        details[f'{name}_simulated'] = np.abs(sim[:, col]).tolist()
+        details[f'{name}_reference'] = np.abs(ref[:, col]).tolist()
+        details[f'{name}_relative_difference'] = errors[-1].tolist()
     worst = float(np.max(errors))
     dense = np.geomspace(0.5, 15.0, 200)
     details.update({'f_hz': f.tolist(), 'simulated': details['heave_simulated'],
-                    'reference': details['heave_theory'], 'dense_f_hz': dense.tolist(),
+                    'reference': details['heave_reference'], 'dense_f_hz': dense.tolist(),
                     'theory': np.abs(response(scn.vehicle, c_corner, dense, HEAVE_INPUT)[
                         :, Q['heave']]).tolist(), 'c_Ns_per_m': c})
     return Check('linear limit', worst, tol, bool(worst <= tol), 'relative',
-                 'largest relative error of the heave and pitch responses to road sines '
-                 '(all wheels together; front against rear) against the exact linear theory '
-                 'of the same 15-DOF M, C, K, dampers linear',
+                 'largest relative difference of the complex heave, pitch and roll responses '
+                 'to road sines (all wheels together; front against rear; left against right) '
+                 'from the exact solution of the linear equations of the same 15-DOF M, C, K '
+                 '(dampers linear) driven by the same road and read by the same fit, '
+                 f'{f[0]:g}-{f[-1]:g} Hz',
                  'report it: the model and its linear theory disagree', details)
 
 

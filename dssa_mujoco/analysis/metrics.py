@@ -118,6 +118,7 @@ class RunMetrics:
             'damper_stroke_min_m': stroke.lo,      # the deepest compression (negative)
             'damper_stroke_rms_m': stroke.rms(),
             'damper_vel_rms_mps': mo['damper_vel_mps'].rms(),
+            'damper_vel_max_mps': mo['damper_vel_mps'].abs_max,
             'orifice_zone_crossed': bool(self.zones[2] > 0) if n else None,
             'time_soft_s': float(self.zones[0] * dt) if n else None,
             'time_transient_s': float(self.zones[1] * dt) if n else None,
@@ -195,7 +196,7 @@ class RunMetrics:
             elif col not in self.parts:
                 note = f'the vehicle records no {part} height (no {name} mode estimated)'
             elif result is None or not moving:
-                note = f'the {source} does not move' if self.n else 'no samples'
+                note = _no_spectrum(source, self.n, bool(moving), self.n / self.fs)
             else:
                 f, sp, segments = result
                 value, why = spectra.resonance_peak(
@@ -209,6 +210,17 @@ class RunMetrics:
             out[f'{name}_resonance_hz'] = value
             out[f'{name}_resonance_note'] = note
         return out
+
+
+def _no_spectrum(source: str, n: int, moving: bool, duration_s: float) -> str:
+    """Why a run shows no resonance: no samples, an input that does not move,
+    or one too short for a spectrum (a transient, not a broadband input)."""
+    if not n:
+        return 'no samples'
+    if not moving:
+        return f'the {source} does not move'
+    return (f'the {source} input is not broadband: {duration_s:.3g} s is too short for a '
+            'spectrum (a transient such as a bump; a random road or a chirp shows the modes)')
 
 
 def road_metrics(rec, scn) -> dict:
@@ -249,7 +261,7 @@ def resonances(rec) -> dict:
         if col is None:
             note = 'a rig has no wheel: no unsprung-mass mode (see tube_resonance_hz)'
         elif not have:
-            note = f'the {source} does not move' if len(road) else 'no samples'
+            note = _no_spectrum(source, len(road), bool(np.std(road) > 0), len(road) / fs)
         else:
             y = np.asarray(c[col], dtype=float)
             _, p_out = spectra.cross_spectrum(y, y, fs, w.nperseg, w.noverlap)
@@ -275,7 +287,7 @@ CORNER_FIELDS = ('road_m', 'road_vel_mps', 'wheel_z_m', 'wheel_vel_mps', 'tube_z
 CORNER_KEYS = ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ratio',
                'tire_force_min_N', 'tire_liftoff_s', 'susp_defl_rms_m', 'susp_defl_max_m',
                'damper_stroke_max_m', 'damper_stroke_min_m', 'damper_stroke_rms_m',
-               'damper_vel_rms_mps', 'orifice_zone_crossed', 'time_soft_s', 'time_transient_s',
+               'damper_vel_rms_mps', 'damper_vel_max_mps', 'orifice_zone_crossed', 'time_soft_s', 'time_transient_s',
                'time_hard_s', 'damper_force_max_N', 'damper_force_rms_N', 'damper_energy_J',
                'damper_static_force_N', 'p_comp_max_Pa', 'p_comp_min_Pa', 'p_reb_max_Pa',
                'p_reb_min_Pa', 'cavitation_s', 'sprung_resonance_hz', 'unsprung_resonance_hz',
@@ -284,6 +296,7 @@ CORNER_KEYS = ('tire_force_static_N', 'tire_force_dyn_rms_N', 'tire_force_dyn_ra
 WORST = {'tire_force_dyn_rms_N': max, 'tire_force_min_N': min, 'tire_liftoff_s': max,
          'susp_defl_rms_m': max, 'susp_defl_max_m': max, 'damper_stroke_max_m': max,
          'damper_stroke_min_m': min, 'damper_stroke_rms_m': max, 'damper_vel_rms_mps': max,
+         'damper_vel_max_mps': max,
          'damper_force_max_N': max, 'damper_force_rms_N': max, 'damper_energy_J': sum,
          'orifice_zone_crossed': any, 'p_comp_max_Pa': max, 'p_comp_min_Pa': min,
          'p_reb_max_Pa': max, 'p_reb_min_Pa': min, 'cavitation_s': max,
@@ -395,6 +408,22 @@ class VehicleMetrics:
                 out[f'{c.name}_{key}'] = corners[c.name][key]
         return {k: finite_or_none(v) if not isinstance(v, dict) else v
                 for k, v in out.items()}
+
+
+def extrapolation_notes(scn, m: dict) -> str | None:
+    """Where a table damper ran faster than its table reaches, in words
+    (``dampers.extrapolation_note``), per corner; None where none did."""
+    from ..damper.dampers import extrapolation_note, make_damper
+    from ..vehicles.kinds import kind_of
+    notes = []
+    for c in kind_of(scn).layout(scn).corners:
+        speed = m.get(f'{c.name}_damper_vel_max_mps' if c.prefix else 'damper_vel_max_mps')
+        if speed is None or c.damper.mode != 'table':
+            continue
+        note = extrapolation_note(make_damper(c.damper, base_dir=scn.base_dir), speed)
+        if note:
+            notes.append(f'{c.name}: {note}' if c.prefix else note)
+    return '; '.join(notes) or None
 
 
 def accumulator(scn, sample_dt_s: float):

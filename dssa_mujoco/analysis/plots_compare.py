@@ -70,9 +70,17 @@ def tradeoff(tr, path: Path, title: str) -> Path:
         marker = '*' if mode == 'dssa' else 'o'
         ax.plot(x, y, marker, ms=13 if mode == 'dssa' else 8, color=color(mode, i),
                 mec='k', mew=0.5, zorder=3, ls='none', label=mode)
+    # Modes at the same point (hard is the passive damper by default) share
+    # one label, "hard = passive", instead of two drawn over each other.
+    groups: dict[tuple, list[str]] = {}
     for mode, (x, y) in tr.points.items():
-        ax.annotate(mode, (x, y), textcoords='offset points', xytext=offsets.get(mode, (8, 4)),
-                    fontsize=8, fontweight='bold' if mode == 'dssa' else None)
+        key = next((k for k in groups if np.isclose(k[0], x, rtol=1e-9, atol=0.0)
+                    and np.isclose(k[1], y, rtol=1e-9, atol=0.0)), (x, y))
+        groups.setdefault(key, []).append(mode)
+    for (x, y), modes in groups.items():
+        ax.annotate(' = '.join(modes), (x, y), textcoords='offset points',
+                    xytext=offsets.get(modes[0], (8, 4)), fontsize=8,
+                    fontweight='bold' if 'dssa' in modes else None)
     if tr.wk_line_mps2 is not None:
         x, y = tr.points['dssa']
         ax.annotate('', (x, y), (x, tr.wk_line_mps2),

@@ -42,7 +42,7 @@ def _fmt(v, scale=1) -> str:
     return f'{x:.3g}' if abs(x) < 1000 else f'{x:.0f}'
 
 
-def _table(modes, metrics, table) -> str:
+def _table(modes, metrics, table, comfort=('comfort_iso2631', '')) -> str:
     base = 'passive' if 'passive' in modes else modes[0]
     head = ''.join(f'<th>{html.escape(m)}</th>' for m in modes)
     rows = []
@@ -59,9 +59,10 @@ def _table(modes, metrics, table) -> str:
                     cls = 'better' if (d < 0) == lower_better else 'worse'
             cells.append(f'<td class="{cls}">{_fmt(v, scale)}{extra}</td>')
         rows.append(f'<tr><td>{html.escape(label)} ({html.escape(unit)})</td>{"".join(cells)}</tr>')
-    comfort = ''.join(f'<td>{html.escape(str(metrics[m].get("comfort_iso2631", "")))}</td>'
-                      for m in modes)
-    rows.append(f'<tr><td>ISO 2631-1 comfort band</td>{comfort}</tr>')
+    key, where = comfort
+    cells = ''.join(f'<td>{html.escape(str(metrics[m].get(key) or ""))}</td>' for m in modes)
+    label = 'ISO 2631-1 comfort band' + (f' at {where}' if where else '')
+    rows.append(f'<tr><td>{html.escape(label)}</td>{cells}</tr>')
     return f'<table><tr><th>metric</th>{head}</tr>{"".join(rows)}</table>'
 
 
@@ -194,9 +195,10 @@ mainly in rebound.</p>
 
 
 def write(path: Path, *, scn, modes, metrics, summary, images, table, claims=None, bands=None,
-          tradeoff=None, random_road=True) -> Path:
+          tradeoff=None, random_road=True, comfort=('comfort_iso2631', '')) -> Path:
     """The report.  ``images`` maps a title to a PNG; the ``*_FIGURE`` ones go
-    with their sections, the rest follow."""
+    with their sections, the rest follow.  ``comfort``: the metric of the
+    ISO 2631 comfort band and where it is judged (e.g. the driver's seat)."""
     v = versions()
     images = dict(images)
     lead = {k: images.pop(k, None) for k in (CLAIMS_FIGURE, TRADEOFF_FIGURE,
@@ -221,7 +223,7 @@ def write(path: Path, *, scn, modes, metrics, summary, images, table, claims=Non
 <p class="note">{html.escape(scn.scenario.description)} — {metrics[modes[0]]['sim_duration_s']:.0f} s
 simulated at a {1000 * scn.scenario.timestep_s:g} ms step, seed {scn.scenario.seed}.</p>
 <p class="summary">{html.escape(summary)}</p>{warn}{passive}
-<h2>Results</h2>{_table(shown, metrics, table)}
+<h2>Results</h2>{_table(shown, metrics, table, comfort)}
 <p class="note">Percentages against the {html.escape(base)} damper;
 green is better, red worse. Dynamic tire load is the rms about the static load.</p>
 {_claims(claims, bands, lead[CLAIMS_FIGURE], random_road)

@@ -189,6 +189,8 @@ def cmd_run(args) -> int:
                + f', suspension travel {1000 * travel:.1f} mm max; '
                f'{m["sim_duration_s"]:.0f} s simulated in {m["wall_s"]:.2f} s '
                f'({m["realtime_factor"]:.0f}x real time)')
+    if m.get('extrapolation_note'):
+        print(f'note: {m["extrapolation_note"]}', file=sys.stderr)
     if video:
         _video(out, args.quiet, fps=scn.output.fps, size=scn.output.size)
     _emit(out)

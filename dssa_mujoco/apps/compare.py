@@ -277,8 +277,11 @@ def _compare_vehicle(scn, modes, layout, *, out, force, quiet, workers) -> Path:
                                                       title)
     text = summary(metrics, modes, kind_of(scn).road_description(scn)).replace(
         'weighted body acceleration', f'weighted acceleration at {layout.sites[0].where}')
+    seat = layout.sites[layout.comfort_site]
     report.write(out / 'report.html', scn=scn, modes=modes, metrics=metrics, summary=text,
-                 images=images, table=vehicle_table(layout))
+                 images=images, table=vehicle_table(layout),
+                 comfort=(f'{seat.name}_comfort_iso2631' if seat.name != 'body'
+                          else 'comfort_iso2631', seat.where))
     if not quiet:
         print(text, flush=True)
     return out

@@ -22,6 +22,8 @@ from ..vehicles.full_car_params import AXLE_OF, CORNERS, FullCarParams
 class FullCarScene(Scene):
     """One full-car run's model and renderer (``render_scene.Scene``'s interface)."""
 
+    labels = ('fl damper', 'heave acc.')
+
     def __init__(self, run: Path, width: int, height: int):
         import mujoco
         from .. import params as P

@@ -50,6 +50,7 @@ class PostRigScene:
         first, site = vehicle.names[0], scn.vehicle.comfort_sites[0]
         self.cols['damper_force_N'] = self.cols[f'{first}_damper_force_N']
         self.cols['body_acc_mps2'] = self.cols[f'{site}_acc_mps2']
+        self.labels = (f'{first} damper', f'{site} acc.')
         self.speed = float(scn.road.speed_mps)
         self.mode = scn.damper.mode
         self.hydraulic = self.mode in ('dssa', 'passive', 'soft', 'hard')

@@ -161,18 +161,19 @@ class Panel:
     """
 
     TEMPLATE = ('t = {t:6.2f} s   v = {v:5.1f} km/h',
-                'damper force {f:7.0f} N   body acc. {a:6.2f} m/s²')
+                '{force} {f:7.0f} N   {acc} {a:6.2f} m/s²')
 
     def __init__(self, cols, width: int, height: int, t0: float, t1: float,
-                 strip: bool, speed: float):
+                 strip: bool, speed: float, labels=('damper force', 'body acc.')):
         import matplotlib
         matplotlib.use('Agg')
         import matplotlib.pyplot as plt
         from matplotlib import font_manager
         dpi = 100
         self.cols, self.speed = cols, speed
+        self.labels = {'force': labels[0], 'acc': labels[1]}
         mono = font_manager.findfont(font_manager.FontProperties(family='monospace'))
-        widest = [line.format(t=-999.99, v=-999.9, f=-99999.0, a=-99.99)
+        widest = [line.format(t=-999.99, v=-999.9, f=-99999.0, a=-99.99, **self.labels)
                   for line in self.TEMPLATE]
         margin = max(2, round(0.01 * width))
         line_h = max(9, (height // 6 if strip else height // 2 - 2))
@@ -212,7 +213,7 @@ class Panel:
         c = self.cols
         return '\n'.join(self.TEMPLATE).format(t=c['t_s'][k], v=3.6 * self.speed,
                                                f=c['damper_force_N'][k],
-                                               a=c['body_acc_mps2'][k])
+                                               a=c['body_acc_mps2'][k], **self.labels)
 
     def frame(self, k: int) -> np.ndarray:
         from PIL import Image, ImageDraw
@@ -301,8 +302,8 @@ def _child(argv) -> int:
     t_frames = np.arange(t0, t1, 1.0 / fps)
     titles = [Title(tile_title(r, s.mode, n > 1), g['tile_w'], g['title_h'])
               for r, s in zip(runs, scenes)]
-    panels = [Panel(s.cols, g['tile_w'], g['panel_h'], t0, t1, not a.no_strip, s.speed)
-              for s in scenes]
+    panels = [Panel(s.cols, g['tile_w'], g['panel_h'], t0, t1, not a.no_strip, s.speed,
+                    s.labels) for s in scenes]
     blank = np.full((g['tile_h'], g['tile_w'], 3), 255, dtype=np.uint8)
     import mediapy
     use_bundled_ffmpeg()

@@ -34,7 +34,10 @@ def frames_for(cols, t_frames):
 
 
 class Scene:
-    """One run's model and renderer."""
+    """One run's model and renderer.  ``labels``: the panel's names of the
+    damper force and the acceleration it shows (the corner's, the site's)."""
+
+    labels = ('damper force', 'body acc.')
 
     def __init__(self, run: Path, width: int, height: int):
         import mujoco

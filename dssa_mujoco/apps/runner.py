@@ -208,6 +208,9 @@ def write_run(scn, out: Path, *, progress: bool = False, plots: bool = True, fmt
     rec.wall_s = timed.loop_wall_s(rec)
     if isinstance(metrics, M.RunMetrics) or metrics.n > 1:
         m = metrics.finalize(rec)
+        note = M.extrapolation_notes(scn, m)
+        if note:
+            m['extrapolation_note'] = note
     else:
         m = {'complete': False, 'error': rec.error}
     files.write_json(out / 'metrics.json', m)

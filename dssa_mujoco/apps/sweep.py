@@ -44,6 +44,7 @@ worker itself (and fails them after repeated losses).  SIGINT or SIGTERM
 from __future__ import annotations
 
 import csv
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -63,7 +64,18 @@ METRIC_KEYS = ('body_acc_rms_mps2', 'body_acc_wk_rms_mps2', 'body_acc_vdv_mps1_7
                'susp_defl_rms_m', 'susp_defl_max_m', 'damper_stroke_max_m', 'damper_stroke_min_m',
                'tire_force_dyn_rms_N', 'tire_force_min_N', 'tire_liftoff_s',
                'damper_force_max_N', 'damper_energy_J', 'time_soft_s', 'time_hard_s',
-               'cavitation_s', 'complete', 'wall_s')
+               'cavitation_s', 'end_stop_force_max_N', 'complete', 'wall_s')
+
+
+def metric_keys(scn) -> tuple[str, ...]:
+    """The columns of a sweep of ``scn``'s vehicle: ``METRIC_KEYS``, and for
+    a vehicle of several corners its body angles' and other comfort sites'
+    (``body_pitch_rms_rad``, ``driver_acc_wk_rms_mps2``, ...)."""
+    from ..vehicles.kinds import kind_of
+    layout = kind_of(scn).layout(scn)
+    extra = tuple(f'{a[:-len("_rad")]}_rms_rad' for a in layout.angles)
+    extra += tuple(f'{s.name}_acc_wk_rms_mps2' for s in layout.sites if s.name != 'body')
+    return METRIC_KEYS[:-2] + extra + METRIC_KEYS[-2:]
 
 
 @dataclass(frozen=True)
@@ -109,6 +121,7 @@ class Sweep:
     variants: list[Variant]
     swept: list[str]
     travel_limit_m: float | None = None
+    metrics: tuple[str, ...] = METRIC_KEYS     # the columns of its results (``metric_keys``)
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -173,7 +186,7 @@ def load_sweep(path: str | Path) -> Sweep:
             check_fits(scn)
         except InputError as e:
             raise InputError(f'{path}: variant {v.id}: {e}') from None
-    return sweep
+    return dataclasses.replace(sweep, metrics=metric_keys(scn))
 
 
 def variant_overrides(sweep: Sweep, v: Variant) -> list[str]:
@@ -214,9 +227,10 @@ def run_metrics(base: str, overrides: list[str]) -> dict:
 
 
 def run_variant(base: str, overrides: list[str]) -> dict:
-    """The sweep's metrics (``METRIC_KEYS``) of one variant (``run_metrics``)."""
+    """The sweep's metrics of one variant (``run_metrics``): every number of
+    its ``metrics.json``."""
     m = run_metrics(base, overrides)
-    return {k: m.get(k) for k in METRIC_KEYS}
+    return {k: v for k, v in m.items() if not isinstance(v, dict)}
 
 
 def _read_results(path: Path) -> dict[str, dict]:
@@ -227,7 +241,7 @@ def _read_results(path: Path) -> dict[str, dict]:
 
 
 def _write_results(path: Path, sweep: Sweep, rows: dict[str, dict]) -> None:
-    header = ['variant', 'variant_key', 'status', 'error'] + sweep.swept + list(METRIC_KEYS)
+    header = ['variant', 'variant_key', 'status', 'error'] + sweep.swept + list(sweep.metrics)
     lines = [','.join(header)]
     for v in sweep.variants:
         r = rows.get(v.key)
@@ -375,6 +389,6 @@ def plot(sweep: Sweep, rows: dict, out: Path) -> list:
             return float(v)
         except (TypeError, ValueError):
             return np.nan
-    table = {k: [num(r.get(k)) for r in ok] for k in sweep.swept + list(METRIC_KEYS)}
+    table = {k: [num(r.get(k)) for r in ok] for k in sweep.swept + list(sweep.metrics)}
     return P.sweep_plots(table, sweep.swept, out / 'plots', sweep.path.stem,
                          sweep.travel_limit_m)

@@ -95,7 +95,7 @@ ROLL_INPUT = (1.0, -1.0, 1.0, -1.0)     # left up while the right goes down
 
 def stepped_sine(car, dampers, f_hz, inputs, amplitude_m: float, dt: float, *,
                  settle_cycles: int = 6, cycles: int = 4, min_settle_s: float = 4.0,
-                 fade_s: float = 1.0):
+                 fade_s: float = 1.0, reference=None):
     """Simulated complex amplitudes of (heave, pitch, roll) per unit input.
 
     Each frequency: the four wheels driven by ``amplitude_m inputs[i]
@@ -103,10 +103,17 @@ def stepped_sine(car, dampers, f_hz, inputs, amplitude_m: float, dt: float, *,
     so as not to ring the body's modes), the steady state fitted
     over ``cycles`` whole cycles after ``settle_cycles`` (at least
     ``min_settle_s``) by least squares on sin and cos.
+
+    ``reference``: if given, ``reference(t, z, zd)`` gives another response
+    (samples x (heave, pitch, roll)) to the same input (height ``z`` and rate
+    ``zd`` of a unit input pattern, m and m/s), read by the same fit; then
+    (simulated, reference) amplitudes are returned.  Where the reference is
+    the exact solution of the same equations, what is left of the fit's
+    transient is the same in both.
     """
     from .full_car import run
     u = np.asarray(inputs, dtype=float)[:, None]
-    out = []
+    out, ref = [], []
     for f in np.atleast_1d(f_hz):
         w = 2 * np.pi * f
         t_fade = max(fade_s, 1.0 / f)
@@ -124,9 +131,13 @@ def stepped_sine(car, dampers, f_hz, inputs, amplitude_m: float, dt: float, *,
         tt = rec['t_s']
         keep = tt >= tt[-1] - cycles / f + 0.5 * dt
         basis = np.column_stack([np.sin(w * tt[keep]), np.cos(w * tt[keep])])
-        row = []
-        for col in ('body_z_m', 'body_pitch_rad', 'body_roll_rad'):
-            (s, c), *_ = np.linalg.lstsq(basis, rec[col][keep], rcond=None)
-            row.append((s + 1j * c) / amplitude_m)
-        out.append(row)
-    return np.array(out)
+
+        def fit(y):
+            (s, c), *_ = np.linalg.lstsq(basis, y[keep], rcond=None)
+            return (s + 1j * c) / amplitude_m
+        out.append([fit(rec[col]) for col in ('body_z_m', 'body_pitch_rad', 'body_roll_rad')])
+        if reference is not None:
+            y = reference(tt, z[:len(tt)], zd[:len(tt)])
+            ref.append([fit(y[:, j]) for j in range(3)])
+    return (np.array(out), np.array(ref)) if reference is not None else np.array(out)
+

@@ -75,6 +75,8 @@ class Layout:
     total_mass_kg: float | None = None
     # The seed paper's claims apply (its quarter car and rig).
     seed_claims: bool = False
+    # The site whose ISO 2631 comfort band a report gives (an index of sites).
+    comfort_site: int = 0
 
     @property
     def single(self) -> bool:
@@ -280,7 +282,7 @@ class FullCar(Kind):
                        SiteLayout('driver', 'driver_acc_mps2', 'driver_z_m',
                                   "the driver's seat")),
                       angles=('body_pitch_rad', 'body_roll_rad'),
-                      total_mass_kg=scn.vehicle.total_mass_kg)
+                      total_mass_kg=scn.vehicle.total_mass_kg, comfort_site=1)
 
     def road_description(self, scn):
         from .full_car import road_description
