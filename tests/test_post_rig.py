@@ -203,3 +203,30 @@ def test_render_draws_the_users_model_moving(tmp_path):
     assert frames.std() > 20, 'frames are blank'
     # the posts rise under the wheels and the body follows: the picture changes
     assert np.abs(frames[5].astype(int) - frames[0].astype(int)).mean() > 0.2
+
+
+@pytest.mark.slow
+def test_a_sweep_takes_the_half_car(tmp_path):
+    (tmp_path / 'half_car.xml').write_text((EXAMPLE.parent / 'half_car.xml').read_text())
+    (tmp_path / 'half_car.toml').write_text(EXAMPLE.read_text())
+    (tmp_path / 's.toml').write_text('''
+[sweep]
+base = "half_car.toml"
+kind = "grid"
+[sweep.set]
+"scenario.duration_s" = 3.0
+[sweep.grid]
+"damper.hydraulic.orifice.width_m" = [1e-3, 3e-3]
+''')
+    out = tmp_path / 'out'
+    r = subprocess.run([sys.executable, '-m', 'dssa_mujoco.apps.cli', 'sweep',
+                        str(tmp_path / 's.toml'), '--out', str(out), '--quiet', '--workers', '1'],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    import csv
+    rows = list(csv.DictReader(open(out / 'results.csv')))
+    assert [r['status'] for r in rows] == ['ok', 'ok']
+    assert 'seat_acc_wk_rms_mps2' in rows[0] and 'end_stop_force_max_N' in rows[0]
+    a, b = (float(r['body_acc_wk_rms_mps2']) for r in rows)
+    assert a > 0 and b > 0 and a != b               # the orifice changed the ride
+    assert float(rows[0]['body_acc_wk_rms_mps2']) == float(rows[0]['seat_acc_wk_rms_mps2'])

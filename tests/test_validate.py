@@ -248,7 +248,7 @@ def test_a_heavy_full_car_passes_and_fails_at_a_coarse_step():
     """A healthy 2500 kg car: its linear limit is the model against the exact
     solution of the same input (no settling transient in it), so it passes;
     at a 5 ms step the convergence check still fails it."""
-    sets = [f'{k}={v}' for k, v in HEAVY_CAR.items()] + ['scenario.duration_s=3.0']
+    sets = [f'{k}={v}' for k, v in HEAVY_CAR.items()] + ['scenario.duration_s=2.0']
     scn, _ = load_scenario('full_car_left_bump_40kmh', overrides=sets)
     checks = by_name(V.validate(scn))
     assert all(c.passed for c in checks.values()), K.summary(list(checks.values()))
@@ -257,5 +257,6 @@ def test_a_heavy_full_car_passes_and_fails_at_a_coarse_step():
             'roll_relative_difference'} <= set(checks['linear limit'].details)
     coarse, _ = load_scenario('full_car_left_bump_40kmh',
                               overrides=sets + ['scenario.timestep_s=0.005'])
-    conv = by_name(V.validate(coarse))['timestep convergence']
+    from dssa_mujoco.analysis.full_car_validate import check_convergence
+    _, conv = check_convergence(coarse)
     assert not conv.passed and conv.value > 0.1

@@ -261,7 +261,8 @@ def resonances(rec) -> dict:
         if col is None:
             note = 'a rig has no wheel: no unsprung-mass mode (see tube_resonance_hz)'
         elif not have:
-            note = _no_spectrum(source, len(road), bool(np.std(road) > 0), len(road) / fs)
+            note = _no_spectrum(source, len(road), bool(len(road) and np.std(road) > 0),
+                                len(road) / fs)
         else:
             y = np.asarray(c[col], dtype=float)
             _, p_out = spectra.cross_spectrum(y, y, fs, w.nperseg, w.noverlap)

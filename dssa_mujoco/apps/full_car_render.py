@@ -5,8 +5,10 @@ pitch and roll of the body; per corner mount = body minus piston, stroke =
 piston minus tube, bush = tube minus wheel); the road patch under each
 wheel moves to the road's height there; each damper's orifice band is
 coloured by the zone its piston is in (green soft, amber transient, red
-hard; grey for a damper without the orifice).  The panel under the picture
-shows the front-left damper's force and the heave acceleration.
+hard; grey for a damper without the orifice); a road travelled at a speed is
+drawn as each track's profile passing under the car, so that a bump is seen
+coming.  The panel under the picture shows the front-left damper's force and
+the heave acceleration.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .render_scene import ZONE_RGBA, Scene, load_run
+from .render_scene import ROAD_SEGMENTS, ZONE_RGBA, Scene, draw_profile, load_run
 from ..vehicles.full_car_params import AXLE_OF, CORNERS, FullCarParams
 
 
@@ -70,6 +72,17 @@ class FullCarScene(Scene):
         self.cam = 'three_quarter'
         # The panel's damper force: the front-left damper.
         self.cols['damper_force_N'] = self.cols['fl_damper_force_N']
+        # A road travelled at a speed is drawn as each track's profile, from
+        # behind the rear wheels to ahead of the front ones, so that a bump is
+        # seen coming; the patches under the wheels go.
+        self.tracks = {side: (v.position(c)[1], v.position(c)[0]) for side, c in
+                       (('fl', 'fl'), ('fr', 'fr'))}
+        self.rear_x = v.position('rl')[0]
+        self.profile = self.speed > 0
+        if self.profile:
+            for k in CORNERS:
+                g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f'{k}_road_patch')
+                m.geom_rgba[g, 3] = 0.0
 
     def _zone(self, i: int, stroke: float) -> int:
         c, z1, z2 = self.orifices[i]
@@ -92,4 +105,11 @@ class FullCarScene(Scene):
             m.geom_rgba[self.zone_geoms[i]] = rgba
         mujoco.mj_forward(m, d)
         self.renderer.update_scene(d, camera=self.cam)
+        if self.profile:
+            t = c['t_s'][k]
+            for corner, (y, x_front) in self.tracks.items():
+                # the height each point of the track meets the front wheel at
+                x = np.linspace(self.rear_x - 1.5, x_front + 3.0, 2 * ROAD_SEGMENTS + 1)
+                z = np.interp(t + (x - x_front) / self.speed, c['t_s'], c[f'{corner}_road_m'])
+                draw_profile(self.renderer.scene, x, z, y, 0.16, self.speed * t)
         return self.renderer.render()

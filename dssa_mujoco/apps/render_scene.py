@@ -104,35 +104,41 @@ class Scene:
         return np.interp(t + x / self.speed, c['t_s'], c['road_m'])
 
     def _draw_road(self, t: float) -> None:
-        """The profile as boxes between neighbouring points, 0.1 m deep under
-        the surface, across the road's width; their shade changes every
-        ``CHECKER_PERIOD_M`` of road so that the road is seen to pass."""
-        import mujoco
-        scn = self.renderer.scene
+        """The profile passing under the tire (``draw_profile``)."""
         x = np.linspace(-ROAD_HALF_LENGTH_M, ROAD_HALF_LENGTH_M, ROAD_SEGMENTS + 1)
-        z = self.road_heights(t, x)
-        depth, half_width = 0.05, 0.6
-        for i in range(ROAD_SEGMENTS):
-            if scn.ngeom >= scn.maxgeom:
-                break
-            dx, dz = x[i + 1] - x[i], z[i + 1] - z[i]
-            length = float(np.hypot(dx, dz))
-            a = np.arctan2(dz, dx)
-            # the box's x axis along the segment, z along its normal
-            rot = np.array([[np.cos(a), 0, -np.sin(a)], [0, 1, 0], [np.sin(a), 0, np.cos(a)]])
-            centre = np.array([0.5 * (x[i] + x[i + 1]), 0.0, 0.5 * (z[i] + z[i + 1])])
-            centre -= depth * rot[:, 2]
-            shade = int(np.floor((0.5 * (x[i] + x[i + 1]) + self.speed * t)
-                                 / CHECKER_PERIOD_M)) % 2
-            mujoco.mjv_initGeom(scn.geoms[scn.ngeom], mujoco.mjtGeom.mjGEOM_BOX,
-                                np.array([0.5 * length + 1e-3, half_width, depth]), centre,
-                                rot.ravel(), np.array(ROAD_RGBA[shade], dtype=np.float32))
+        draw_profile(self.renderer.scene, x, self.road_heights(t, x), PROFILE_LINE_Y_M, 0.6,
+                     self.speed * t)
+
+
+def draw_profile(scn, x: np.ndarray, z: np.ndarray, y: float, half_width: float,
+                 travelled_m: float) -> None:
+    """A road profile ``z(x)`` (m) into the scene ``scn`` at ``y``: boxes between
+    neighbouring points, 0.05 m deep under the surface and ``2 half_width``
+    wide, their shade changing every ``CHECKER_PERIOD_M`` of road (after
+    ``travelled_m``) so that the road is seen to pass, and the profile as a
+    line on top."""
+    import mujoco
+    depth = 0.05
+    for i in range(len(x) - 1):
+        if scn.ngeom >= scn.maxgeom:
+            break
+        dx, dz = x[i + 1] - x[i], z[i + 1] - z[i]
+        length = float(np.hypot(dx, dz))
+        a = np.arctan2(dz, dx)
+        # the box's x axis along the segment, z along its normal
+        rot = np.array([[np.cos(a), 0, -np.sin(a)], [0, 1, 0], [np.sin(a), 0, np.cos(a)]])
+        centre = np.array([0.5 * (x[i] + x[i + 1]), y, 0.5 * (z[i] + z[i + 1])])
+        centre -= depth * rot[:, 2]
+        shade = int(np.floor((0.5 * (x[i] + x[i + 1]) + travelled_m) / CHECKER_PERIOD_M)) % 2
+        mujoco.mjv_initGeom(scn.geoms[scn.ngeom], mujoco.mjtGeom.mjGEOM_BOX,
+                            np.array([0.5 * length + 1e-3, half_width, depth]), centre,
+                            rot.ravel(), np.array(ROAD_RGBA[shade], dtype=np.float32))
+        scn.ngeom += 1
+        if scn.ngeom < scn.maxgeom:    # the profile as a line
+            g = scn.geoms[scn.ngeom]
+            mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
+                                np.eye(3).ravel(), np.array(ROAD_EDGE_RGBA, np.float32))
+            mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.006,
+                                 np.array([x[i], y, z[i] + 0.006]),
+                                 np.array([x[i + 1], y, z[i + 1] + 0.006]))
             scn.ngeom += 1
-            if scn.ngeom < scn.maxgeom:    # the profile as a line in the tire's plane
-                g = scn.geoms[scn.ngeom]
-                mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
-                                    np.eye(3).ravel(), np.array(ROAD_EDGE_RGBA, np.float32))
-                mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.006,
-                                     np.array([x[i], PROFILE_LINE_Y_M, z[i] + 0.006]),
-                                     np.array([x[i + 1], PROFILE_LINE_Y_M, z[i + 1] + 0.006]))
-                scn.ngeom += 1
