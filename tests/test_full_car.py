@@ -1,5 +1,7 @@
 """The full car: static equilibrium, flat road, two-track roads, linear theory, signs."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -354,3 +356,17 @@ def test_render_a_full_car_run(compared):
     assert frames.shape == (8, 240, 320, 3)
     assert frames.std() > 20
     assert np.abs(frames[-1].astype(int) - frames[0].astype(int)).mean() > 0.2
+
+
+def test_mixed_modes_are_named_honestly(tmp_path):
+    from dssa_mujoco.apps.cli import main
+    from dssa_mujoco.analysis.metrics import run_metrics
+    scn = scenario({'type': 'flat'}, duration_s=0.5, damper={'mode': 'dssa',
+                                                             'rear': {'mode': 'hard'}})
+    m = run_metrics(full_car.simulate(scn), scn)
+    assert m['damper_mode'] == 'front-dssa+rear-hard'
+    assert m['damper_modes'] == {'front': 'dssa', 'rear': 'hard'}
+    assert main(['run', 'full_car_bump_30kmh', '--quiet', '--set', 'damper.rear.mode="hard"',
+                 '--set', 'scenario.duration_s=0.5', '--out', str(tmp_path / 'r')]) == 0
+    assert json.loads((tmp_path / 'r' / 'metrics.json').read_text())['damper_mode'] == \
+        'front-dssa+rear-hard'

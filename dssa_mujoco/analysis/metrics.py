@@ -370,6 +370,7 @@ class VehicleMetrics:
 
     def finalize(self, rec) -> dict:
         """Every scalar of the run; null where the run has no samples."""
+        from ..vehicles.kinds import kind_of
         scn, layout = self.scn, self.layout
         first = layout.corners[0]
         sites = {s.name: self.sites[s.name].finalize(
@@ -381,7 +382,8 @@ class VehicleMetrics:
         body = sites[layout.sites[0].name]
         out = {k: v for k, v in body.items() if k not in CORNER_KEYS}
         out['kind'] = scn.scenario.kind
-        out['damper_mode'] = scn.damper.mode
+        # one mode, or each group's where they differ ("front-dssa+rear-hard")
+        out['damper_mode'] = kind_of(scn).mode_label(scn)
         out['damper_modes'] = {a: d.mode for a, d in scn.axle_dampers.items()}
         mass = layout.total_mass_kg if layout.total_mass_kg is not None else \
             rec.static.get('total_mass_kg')
