@@ -444,3 +444,22 @@ def test_fit_json_records_the_velocity_range_and_runs_beyond_it_say_so(tmp_path)
         scn.damper.table, path=str(table))))
     assert extrapolation_note(t, 0.99) is None
     assert '-1 to 1 m/s' in extrapolation_note(t, 1.2)
+
+
+def test_a_road_run_of_a_fitted_damper_beyond_its_data_says_it_extrapolates(tmp_path, capsys):
+    out = tmp_path / 'fit'
+    assert main(['fit', str(_sheet(tmp_path, SIX)), '--model', 'piecewise', '--out', str(out),
+                 '--quiet']) == 0
+    scn, _ = load_scenario('bump_30kmh', params_files=[out / 'fitted.toml'])
+    assert scn.damper.data_velocity_range_mps == (-0.832, 0.832)
+    fast, slow = tmp_path / 'fast', tmp_path / 'slow'
+    assert main(['run', 'bump_30kmh', '--params', str(out / 'fitted.toml'), '--out', str(fast),
+                 '--set', 'road.height_m=0.1', '--set', 'road.speed_kmh=60']) == 0
+    m = json.loads((fast / 'metrics.json').read_text())
+    assert m['damper_vel_max_mps'] > 0.832
+    assert 'extrapolated' in m['extrapolation_note'] and '-0.832 to 0.832' in m['extrapolation_note']
+    assert 'note: ' in capsys.readouterr().err
+    assert main(['run', 'bump_30kmh', '--params', str(out / 'fitted.toml'), '--out', str(slow),
+                 '--quiet', '--set', 'road.height_m=0.01', '--set', 'road.speed_kmh=10']) == 0
+    m = json.loads((slow / 'metrics.json').read_text())
+    assert m['damper_vel_max_mps'] < 0.832 and 'extrapolation_note' not in m

@@ -414,16 +414,19 @@ class VehicleMetrics:
 
 
 def extrapolation_notes(scn, m: dict) -> str | None:
-    """Where a table damper ran faster than its table reaches, in words
-    (``dampers.extrapolation_note``), per corner; None where none did."""
+    """Where a table damper, or a fitted one (``data_velocity_range_mps``), ran
+    faster than its data reach, in words (``dampers.extrapolation_note``), per
+    corner; None where none did."""
     from ..damper.dampers import extrapolation_note, make_damper
     from ..vehicles.kinds import kind_of
     notes = []
     for c in kind_of(scn).layout(scn).corners:
         speed = m.get(f'{c.name}_damper_vel_max_mps' if c.prefix else 'damper_vel_max_mps')
-        if speed is None or c.damper.mode != 'table':
+        known = c.damper.data_velocity_range_mps
+        if speed is None or (c.damper.mode != 'table' and known == (0.0, 0.0)):
             continue
-        note = extrapolation_note(make_damper(c.damper, base_dir=scn.base_dir), speed)
+        note = extrapolation_note(make_damper(c.damper, base_dir=scn.base_dir), speed,
+                                  known if known != (0.0, 0.0) else None)
         if note:
             notes.append(f'{c.name}: {note}' if c.prefix else note)
     return '; '.join(notes) or None

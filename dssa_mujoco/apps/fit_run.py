@@ -45,7 +45,8 @@ def write(result: F.Fit, data: F.Data, out: Path) -> None:
     mode = result.damper.mode
     v_min, v_max = F.velocity_range(data)
     files.write_text(out / 'fitted.toml', dumps_toml(
-        {'damper': {'mode': mode, **result.table}},
+        {'damper': {'mode': mode, **result.table,
+                    'data_velocity_range_mps': [min(v_min, 0.0), max(v_max, 0.0)]}},
         header=f'Fitted {result.model} damper from {Path(data.path).name}.\n'
                f'The data span {v_min:g} to {v_max:g} m/s; beyond, the force is '
                'extrapolated.\n'

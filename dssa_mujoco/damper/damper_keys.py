@@ -20,7 +20,7 @@ import numpy as np
 from ..params import numeric_leaves, to_table
 from .damper_params import DamperParams, HydraulicParams
 
-SKIP = ('mode', 'passive', 'table')   # not numbers of the core
+SKIP = ('mode', 'passive', 'table', 'data_velocity_range_mps')   # not numbers of the core
 
 
 @dataclasses.dataclass(frozen=True)

@@ -255,10 +255,19 @@ class DamperParams:
     linear: LinearParams = field(default_factory=LinearParams)
     piecewise: PiecewiseParams = field(default_factory=PiecewiseParams)
     table: TableParams = field(default_factory=TableParams)
+    # The stroke velocities (most negative, most positive; m/s) of the data a
+    # fitted damper was made from (``dssa fit`` writes them); a run beyond
+    # them says that it extrapolates.  (0, 0): not known.
+    data_velocity_range_mps: tuple[float, float] = field(
+        default=(0.0, 0.0), metadata=bounds(ge=-1e3, le=1e3))
 
     def problems(self):
         if self.mode == 'table' and not self.table.path:
             yield 'table.path', 'is required when mode = "table"'
+        lo, hi = self.data_velocity_range_mps
+        if not lo <= 0.0 <= hi:
+            yield 'data_velocity_range_mps', (f'{list(self.data_velocity_range_mps)!r} must be '
+                                              '[most negative, most positive] m/s, around 0')
 
     def passive_hydraulic(self) -> HydraulicParams:
         """The passive mode's twin tube: ``hydraulic`` with the ``passive`` overrides."""
