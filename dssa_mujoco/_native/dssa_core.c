@@ -118,7 +118,9 @@ void dssa_shared_port_flow(double dp, double a_port, double k_bleed, const doubl
 // per chamber volume falls by this much per Pa.
 static const double CAVITY_COMPLIANCE_PER_PA = 1e-4;
 static const int MAX_ITER = 60;
-static const double TOL_PA = 1e-3;
+// On the last Newton step: convergence is quadratic, so what it leaves is
+// far below it (a step under 0.1 Pa leaves ~1e-8 Pa on pressures of MPa).
+static const double TOL_PA = 0.1;
 static const double P_MIN = -1e6;  // pressure floor of a Newton iterate, Pa
 
 void dssa_ds_area(const dssa_hydraulic* c, double x, double out[2]) {
