@@ -457,7 +457,8 @@ def test_a_road_run_of_a_fitted_damper_beyond_its_data_says_it_extrapolates(tmp_
                  '--set', 'road.height_m=0.1', '--set', 'road.speed_kmh=60']) == 0
     m = json.loads((fast / 'metrics.json').read_text())
     assert m['damper_vel_max_mps'] > 0.832
-    assert 'extrapolated' in m['extrapolation_note'] and '-0.832 to 0.832' in m['extrapolation_note']
+    note = m['extrapolation_note']
+    assert 'extrapolated' in note and '-0.832 to 0.832' in note
     assert 'note: ' in capsys.readouterr().err
     assert main(['run', 'bump_30kmh', '--params', str(out / 'fitted.toml'), '--out', str(slow),
                  '--quiet', '--set', 'road.height_m=0.01', '--set', 'road.speed_kmh=10']) == 0

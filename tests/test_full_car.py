@@ -78,7 +78,9 @@ def test_identical_tracks_give_no_roll():
                                       'track_coherence': 'identical'}, duration_s=3.0))
     c = rec.columns
     assert np.max(np.abs(c['body_pitch_rad'])) > 1e-3          # the road does excite
-    assert np.max(np.abs(c['body_roll_rad'])) < 1e-12
+    # round-off: left and right pressure solves may stop one Newton step apart
+    # (each within 0.1 Pa), 1e-9 of the pitch
+    assert np.max(np.abs(c['body_roll_rad'])) < 1e-11
     assert np.array_equal(c['fl_road_m'], c['fr_road_m'])
     assert np.max(np.abs(c['fl_damper_stroke_m'] - c['fr_damper_stroke_m'])) < 1e-9
 

@@ -151,10 +151,14 @@ def test_a_bad_vehicle_table_names_the_key_and_value(tmp_path):
     toml = EXAMPLE.read_text()
     (tmp_path / 'half_car.xml').write_text((EXAMPLE.parent / 'half_car.xml').read_text())
     for old, new, words in (
-            ('post = "rear_post"', 'post = "rear_wheel"', "vehicle.corners.rear.post = 'rear_wheel' is not a mocap body"),
-            ('damper = "front_damper"', 'damper = "front_spring"', "vehicle.corners.front.damper = 'front_spring' is not an actuator"),
-            ('comfort_sites = ["seat"]', 'comfort_sites = ["chair"]', "vehicle.comfort_sites[0] = 'chair' is not a site"),
-            ('model = "half_car.xml"', 'model = "nowhere.xml"', "vehicle.model = 'nowhere.xml': no such file")):
+            ('post = "rear_post"', 'post = "rear_wheel"',
+             "vehicle.corners.rear.post = 'rear_wheel' is not a mocap body"),
+            ('damper = "front_damper"', 'damper = "front_spring"',
+             "vehicle.corners.front.damper = 'front_spring' is not an actuator"),
+            ('comfort_sites = ["seat"]', 'comfort_sites = ["chair"]',
+             "vehicle.comfort_sites[0] = 'chair' is not a site"),
+            ('model = "half_car.xml"', 'model = "nowhere.xml"',
+             "vehicle.model = 'nowhere.xml': no such file")):
         (tmp_path / 'bad.toml').write_text(toml.replace(old, new))
         with pytest.raises(InputError, match=words.replace('[', r'\[').replace(']', r'\]')):
             load_scenario(str(tmp_path / 'bad.toml'))

@@ -147,28 +147,8 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
         return _compare_vehicle(scn, list(modes), layout, out=out, force=force, quiet=quiet,
                                 workers=workers)
     modes = list(modes)
-    out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
-    for stale in ('claims.csv', 'tradeoff.csv'):   # written below only when they apply
-        (out / stale).unlink(missing_ok=True)
-    workers = workers or os.cpu_count() or 1
-    if not quiet:
-        print(f'running {", ".join(modes)} on {scn.scenario.name} '
-              f'({min(workers, len(modes))} in parallel)', flush=True)
-
-    def done(mode, m):
-        if not quiet:
-            print(f'  {mode:10s} done: {m["sim_duration_s"]:.0f} s simulated in '
-                  f'{m["wall_s"]:.1f} s', flush=True)
-    results = run_modes(scn, modes, out, workers=workers, done=done)
-    metrics = {m: r[0] for m, r in results.items()}
-    cols = {m: r[1] for m, r in results.items()}
-    statics = {m: r[2] for m, r in results.items()}
-    keys = [k for k, v in metrics[modes[0]].items() if not isinstance(v, (dict, str))
-            or k in ('comfort_iso2631', 'error')]
-    rows = {'damper_mode': list(modes)}
-    for k in keys:
-        rows[k] = [metrics[m].get(k) for m in modes]
-    files.write_text(out / 'comparison.csv', csv_rows(rows))
+    out, metrics, cols, statics = _run_and_tabulate(scn, modes, out, force=force, quiet=quiet,
+                                                    workers=workers, columns=PLOT_COLUMNS)
 
     plots_dir = out / 'plots'
     title = scn.scenario.name
@@ -244,11 +224,13 @@ def compare(scn, modes=DEFAULT_MODES, *, out=None, force=False, quiet=False, wor
     return out
 
 
-def _compare_vehicle(scn, modes, layout, *, out, force, quiet, workers) -> Path:
-    """``compare`` of a vehicle of several corners: each mode on every corner,
-    the table, the time histories, the PSDs and the report."""
-    from ..analysis import plots_vehicle as PV, report
+def _run_and_tabulate(scn, modes, out, *, force, quiet, workers, columns):
+    """Run every mode into its folder of ``out`` and write ``comparison.csv``:
+    (the folder, {mode: metrics}, {mode: ``columns`` read back}, {mode: the
+    record's static values})."""
     out = outputs.prepare_dir(out, force=force, default_name=f'{scn.scenario.name}_compare')
+    for stale in ('claims.csv', 'tradeoff.csv'):   # written later only when they apply
+        (out / stale).unlink(missing_ok=True)
     workers = workers or os.cpu_count() or 1
     if not quiet:
         print(f'running {", ".join(modes)} on {scn.scenario.name} '
@@ -258,14 +240,22 @@ def _compare_vehicle(scn, modes, layout, *, out, force, quiet, workers) -> Path:
         if not quiet:
             print(f'  {mode:10s} done: {m["sim_duration_s"]:.0f} s simulated in '
                   f'{m["wall_s"]:.1f} s', flush=True)
-    results = run_modes(scn, modes, out, workers=workers, done=done,
-                        columns=PV.plot_columns(layout))
+    results = run_modes(scn, modes, out, workers=workers, done=done, columns=columns)
     metrics = {m: r[0] for m, r in results.items()}
-    cols = {m: r[1] for m, r in results.items()}
     keys = [k for k, v in metrics[modes[0]].items() if not isinstance(v, (dict, str))
             or k in ('comfort_iso2631', 'error')]
     rows = {'damper_mode': list(modes)} | {k: [metrics[m].get(k) for m in modes] for k in keys}
     files.write_text(out / 'comparison.csv', csv_rows(rows))
+    return (out, metrics, {m: r[1] for m, r in results.items()},
+            {m: r[2] for m, r in results.items()})
+
+
+def _compare_vehicle(scn, modes, layout, *, out, force, quiet, workers) -> Path:
+    """``compare`` of a vehicle of several corners: each mode on every corner,
+    the table, the time histories, the PSDs and the report."""
+    from ..analysis import plots_vehicle as PV, report
+    out, metrics, cols, _ = _run_and_tabulate(scn, modes, out, force=force, quiet=quiet,
+                                              workers=workers, columns=PV.plot_columns(layout))
     t = cols[modes[0]]['t_s']
     duration = len(t) * (t[1] - t[0])
     title = scn.scenario.name

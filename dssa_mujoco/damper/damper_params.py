@@ -291,3 +291,28 @@ def describe_passive(p: DamperParams) -> str:
         return "the DSSA's own twin-tube damper with the displacement-sensitive orifice closed"
     items = ', '.join(f'{k} = {v!r}' for k, v in _leaves(p.passive))
     return f"the DSSA's twin-tube damper with the orifice closed and the overrides {items}"
+
+
+def load_groups(table: dict | None, groups, source) -> tuple[DamperParams, dict]:
+    """A ``[damper]`` table for several dampers: (the table itself, {group:
+    DamperParams}).  Each ``[damper.GROUP]`` table (a full car's axle, a post
+    rig's corner) is merged over the rest of the table for that group, and
+    the result validated as a whole damper table.
+
+    Raises:
+      InputError: naming the table and its key.
+    """
+    from ..errors import InputError
+    if table is not None and not isinstance(table, dict):
+        raise InputError(f'{source}: damper must be a table, got {table!r}')
+    table = dict(table or {})
+    overrides = {g: table.pop(g, {}) for g in groups}
+    base = load(DamperParams, table, where='damper', source=source)
+    out = {}
+    for group, over in overrides.items():
+        if not isinstance(over, dict):
+            raise InputError(f'{source}: damper.{group} must be a table, got {over!r}')
+        out[group] = load(DamperParams, merge(to_table(base), over), where=f'damper.{group}',
+                          source=source)
+    return base, out
+

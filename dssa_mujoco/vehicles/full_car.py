@@ -23,21 +23,17 @@ car (``<c>_body_z_m`` is the body above that corner).
 from __future__ import annotations
 
 import dataclasses
-import time
 from types import SimpleNamespace
 
 import mujoco
 import numpy as np
 
-from .. import errors
 from ..damper.dampers import make_damper
-from ..errors import SimulationError
 from ..mj.plugin import DamperPlugin
-from ..mj.driver import WARNED
+from ..mj.driver import CHUNK_STEPS, drive
 from ..mj.record import Record, damper_columns, hydraulic_columns, sample_every
-from ..mj.status import Status, message
+from ..mj.status import message
 from ..mj.stepper import Base, Corner, Samples, Stepper, trapezoidal_model, trapezoidal_split
-from ..progress import Progress
 from .full_car_model import CG, DRIVER, FullCar, build
 from .full_car_params import AXLE_OF, CORNERS
 
@@ -52,7 +48,6 @@ CORNER_COLUMNS = ('road_m', 'road_vel_mps', 'wheel_z_m', 'wheel_vel_mps', 'tube_
 HYDRAULIC_COLUMNS = ('p_comp_Pa', 'p_reb_Pa', 'p_res_Pa', 'ds_orifice_area_m2')
 COLUMNS = BODY_COLUMNS + tuple(f'{c}_{k}' for c in CORNERS for k in CORNER_COLUMNS)
 PARTS = ('wheel', 'tube', 'piston', 'body')     # each corner's rows of ``FullCar.heights``
-CHUNK_STEPS = 10000
 
 
 def corner_dampers(scn) -> dict:
@@ -190,46 +185,20 @@ def run(car: FullCar, dampers: dict, zr: np.ndarray, vr: np.ndarray, dt: float,
     m, explicit = trapezoidal_model(car.model)
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
-    n_steps = zr.shape[1]
     zr = np.ascontiguousarray(zr, dtype=float)
     vr = np.ascontiguousarray(vr, dtype=float)
     stepper = Stepper(m, explicit, corners(car, dt), zr, vr, every, CHUNK_STEPS)
-    parts: list[dict] = []
-    failure = None
-    n = 0
-    with Progress(n_steps, 'simulating', enabled=progress) as bar:
-        wall0 = time.perf_counter()
-        while n < n_steps:
-            n0 = n
-            status, n, corner, samples = stepper.run(d, n0, min(n0 + CHUNK_STEPS, n_steps))
-            first = -(-n0 // every) * every
-            steps = np.arange(first, first + every * len(samples), every)
-            chunk = columns(samples, steps, car, dampers, zr, vr, dt)
-            if on_chunk is not None:
-                on_chunk(chunk)
-            else:
-                parts.append(chunk)
-            if status in (Status.BOTTOMED, Status.SOLVER):
-                name = names[CORNERS[corner]]
-                failure = SimulationError(n * dt, f'{name[:2]} damper: '
-                                                  f'{stepper.plugin.status(d, name)}')
-            elif status != Status.OK:
-                failure = SimulationError(n * dt, message(status))
-            elif d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-                failure = SimulationError(n * dt, WARNED)
-            if failure is not None:
-                break
-            bar.update(n)
-            if should_stop is not None and n < n_steps and should_stop():
-                failure = errors.Interrupted(n * dt)
-                break
-        wall = time.perf_counter() - wall0
-    if on_chunk is not None or not parts:
-        cols = _empty()
-    else:
-        cols = {k: np.concatenate([p[k] for p in parts]) for k in COLUMNS}
+
+    def reason(status, corner):
+        if corner < 0:
+            return message(status)
+        name = names[CORNERS[corner]]
+        return f'{name[:2]} damper: {stepper.plugin.status(d, name)}'
+    run = drive(stepper, d, lambda s, steps: columns(s, steps, car, dampers, zr, vr, dt),
+                reason, progress=progress, on_chunk=on_chunk, should_stop=should_stop)
+    cols, failure = run.columns or _empty(), run.failure
     energy = {c: float(stepper.energy_J[i]) for i, c in enumerate(CORNERS)}
-    return Record(cols, dt, dt * every, n_steps if failure is None else n, wall, failure,
+    return Record(cols, dt, dt * every, run.steps, run.wall_s, failure,
                   static={'tire_N': {c: car.loads[c].tire_N for c in CORNERS},
                           'damper_N': dict(car.damper_N),
                           'spring_N': {c: car.loads[c].spring_N for c in CORNERS},

@@ -17,9 +17,8 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from .. import params as P
-from ..damper.damper_params import DamperParams
+from ..damper.damper_params import DamperParams, load_groups
 from ..damper.end_stops import EndStopParams
-from ..errors import InputError
 from .vehicle import VehicleParams
 
 CORNERS = ('fl', 'fr', 'rl', 'rr')
@@ -134,23 +133,10 @@ AXLE_KEYS = ('front', 'rear')
 
 
 def load_dampers(table: dict | None, source: str) -> tuple[DamperParams, dict]:
-    """The ``[damper]`` table of a full car: (all corners, {axle: DamperParams}).
-
-    ``[damper.front]`` / ``[damper.rear]`` are merged over the rest of the
-    table for their axle; the result is validated as a whole damper table.
-    """
-    if table is not None and not isinstance(table, dict):
-        raise InputError(f'{source}: damper must be a table, got {table!r}')
-    table = dict(table or {})
-    overrides = {a: table.pop(a, {}) for a in AXLE_KEYS}
-    base = P.load(DamperParams, table, where='damper', source=source)
-    axles = {}
-    for axle, over in overrides.items():
-        if not isinstance(over, dict):
-            raise InputError(f'{source}: damper.{axle} must be a table, got {over!r}')
-        axles[axle] = P.load(DamperParams, P.merge(P.to_table(base), over),
-                             where=f'damper.{axle}', source=source)
-    return base, axles
+    """The ``[damper]`` table of a full car: (all corners, {axle: DamperParams});
+    ``[damper.front]`` / ``[damper.rear]`` override any key for one axle
+    (``damper_params.load_groups``)."""
+    return load_groups(table, AXLE_KEYS, source)
 
 
 def valid_keys() -> list[str]:

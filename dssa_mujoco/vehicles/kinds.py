@@ -112,6 +112,17 @@ def _road(table: dict, source, types: dict):
     return load_road(road, source, types)
 
 
+def _one_damper(table: dict, source) -> dict:
+    """The ``[damper]``, ``[output]`` and ``[dyno]`` tables of a scenario with one
+    damper, validated: ``Scenario`` fields."""
+    return {'damper': P.load(DamperParams, _section(table, 'damper', source), where='damper',
+                             source=source),
+            'output': P.load(OutputParams, _section(table, 'output', source), where='output',
+                             source=source),
+            'dyno': P.load(DynoParams, _section(table, 'dyno', source), where='dyno',
+                           source=source)}
+
+
 def _check_samples(scn: Scenario, source) -> Scenario:
     info, out = scn.scenario, scn.output
     if info.duration_s < 2 * max(info.timestep_s, 1 / out.sample_hz):
@@ -200,14 +211,7 @@ class QuarterCar(Kind):
                          source=source)
         scn = Scenario(
             scenario=_info(table, source, default_name), road=_road(table, source, ROAD_TYPES),
-            vehicle=vehicle,
-            damper=P.load(DamperParams, _section(table, 'damper', source), where='damper',
-                          source=source),
-            output=P.load(OutputParams, _section(table, 'output', source), where='output',
-                          source=source),
-            dyno=P.load(DynoParams, _section(table, 'dyno', source), where='dyno',
-                        source=source),
-            base_dir=base_dir,
+            vehicle=vehicle, **_one_damper(table, source), base_dir=base_dir,
             tire_contact_length_m=vehicle.tire_contact_length_m if self.tire else 0.0)
         return _check_samples(scn, source)
 
@@ -316,7 +320,8 @@ class PostRig(Kind):
     def valid_keys(self, table):
         from .post_rig import MjcfVehicleParams, PostCorner, valid_keys
         corners = (table.get('vehicle') or {}).get('corners') or {}
-        params = MjcfVehicleParams('', corners={c: PostCorner(damper='', post='') for c in corners})
+        named = {c: PostCorner(damper='', post='') for c in corners}
+        params = MjcfVehicleParams('', corners=named)
         return set(P.valid_keys(ScenarioInfo, 'scenario') + P.valid_keys(DamperParams, 'damper')
                    + P.valid_keys(OutputParams, 'output') + valid_keys(params))
 
@@ -352,16 +357,9 @@ class Dyno(Kind):
 
     def load(self, table, source, base_dir, default_name):
         _check_sections(table, self.sections, source)
-        return Scenario(
-            scenario=_info(table, source, default_name), road=None,
-            vehicle=VehicleParams(),
-            damper=P.load(DamperParams, _section(table, 'damper', source), where='damper',
-                          source=source),
-            output=P.load(OutputParams, _section(table, 'output', source), where='output',
-                          source=source),
-            dyno=P.load(DynoParams, _section(table, 'dyno', source), where='dyno',
-                        source=source),
-            base_dir=base_dir, sections=('dyno',))
+        return Scenario(scenario=_info(table, source, default_name), road=None,
+                        vehicle=VehicleParams(), **_one_damper(table, source),
+                        base_dir=base_dir, sections=('dyno',))
 
     def valid_keys(self, table):
         return set(P.valid_keys(ScenarioInfo, 'scenario') + P.valid_keys(DamperParams, 'damper')

@@ -40,7 +40,7 @@ import numpy as np
 
 from .. import params as P
 from ..damper import end_stops
-from ..damper.damper_params import DamperParams
+from ..damper.damper_params import DamperParams, load_groups
 from ..damper.end_stops import EndStopParams
 from ..errors import InputError
 from ..mj.plugin import DamperPlugin
@@ -145,19 +145,9 @@ def load_vehicle(table: dict | None, source, base_dir: Path | None) -> MjcfVehic
 
 def load_dampers(table: dict | None, corners, source) -> tuple[DamperParams, dict]:
     """The ``[damper]`` table: (all corners, {corner: DamperParams}); a
-    ``[damper.NAME]`` table overrides any key for corner NAME."""
-    if table is not None and not isinstance(table, dict):
-        raise InputError(f'{source}: damper must be a table, got {table!r}')
-    table = dict(table or {})
-    overrides = {c: table.pop(c, {}) for c in corners}
-    base = P.load(DamperParams, table, where='damper', source=source)
-    out = {}
-    for name, over in overrides.items():
-        if not isinstance(over, dict):
-            raise InputError(f'{source}: damper.{name} must be a table, got {over!r}')
-        out[name] = P.load(DamperParams, P.merge(P.to_table(base), over),
-                           where=f'damper.{name}', source=source)
-    return base, out
+    ``[damper.NAME]`` table overrides any key for corner NAME
+    (``damper_params.load_groups``)."""
+    return load_groups(table, corners, source)
 
 
 def valid_keys(params: MjcfVehicleParams | None) -> list[str]:

@@ -273,7 +273,8 @@ def columns(s: Samples, steps: np.ndarray, vehicle: Vehicle, damper, zr: np.ndar
     vb, vp = 0.5 * (vz0[:, BODY] + vz1[:, BODY]), 0.5 * (vz0[:, PISTON] + vz1[:, PISTON])
     k_w = p.washer_upper_k_N_per_m + p.washer_lower_k_N_per_m
     c_w = p.washer_upper_c_Ns_per_m + p.washer_lower_c_Ns_per_m
-    col['top_mount_force_N'] = -loads.washers_N + k_w * (z[:, PISTON] - z[:, BODY]) + c_w * (vp - vb)
+    col['top_mount_force_N'] = (-loads.washers_N + k_w * (z[:, PISTON] - z[:, BODY])
+                                + c_w * (vp - vb))
     col['body_vel_mps'] = vb
     col['road_vel_mps'] = vr[steps]
     col['tube_vel_mps'] = 0.5 * (vz0[:, TUBE] + vz1[:, TUBE])
