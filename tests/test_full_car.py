@@ -328,7 +328,8 @@ def test_compare_writes_the_full_car_report(compared):
     import json
     html = (compared / 'report.html').read_text()
     for words in ('roll, rms', 'pitch, rms', "driver&#x27;s seat", 'fl dynamic tire load',
-                  'rr damper stroke, max', 'data:image/png;base64'):
+                  'rr damper stroke, max', 'data:image/png;base64',
+                  'ISO 2631-1 comfort band at the driver&#x27;s seat'):
         assert words in html
     rows = list(csv.DictReader(open(compared / 'comparison.csv')))
     assert [r['damper_mode'] for r in rows] == ['passive', 'dssa']
@@ -372,3 +373,33 @@ def test_mixed_modes_are_named_honestly(tmp_path):
                  '--set', 'scenario.duration_s=0.5', '--out', str(tmp_path / 'r')]) == 0
     assert json.loads((tmp_path / 'r' / 'metrics.json').read_text())['damper_mode'] == \
         'front-dssa+rear-hard'
+
+
+def test_the_model_files_placeholders_are_the_defaults():
+    """models/full_car.xml holds the package defaults (the build replaces them)."""
+    import mujoco
+
+    from dssa_mujoco.resources import model_path
+    spec = mujoco.MjSpec.from_file(str(model_path('full_car')))
+    v = FullCarParams()
+    for c in CORNERS:
+        assert spec.tendon(f'{c}_spring').stiffness[0] == v.corner(c).spring_k_N_per_m
+    assert tuple(spec.body('body').inertia) == (
+        v.body_roll_inertia_kg_m2, v.body_pitch_inertia_kg_m2,
+        v.body_roll_inertia_kg_m2 + v.body_pitch_inertia_kg_m2)
+
+
+def test_a_full_car_sweep_has_its_angles_and_seat():
+    from dssa_mujoco.apps.sweep import METRIC_KEYS, metric_keys
+    scn = scenario({'type': 'flat'}, duration_s=0.5)
+    keys = metric_keys(scn)
+    assert set(METRIC_KEYS) <= set(keys)
+    assert {'body_pitch_rms_rad', 'body_roll_rms_rad', 'driver_acc_wk_rms_mps2'} <= set(keys)
+    quarter, _ = load_scenario('bump_30kmh')
+    assert metric_keys(quarter) == METRIC_KEYS
+
+
+def test_the_video_panel_names_its_corner():
+    from dssa_mujoco.apps.full_car_render import FullCarScene
+    from dssa_mujoco.apps.render_scene import Scene
+    assert FullCarScene.labels[0] == 'fl damper' and Scene.labels[0] == 'damper force'

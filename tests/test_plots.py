@@ -84,3 +84,25 @@ def test_every_energy_and_characteristic_curve_has_its_own_style(keep_figure, tm
     # energy per cycle: one curve per (mode, velocity), every one its own style
     assert len(energy.get_lines()) == 12
     assert len({style(ln) for ln in energy.get_lines()}) == 12
+
+
+def test_coinciding_tradeoff_points_share_one_label(monkeypatch, tmp_path):
+    """hard is the passive damper by default: one label, "passive = hard"."""
+    from dssa_mujoco.analysis import plots_compare as PC, tradeoff
+    kept = []
+
+    def save(fig, path):
+        fig.canvas.draw()
+        kept.append(fig)
+        return path
+    monkeypatch.setattr(PC, 'save_figure', save)
+    m = {'passive': {tradeoff.X_KEY: 800.0, tradeoff.Y_KEY: 0.9},
+         'hard': {tradeoff.X_KEY: 800.0, tradeoff.Y_KEY: 0.9},
+         'soft': {tradeoff.X_KEY: 900.0, tradeoff.Y_KEY: 0.8},
+         'dssa': {tradeoff.X_KEY: 850.0, tradeoff.Y_KEY: 0.84}}
+    PC.tradeoff(tradeoff.analyse(m), tmp_path / 't.png', 'test')
+    texts = [t.get_text() for t in kept[0].axes[0].texts]
+    assert 'passive = hard' in texts and 'passive' not in texts and 'hard' not in texts
+    assert 'soft' in texts and 'dssa' in texts
+    import matplotlib.pyplot as plt
+    plt.close(kept[0])

@@ -331,3 +331,11 @@ def test_a_stopped_full_car_run_writes_what_it_streamed(tmp_path):
     rows = files.read_run_table(tmp_path, ['t_s', 'fl_tire_force_N'])
     assert m['complete'] is False and m['steps'] == len(rows['t_s']) == 20000
     assert m['fl_tire_force_min_N'] == pytest.approx(rows['fl_tire_force_N'].min(), rel=1e-9)
+
+
+def test_a_short_bump_run_says_its_input_is_not_broadband(tmp_path):
+    scn, _ = load_scenario('bump_30kmh', overrides=['scenario.duration_s=1.2'])
+    _, m = write_run(scn, tmp_path, plots=False)
+    assert m['sprung_resonance_hz'] is None
+    assert 'not broadband' in m['sprung_resonance_note']
+    assert 'does not move' not in m['sprung_resonance_note']
