@@ -35,6 +35,44 @@ def test_fluid_is_conserved_over_many_cycles(hparams, mode):
     assert worst < 1e-9 * rod_volume
 
 
+@pytest.mark.parametrize('mode', ('dssa', 'passive'))
+def test_commit_and_prediction_agree_with_solves_from_afar(hparams, mode):
+    """The coupled step ends its solves early on a small step inside one
+    regime of the valve laws: both of its solves stay within 0.05 Pa (of
+    pressures near 1 MPa) of Newton's method run from 20 kPa away."""
+    carr = hparams.constants(mode)
+    dt = 1e-3
+    t = np.arange(0.0, 3.0, dt)
+    x = 0.02 * np.sin(2 * np.pi * 1.2 * t) + 0.004 * np.sin(2 * np.pi * 11.0 * t)
+    w = hy.new_workspace(carr, x[0])
+    worst = {'commit': 0.0, 'prediction': 0.0}
+    for k in range(1, len(x)):
+        v = (x[k] - x[k - 1]) / dt
+        before = w[hy.W_PC:hy.W_PC + 3].copy()
+        hy.coupled_step(carr, w, x[k - 1], x[k], v, dt)
+        now = w[hy.W_PC:hy.W_PC + 3]
+        full = hy.implicit_step(carr, *before, x[k - 1], x[k], dt, *(before - 2e4))
+        worst['commit'] = max(worst['commit'], np.max(np.abs(np.array(full[:3]) - now)))
+        full = hy.implicit_step(carr, *now, x[k], x[k] + v * dt, dt, *(now - 2e4))
+        pred = w[hy.W_PRED:hy.W_PRED + 3]
+        worst['prediction'] = max(worst['prediction'], np.max(np.abs(np.array(full[:3]) - pred)))
+    assert w[hy.W_STATUS] == 0.0
+    assert worst['commit'] < 0.05 and worst['prediction'] < 0.05, worst
+
+
+def test_blow_off_full_opening_pressure_drop(hparams):
+    """``piston_full_dp``/``body_full_dp`` (the regimes' boundaries): at that
+    total drop the valve behind the shared port is just fully open."""
+    for mode in ('passive', 'hard'):
+        c = hparams.constants(mode)[0]
+        s = hy.piston_flow(hparams.constants(mode), c['piston_full_dp'], 0.3)[3]
+        assert s == pytest.approx(c['piston_rebound'][3], abs=0.05)
+        s = hy.body_flow(hparams.constants(mode), -c['body_full_dp'])[2]
+        assert s == pytest.approx(c['body_compression'][3], abs=0.05)
+        assert c['piston_full_dp'] > c['piston_open_dp'] > 0.0
+        assert c['body_full_dp'] > c['body_open_dp'] > 0.0
+
+
 def test_gas_takes_the_rod_volume(hparams):
     carr = hparams.constants('passive')
     s = hy.static_state(carr)

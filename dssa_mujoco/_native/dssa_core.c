@@ -121,6 +121,15 @@ static const int MAX_ITER = 60;
 // On the last Newton step: convergence is quadratic, so what it leaves is
 // far below it (a step under 0.1 Pa leaves ~1e-8 Pa on pressures of MPa).
 static const double TOL_PA = 0.1;
+// Within one regime (regime() below) the residual is smooth and Newton's
+// method converges quadratically: there a step under TOL_SMOOTH_PA ends the
+// committed step's solve (fluid conserved to 1e-13 of the rod volume over
+// many cycles, tests/test_hydraulics), and one under TOL_PREDICT_PA the
+// prediction's, which sets the force's trapezoidal mean and its tangent and
+// starts the next solve: every bundled road's force and pressures stay
+// within 6e-6 of their range of the solves to 1e-5 Pa.
+static const double TOL_SMOOTH_PA = 1.0;
+static const double TOL_PREDICT_PA = 3.0;
 static const double P_MIN = -1e6;  // pressure floor of a Newton iterate, Pa
 
 void dssa_ds_area(const dssa_hydraulic* c, double x, double out[2]) {
@@ -324,6 +333,27 @@ static void residual_at(const dssa_hydraulic* c, double pc, double pr, double pa
   r->sb = bf[2];
 }
 
+// The branch that each flow and density law takes at (p_c, p_r, p_a), as bits.
+// Every branch's boundary is a level of p_r - p_c, p_a - p_c or one pressure,
+// so the residual is smooth on the segment between two points of one regime.
+static unsigned regime(const dssa_hydraulic* c, double pc, double pr, double pa) {
+  double dp = pr - pc, db = pa - pc;
+  unsigned r = (dp > 0.0) | (db > 0.0) << 1 | (pc >= c->p_vap) << 2 | (pr >= c->p_vap) << 3
+               | (pa >= c->p_vap) << 4;
+  if (dp > 0.0) {  // the rebound blow-off: cracked, fully open
+    r |= (dp > c->piston_open_dp) << 5 | (dp > c->piston_full_dp) << 6;
+  } else {         // the intake valve
+    r |= (-dp > c->piston_compression[DSSA_P_CR]) << 5
+         | (-dp > c->piston_compression[DSSA_DP_FULL]) << 6;
+  }
+  if (db < 0.0) {  // the body blow-off
+    r |= (-db > c->body_open_dp) << 7 | (-db > c->body_full_dp) << 8;
+  } else {         // the suction valve
+    r |= (db > c->body_rebound[DSSA_P_CR]) << 7 | (db > c->body_rebound[DSSA_DP_FULL]) << 8;
+  }
+  return r;
+}
+
 // Solve [[j11, j12, j13], [j21, j22, 0], [j31, 0, j33]] y = b in closed form.
 static void solve_arrow(const residual* r, double b1, double b2, double b3, double y[3]) {
   y[0] = (b1 - r->j12 * b2 / r->j22 - r->j13 * b3 / r->j33)
@@ -332,9 +362,10 @@ static void solve_arrow(const residual* r, double b1, double b2, double b3, doub
   y[2] = (b3 - r->j31 * y[0]) / r->j33;
 }
 
-void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double pa0,
-                        double x0, double x1, double dt, double gc, double gr, double ga,
-                        double sp, double sb, double out[10]) {
+// dssa_implicit_step, ending on a step under tol_smooth within one regime.
+static void implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double pa0,
+                          double x0, double x1, double dt, double gc, double gr, double ga,
+                          double sp, double sb, double tol_smooth, double out[10]) {
   double e[2];
   step_data s;
   s.x1 = x1;
@@ -360,11 +391,14 @@ void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double 
     double d[3];
     solve_arrow(&r, -r.r_c, -r.r_r, -r.r_a, d);
     double full = fmax(fmax(fabs(d[0]), fabs(d[1])), fabs(d[2]));
-    if (full < TOL_PA) {
-      // converged: the last (tiny) Newton step without another residual
-      pc = fmax(pc + d[0], P_MIN);
-      pr = fmax(pr + d[1], P_MIN);
-      pa = fmax(pa + d[2], 1.0);
+    double nc = pc + d[0], nr = pr + d[1], na = pa + d[2];
+    if (full < TOL_PA
+        || (full < tol_smooth && nc > P_MIN && nr > P_MIN && na > 1.0
+            && regime(c, nc, nr, na) == regime(c, pc, pr, pa))) {
+      // converged: the last (small) Newton step without another residual
+      pc = fmax(nc, P_MIN);
+      pr = fmax(nr, P_MIN);
+      pa = fmax(na, 1.0);
       converged = isfinite(pc) && isfinite(pr) && isfinite(pa);
       break;
     }
@@ -403,6 +437,12 @@ void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double 
   out[9] = sb;
 }
 
+void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double pa0,
+                        double x0, double x1, double dt, double gc, double gr, double ga,
+                        double sp, double sb, double out[10]) {
+  implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga, sp, sb, TOL_SMOOTH_PA, out);
+}
+
 // Commit the step x0 -> x1 and predict the next one, x1 -> x1 + v dt, in
 // place on the workspace w (DSSA_W_*).
 void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1, double v,
@@ -415,13 +455,13 @@ void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1,
     ga = fmax(w[DSSA_W_PRED + 2] + w[DSSA_W_SENS + 2] * dx, 1.0);
   }
   double a[10], b[10], f[2];
-  dssa_implicit_step(c, w[DSSA_W_PC], w[DSSA_W_PR], w[DSSA_W_PA], x0, x1, dt, gc, gr, ga,
-                     w[DSSA_W_NODE], w[DSSA_W_NODE + 1], a);
+  implicit_step(c, w[DSSA_W_PC], w[DSSA_W_PR], w[DSSA_W_PA], x0, x1, dt, gc, gr, ga,
+                w[DSSA_W_NODE], w[DSSA_W_NODE + 1], TOL_SMOOTH_PA, a);
   double pc = a[0], pr = a[1], pa = a[2];
   w[DSSA_W_NODE] = a[8];
   w[DSSA_W_NODE + 1] = a[9];
   double x2 = x1 + v * dt;
-  dssa_implicit_step(c, pc, pr, pa, x1, x2, dt, pc, pr, pa, a[8], a[9], b);
+  implicit_step(c, pc, pr, pa, x1, x2, dt, pc, pr, pa, a[8], a[9], TOL_PREDICT_PA, b);
   double qc = b[0], qr = b[1], qa = b[2];
   w[DSSA_W_PC] = pc;
   w[DSSA_W_PR] = pr;

@@ -62,6 +62,8 @@ typedef struct {
   double f_coulomb;            // Coulomb friction, N
   double c_viscous;            // viscous friction, N s/m
   double v_smooth;             // friction smoothing velocity, m/s
+  double piston_full_dp;       // p_r - p_c at which the blow-off is fully open, Pa
+  double body_full_dp;         // p_c - p_a at which the body blow-off is fully open, Pa
 } dssa_hydraulic;
 
 // Layout of the hydraulic workspace (coupled_step).

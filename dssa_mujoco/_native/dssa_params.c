@@ -200,14 +200,14 @@ static void hydraulic_constants(const double* h, int mode, dssa_hydraulic* c) {
   // each assembly: a bleed (orifice + its port) beside a valve, behind a shared port
   struct {
     int bleed, bleed_port, shared;
-    double *k_bleed, *k_orifice, *port, *open_dp;
+    double *k_bleed, *k_orifice, *port, *open_dp, *full_dp;
   } assembly[2] = {
     {H(PISTON_VALVE_BLEED_AREA_M2), H(PISTON_VALVE_BLEED_PORT_AREA_M2),
      H(PISTON_VALVE_REBOUND_CRACK_PA), &c->piston_bleed, &c->piston_bleed_orifice,
-     &c->piston_port, &c->piston_open_dp},
+     &c->piston_port, &c->piston_open_dp, &c->piston_full_dp},
     {H(BODY_VALVE_BLEED_AREA_M2), H(BODY_VALVE_BLEED_PORT_AREA_M2),
      H(BODY_VALVE_COMPRESSION_CRACK_PA), &c->body_bleed, &c->body_bleed_orifice,
-     &c->body_port, &c->body_open_dp},
+     &c->body_port, &c->body_open_dp, &c->body_full_dp},
   };
   for (int i = 0; i < 2; i++) {
     const double* shared = h + assembly[i].shared;  // crack, full open, max flow, port area
@@ -219,6 +219,11 @@ static void hydraulic_constants(const double* h, int mode, dssa_hydraulic* c) {
     *assembly[i].k_orifice = cd_k * bleed;
     *assembly[i].port = a_port;
     *assembly[i].open_dp = shared[0] + a_port * (q[0] * q[0]);
+    // fully open: the node drop at the valve's full opening, its flow and the bleed's
+    // through the shared port
+    dssa_orifice_flow(shared[1], cd_k * bleed, dp_t, q);
+    double q_full = q[0] + shared[2];
+    *assembly[i].full_dp = shared[1] + a_port * (q_full * q_full);
   }
 }
 

@@ -28,6 +28,7 @@ CONSTANTS = np.dtype([
     ('body_open_dp', 'f8'), ('body_rebound', _VALVE), ('body_compression', _VALVE),
     ('ds_mode', 'i8'), ('ds_wh', 'f8'), ('ds_center', 'f8'), ('ds_z1', 'f8'), ('ds_z2', 'f8'),
     ('f_coulomb', 'f8'), ('c_viscous', 'f8'), ('v_smooth', 'f8'),
+    ('piston_full_dp', 'f8'), ('body_full_dp', 'f8'),
 ])
 
 # ``dssa_damper``: kind, hydraulic constants, algebraic law, table.
