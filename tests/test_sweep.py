@@ -80,22 +80,32 @@ def test_results_do_not_depend_on_workers_or_on_dask(tmp_path):
     (tmp_path / 'g.toml').write_text(GRID)
     import distributed
     sw = SW.load_sweep(tmp_path / 'g.toml')
-    for name in ('one', 'two', 'dask'):
+    for name in ('one', 'two', 'threads', 'dask'):
         (tmp_path / name).mkdir()
     one = SW.run_sweep(sw, tmp_path / 'one', workers=1, quiet=True)
     two = SW.run_sweep(sw, tmp_path / 'two', workers=2, quiet=True)
+    threads = SW.run_sweep(sw, tmp_path / 'threads', workers=2, threads=True, quiet=True)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host='127.0.0.1', dashboard_address=None) as cluster:
         dask = SW.run_sweep(sw, tmp_path / 'dask', scheduler=cluster.scheduler_address,
                             quiet=True)
-    texts = [(tmp_path / d / 'results.csv').read_text() for d in ('one', 'two', 'dask')]
+    texts = [(tmp_path / d / 'results.csv').read_text()
+             for d in ('one', 'two', 'dask', 'threads')]
 
     def strip_wall(text):
         rows = list(csv.reader(text.splitlines()))
         i = rows[0].index('wall_s')
         return [r[:i] + r[i + 1:] for r in rows]
-    assert strip_wall(texts[0]) == strip_wall(texts[1]) == strip_wall(texts[2])
-    assert len(one) == len(two) == len(dask) == 4
+    assert strip_wall(texts[0]) == strip_wall(texts[1]) == strip_wall(texts[2]) \
+        == strip_wall(texts[3])
+    assert len(one) == len(two) == len(dask) == len(threads) == 4
+
+
+def test_threads_and_a_scheduler_are_refused_together(tmp_path):
+    (tmp_path / 'g.toml').write_text(GRID)
+    sw = SW.load_sweep(tmp_path / 'g.toml')
+    with pytest.raises(InputError, match='--threads and --scheduler'):
+        SW.run_sweep(sw, tmp_path, threads=True, scheduler='tcp://127.0.0.1:1', quiet=True)
 
 
 def test_pareto_front():
@@ -178,7 +188,8 @@ kind = "grid"
 
 
 @pytest.mark.slow
-def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path):
+@pytest.mark.parametrize('how', [[], ['--threads']], ids=['processes', 'threads'])
+def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path, how):
     import signal
     import subprocess
     import sys
@@ -186,7 +197,7 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path):
     (tmp_path / 's.toml').write_text(SLOW)
     out = tmp_path / 'out'
     cmd = [sys.executable, '-m', 'dssa_mujoco', 'sweep', str(tmp_path / 's.toml'), '--out',
-           str(out), '--quiet', '--workers', '1']
+           str(out), '--quiet', *how, '--workers', '1']
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:

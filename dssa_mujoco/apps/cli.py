@@ -17,6 +17,9 @@ class _Parser(argparse.ArgumentParser):
 def _executor_args(p: argparse.ArgumentParser) -> None:
     p.add_argument('--workers', type=int, default=0,
                    help='local processes (default: one per core)')
+    p.add_argument('--threads', action='store_true',
+                   help='run the workers as threads of this process: no process start or '
+                        'import per worker (MuJoCo steps without the GIL)')
     p.add_argument('--scheduler', metavar='ADDRESS',
                    help='Dask scheduler to run on instead, e.g. tcp://host:8786')
 
@@ -299,7 +302,7 @@ def cmd_sweep(args) -> int:
     if args.workers < 0:
         raise InputError(f'--workers {args.workers}: must be positive')
     rows = SW.run_sweep(sw, out, workers=args.workers, scheduler=args.scheduler,
-                        quiet=args.quiet, should_stop=args.should_stop)
+                        threads=args.threads, quiet=args.quiet, should_stop=args.should_stop)
     SW.plot(sw, rows, out)
     failed = sum(1 for r in rows.values() if r['status'] != 'ok')
     _say(args, f'{len(rows)} variants in {out / "results.csv"}'
@@ -324,7 +327,8 @@ def cmd_optimize(args) -> int:
     OP.read_trials(out / 'trials.csv', study)     # another study's folder: refused now
     try:
         trials = OP.run_study(study, out, workers=args.workers, scheduler=args.scheduler,
-                              quiet=args.quiet, should_stop=args.should_stop)
+                              threads=args.threads, quiet=args.quiet,
+                              should_stop=args.should_stop)
     except OP.StudyInterrupted:
         OP.write_results(study, OP.read_trials(out / 'trials.csv', study), out)
         raise

@@ -217,8 +217,12 @@ def _told(study: Study, t: Trial):
 # the loop -----------------------------------------------------------------------------------
 
 def run_study(study: Study, out: Path, *, workers: int = 0, scheduler: str | None = None,
-              quiet: bool = False, should_stop=None, task=evaluate) -> list[Trial]:
-    """Run the study's remaining evaluations; every trial, old and new."""
+              threads: bool = False, quiet: bool = False, should_stop=None,
+              task=evaluate) -> list[Trial]:
+    """Run the study's remaining evaluations; every trial, old and new.
+
+    ``workers`` local processes (default one per core) or threads of this
+    process (``threads``), or the Dask cluster at ``scheduler``."""
     import optuna
 
     from ..progress import Progress
@@ -256,7 +260,7 @@ def run_study(study: Study, out: Path, *, workers: int = 0, scheduler: str | Non
 
     with Progress(max(todo, 0), 'optimising', enabled=not quiet, unit='trials',
                   delay_s=0.0) as bar:
-        pool, client = executor(workers, scheduler)
+        pool, client = executor(workers, scheduler, threads)
         pending: dict = {}
         try:
             while not stop():

@@ -49,7 +49,7 @@ import hashlib
 import itertools
 import json
 import os
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
@@ -255,8 +255,20 @@ def _cell(v) -> str:
     return files.csv_cell(v, '{:.10g}'.format)
 
 
-def executor(workers: int, scheduler: str | None):
-    """A ``concurrent.futures`` executor: local processes or a Dask cluster."""
+def executor(workers: int, scheduler: str | None, threads: bool = False):
+    """A ``concurrent.futures`` executor: local processes, threads of this
+    process, or a Dask cluster.
+
+    Threads share this process's imports and compiled libraries, so a
+    variant costs its simulation alone: MuJoCo and the compiled stepper
+    release the GIL while they step, and each variant has its own model and
+    data (the results are those of processes, bit for bit)."""
+    if scheduler and threads:
+        raise InputError('--threads and --scheduler: choose one')
+    if threads:
+        from ..mj import library
+        library.load()      # once, before any thread needs it
+        return ThreadPoolExecutor(max_workers=workers), None
     if scheduler:
         try:
             from distributed import Client
@@ -272,8 +284,12 @@ def executor(workers: int, scheduler: str | None):
 
 
 def run_sweep(sweep: Sweep, out: Path, *, workers: int = 0, scheduler: str | None = None,
-              quiet: bool = False, should_stop=None, task=run_variant) -> dict[str, dict]:
+              threads: bool = False, quiet: bool = False, should_stop=None,
+              task=run_variant) -> dict[str, dict]:
     """Run the missing or failed variants; returns every row by variant key.
+
+    ``workers`` local processes (default one per core), or as many threads
+    of this process (``threads``), or the Dask cluster at ``scheduler``.
 
     ``task(base, overrides) -> metrics`` runs one variant (``run_variant``);
     ``should_stop()`` true ends the sweep with ``SweepInterrupted`` once the
@@ -305,14 +321,17 @@ def run_sweep(sweep: Sweep, out: Path, *, workers: int = 0, scheduler: str | Non
             finished += 1
             bar.update(finished)
 
-        if scheduler:
-            pool, client = executor(workers, scheduler)
+        if scheduler or threads:
+            pool, client = executor(workers, scheduler, threads)
             try:
                 _drain({pool.submit(task, sweep.base, variant_overrides(sweep, v)): v
                               for v in todo}, record, stop)
             finally:
-                pool.shutdown(wait=not stop())
-                client.close()
+                if client is not None:
+                    pool.shutdown(wait=not stop())
+                    client.close()
+                else:   # threads cannot be killed: a stop cancels the waiting variants
+                    pool.shutdown(wait=True, cancel_futures=stop())   # and lets one each end
         else:
             _run_local(sweep, todo, workers, task, record, stop)
     _write_results(results, sweep, rows)
