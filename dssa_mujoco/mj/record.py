@@ -39,6 +39,17 @@ class Record:
         return None if self.failure is None else str(self.failure)
 
 
+def rows_times(rows: np.ndarray, samples: np.ndarray) -> np.ndarray:
+    """``samples @ rows.T``: each sample (a row of qpos or qvel) times each of
+    ``rows`` (heights or rates of the model's parts), shape (samples, rows).
+
+    Evaluated by ``einsum``'s own loop rather than BLAS: a chunk's product
+    is big enough for OpenBLAS to wake its threads, which then spin on every
+    core for a while after it, taking the cores from the other workers of a
+    sweep or a batched run."""
+    return np.einsum('sj,rj->sr', samples, rows)
+
+
 def sample_every(timestep_s: float, sample_hz: float) -> int:
     """Steps between output samples: every step up to ``sample_hz``."""
     return max(1, int(round(1.0 / (timestep_s * sample_hz))))

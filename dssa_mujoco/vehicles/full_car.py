@@ -31,7 +31,7 @@ import numpy as np
 from ..damper.dampers import make_damper
 from ..mj.plugin import DamperPlugin
 from ..mj.driver import CHUNK_STEPS, drive
-from ..mj.record import Record, damper_columns, hydraulic_columns, sample_every
+from ..mj.record import Record, damper_columns, hydraulic_columns, rows_times, sample_every
 from ..mj.status import message
 from ..mj.stepper import Base, Corner, Samples, Stepper, trapezoidal_model, trapezoidal_split
 from .full_car_model import CG, DRIVER, FullCar, build
@@ -132,7 +132,7 @@ def columns(s: Samples, steps: np.ndarray, car: FullCar, dampers: dict, zr: np.n
     at each step's start, velocities the mean over the steps before and after,
     accelerations their difference (as the quarter car's)."""
     h = car.heights
-    z, vz0, vz1 = s.qpos @ h.T, s.qvel0 @ h.T, s.qvel1 @ h.T
+    z, vz0, vz1 = (rows_times(h, x) for x in (s.qpos, s.qvel0, s.qvel1))
     q_pitch, q_roll = car.q['pitch'], car.q['roll']
     col = {'t_s': steps * dt, 'body_z_m': z[:, CG], 'body_vel_mps': 0.5 * (vz0[:, CG] + vz1[:, CG]),
            'body_acc_mps2': (vz1[:, CG] - vz0[:, CG]) / dt,
