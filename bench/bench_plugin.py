@@ -12,7 +12,9 @@ Prints medians and ratios (only ratios within one run mean anything):
    damper on the plugin shows what the plugin itself costs;
 2. batched: ``mujoco.rollout`` of several variants on all cores with the
    plugin, in steps per second, against the bare car's batched rollout on
-   the same threads: target at least 0.8 of its throughput.
+   the same threads: target at least 0.8 of its throughput; and each car's
+   speed-up of the batch over one thread (equal speed-ups: the threads lose
+   nothing to each other, the batched ratio is the single-thread cost).
 """
 
 from __future__ import annotations
@@ -142,6 +144,12 @@ def main(argv=None) -> int:
                           rate['dssa'] / rate['bare'] >= 0.8))
     print(f'  {"batched throughput, linear damper on the plugin / bare":58s} '
           f'{rate["linear"] / rate["bare"]:>10.2f}')
+    # What the threads add: batched steps/s over one thread's.  Equal for the
+    # bare car and the DSSA, the batched loss is the single-thread cost and
+    # nothing else (no shared cache line, lock or dispatch).
+    gain = {k: rate[k] / (steps / one[k] / 1e3) for k in rate}
+    print(f'  {"speed-up of the batch on " + str(threads) + " threads over one thread":58s} '
+          f'bare {gain["bare"]:.2f}, linear plugin {gain["linear"]:.2f}, DSSA {gain["dssa"]:.2f}')
     print(f'{sum(results)} of {len(results)} targets met')
     return 0
 
