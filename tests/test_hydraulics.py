@@ -35,11 +35,35 @@ def test_fluid_is_conserved_over_many_cycles(hparams, mode):
     assert worst < 1e-9 * rod_volume
 
 
+@pytest.mark.parametrize('mode', HYD)
+def test_the_coupled_step_conserves_fluid_over_many_cycles(hparams, mode):
+    """The coupled step carries the oil contents and advances them by the
+    balances: their sum stays put to round-off, and the contents its
+    pressures imply within the Python step's bar."""
+    carr = hparams.constants(mode)
+    dt = 1e-3
+    _, x = sine_stroke(0.03, 3.0, 12, dt)
+    w = hy.new_workspace(carr, x[0])
+    m = hy.W_M
+    total0 = w[m] + w[m + 1] - w[m + 2]
+    implied0 = hy.fluid_content(carr, hy.State(*w[:3]), x[0])
+    drift = implied = 0.0
+    for k in range(1, len(x)):
+        hy.coupled_step(carr, w, x[k - 1], x[k], (x[k] - x[k - 1]) / dt, dt)
+        drift = max(drift, abs(w[m] + w[m + 1] - w[m + 2] - total0))
+        implied = max(implied, abs(hy.fluid_content(carr, hy.State(*w[:3]), x[k]) - implied0))
+    rod_volume = carr[0]['a_rod'] * 0.06
+    assert w[hy.W_STATUS] == 0.0
+    assert drift < 1e-12 * rod_volume
+    assert implied < 1e-9 * rod_volume
+
+
 @pytest.mark.parametrize('mode', ('dssa', 'passive'))
 def test_commit_and_prediction_agree_with_solves_from_afar(hparams, mode):
     """The coupled step ends its solves early on a small step inside one
-    regime of the valve laws: both of its solves stay within 0.05 Pa (of
-    pressures near 1 MPa) of Newton's method run from 20 kPa away."""
+    regime of the valve laws (100 Pa for the committed step, 3 Pa for the
+    prediction): they stay within 1 Pa and 0.05 Pa (of pressures near 1 MPa)
+    of Newton's method run from 20 kPa away."""
     carr = hparams.constants(mode)
     dt = 1e-3
     t = np.arange(0.0, 3.0, dt)
@@ -57,7 +81,7 @@ def test_commit_and_prediction_agree_with_solves_from_afar(hparams, mode):
         pred = w[hy.W_PRED:hy.W_PRED + 3]
         worst['prediction'] = max(worst['prediction'], np.max(np.abs(np.array(full[:3]) - pred)))
     assert w[hy.W_STATUS] == 0.0
-    assert worst['commit'] < 0.05 and worst['prediction'] < 0.05, worst
+    assert worst['commit'] < 1.0 and worst['prediction'] < 0.05, worst
 
 
 def test_blow_off_full_opening_pressure_drop(hparams):

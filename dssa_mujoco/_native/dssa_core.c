@@ -15,7 +15,9 @@
 //     d/dt [V_c e(p_c)] = F_p + F_b,  d/dt [V_r e(p_r)] = -F_p,  d/dt V_g = F_b,
 // with F = e_up Q the content flow of each valve assembly (upstream density).
 // Backward Euler over a step, Newton's method with the closed-form solution
-// of the arrow-shaped 3x3 Jacobian.  The rod force (eq. 24) is
+// of the arrow-shaped 3x3 Jacobian; the coupled step carries the contents
+// (m_c, m_r, V_g) and advances them by these balances, so that no oil is made
+// or lost whatever the solve leaves.  The rod force (eq. 24) is
 //     F = (p_r - p_atm) A_r - (p_c - p_atm) A_p + F_fric(v).
 
 #include "dssa_core.h"
@@ -122,13 +124,20 @@ static const int MAX_ITER = 60;
 // far below it (a step under 0.1 Pa leaves ~1e-8 Pa on pressures of MPa).
 static const double TOL_PA = 0.1;
 // Within one regime (regime() below) the residual is smooth and Newton's
-// method converges quadratically: there a step under TOL_SMOOTH_PA ends the
-// committed step's solve (fluid conserved to 1e-13 of the rod volume over
-// many cycles, tests/test_hydraulics), and one under TOL_PREDICT_PA the
-// prediction's, which sets the force's trapezoidal mean and its tangent and
-// starts the next solve: every bundled road's force and pressures stay
-// within 6e-6 of their range of the solves to 1e-5 Pa.
+// method converges quadratically, so a larger last step ends a solve:
+//   TOL_SMOOTH_PA   a step from pressures (dssa_implicit_step), whose next
+//                   step's contents come from its pressures: fluid conserved
+//                   to 1e-13 of the rod volume over many cycles;
+//   TOL_COMMIT_PA   the coupled step's committed step, whose contents follow
+//                   the balances (conserved exactly): within 1 Pa of a full
+//                   solve;
+//   TOL_PREDICT_PA  its prediction, which sets the force's trapezoidal mean
+//                   and its tangent (linear in its error) and starts the
+//                   next solve.
+// Every bundled road's force and pressures stay within 6e-6 of their range
+// of solves to 1e-5 Pa (tests/test_hydraulics, docs/damper_model.md).
 static const double TOL_SMOOTH_PA = 1.0;
+static const double TOL_COMMIT_PA = 100.0;
 static const double TOL_PREDICT_PA = 3.0;
 static const double P_MIN = -1e6;  // pressure floor of a Newton iterate, Pa
 
@@ -279,11 +288,21 @@ typedef struct {
   double dfx;   // d(F_p)/dx at fixed pressures
   double ec, er;
   double sp, sb;
+  double fp, fb;                    // content flows F_p (rebound -> compression), F_b
+  double fp_c, fp_r, fb_c, fb_a;    // their derivatives: dF_p/dp_c, dF_p/dp_r, ...
 } residual;
 
 typedef struct {
   double x1, dt, v_c1, v_r1, m_c0, m_r0, vg_0;
 } step_data;
+
+// A solved step: the pressures at its end and their sensitivities to its end
+// stroke; the contents there (m_c, m_r, V_g) by the balances; the blow-offs'
+// node drops; Newton's iterations and whether it converged.
+typedef struct {
+  double p[3], sens[3], m[3], sp, sb;
+  int it, converged;
+} solved;
 
 static void residual_at(const dssa_hydraulic* c, double pc, double pr, double pa,
                         const step_data* s, double sp, double sb, residual* r) {
@@ -331,6 +350,12 @@ static void residual_at(const dssa_hydraulic* c, double pc, double pr, double pa
   r->er = er[0];
   r->sp = pf[3];
   r->sb = bf[2];
+  r->fp = fp[0];
+  r->fb = fb[0];
+  r->fp_r = fp[1];
+  r->fp_c = fp[2];
+  r->fb_a = fb[1];
+  r->fb_c = fb[2];
 }
 
 // The branch that each flow and density law takes at (p_c, p_r, p_a), as bits.
@@ -362,23 +387,23 @@ static void solve_arrow(const residual* r, double b1, double b2, double b3, doub
   y[2] = (b3 - r->j31 * y[0]) / r->j33;
 }
 
-// dssa_implicit_step, ending on a step under tol_smooth within one regime.
-static void implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double pa0,
-                          double x0, double x1, double dt, double gc, double gr, double ga,
-                          double sp, double sb, double tol_smooth, double out[10]) {
-  double e[2];
+// One backward-Euler step from the contents m0 = (m_c, m_r, V_g) at its start
+// to the stroke x1, by Newton's method from the pressures g, ending on a step
+// under tol_smooth within one regime (or TOL_PA).  The contents at its end
+// are the balances' m0 + dt (F_p + F_b, -F_p, F_b), with the flows at the
+// accepted pressures (to first order from the last evaluation): the oil is
+// conserved exactly, whatever the solve left.
+static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1, double dt,
+                         const double g[3], double sp, double sb, double tol_smooth) {
   step_data s;
   s.x1 = x1;
   s.dt = dt;
-  double v_c0 = c->a_p * (c->l_c + x0), v_r0 = c->a_r * (c->l_r - x0);
   s.v_c1 = c->a_p * (c->l_c + x1);
   s.v_r1 = c->a_r * (c->l_r - x1);
-  dssa_density_ratio(c, pc0, e);
-  s.m_c0 = v_c0 * e[0];
-  dssa_density_ratio(c, pr0, e);
-  s.m_r0 = v_r0 * e[0];
-  s.vg_0 = dssa_gas_volume(c, pa0);
-  double pc = gc, pr = gr, pa = ga;
+  s.m_c0 = m0[0];
+  s.m_r0 = m0[1];
+  s.vg_0 = m0[2];
+  double pc = g[0], pr = g[1], pa = g[2];
   residual r;
   residual_at(c, pc, pr, pa, &s, sp, sb, &r);
   sp = r.sp;
@@ -386,6 +411,7 @@ static void implicit_step(const dssa_hydraulic* c, double pc0, double pr0, doubl
   double norm = fabs(r.r_c) + fabs(r.r_r) + fabs(r.r_a);
   int converged = 0;
   int it = 0;
+  double at[3] = {pc, pr, pa};   // where the residual was last evaluated
   while (it < MAX_ITER) {
     it++;
     double d[3];
@@ -396,6 +422,9 @@ static void implicit_step(const dssa_hydraulic* c, double pc0, double pr0, doubl
         || (full < tol_smooth && nc > P_MIN && nr > P_MIN && na > 1.0
             && regime(c, nc, nr, na) == regime(c, pc, pr, pa))) {
       // converged: the last (small) Newton step without another residual
+      at[0] = pc;
+      at[1] = pr;
+      at[2] = pa;
       pc = fmax(nc, P_MIN);
       pr = fmax(nr, P_MIN);
       pa = fmax(na, 1.0);
@@ -423,64 +452,89 @@ static void implicit_step(const dssa_hydraulic* c, double pc0, double pr0, doubl
     norm = new_norm;
   }
   // sensitivity d(p)/d(x1) = -J^-1 dR/dx1 at the solution
-  double sens[3];
-  solve_arrow(&r, -(c->a_p * r.ec - dt * r.dfx), -(-c->a_r * r.er + dt * r.dfx), 0.0, sens);
-  out[0] = pc;
-  out[1] = pr;
-  out[2] = pa;
-  out[3] = sens[0];
-  out[4] = sens[1];
-  out[5] = sens[2];
-  out[6] = it;
-  out[7] = converged;
-  out[8] = sp;
-  out[9] = sb;
+  solved out;
+  solve_arrow(&r, -(c->a_p * r.ec - dt * r.dfx), -(-c->a_r * r.er + dt * r.dfx), 0.0, out.sens);
+  out.p[0] = pc;
+  out.p[1] = pr;
+  out.p[2] = pa;
+  // the flows at the accepted pressures (to first order from the last evaluation)
+  double fp = r.fp + r.fp_c * (pc - at[0]) + r.fp_r * (pr - at[1]);
+  double fb = r.fb + r.fb_c * (pc - at[0]) + r.fb_a * (pa - at[2]);
+  out.m[0] = m0[0] + dt * (fp + fb);
+  out.m[1] = m0[1] - dt * fp;
+  out.m[2] = m0[2] + dt * fb;
+  out.sp = sp;
+  out.sb = sb;
+  out.it = it;
+  out.converged = converged;
+  return out;
+}
+
+// The oil contents (m_c, m_r, V_g) at pressures p and stroke x (equation of state).
+static void contents(const dssa_hydraulic* c, const double p[3], double x, double m[3]) {
+  double e[2];
+  dssa_density_ratio(c, p[0], e);
+  m[0] = c->a_p * (c->l_c + x) * e[0];
+  dssa_density_ratio(c, p[1], e);
+  m[1] = c->a_r * (c->l_r - x) * e[0];
+  m[2] = dssa_gas_volume(c, p[2]);
 }
 
 void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double pa0,
                         double x0, double x1, double dt, double gc, double gr, double ga,
                         double sp, double sb, double out[10]) {
-  implicit_step(c, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga, sp, sb, TOL_SMOOTH_PA, out);
+  double p0[3] = {pc0, pr0, pa0}, m0[3], g[3] = {gc, gr, ga};
+  contents(c, p0, x0, m0);
+  solved a = solve_step(c, m0, x1, dt, g, sp, sb, TOL_SMOOTH_PA);
+  for (int i = 0; i < 3; i++) {
+    out[i] = a.p[i];
+    out[3 + i] = a.sens[i];
+  }
+  out[6] = a.it;
+  out[7] = a.converged;
+  out[8] = a.sp;
+  out[9] = a.sb;
 }
 
 // Commit the step x0 -> x1 and predict the next one, x1 -> x1 + v dt, in
-// place on the workspace w (DSSA_W_*).
+// place on the workspace w (DSSA_W_*).  The committed step is solved from
+// the contents at x0, starting from the last prediction moved along its
+// sensitivities to the stroke actually reached; the prediction from the
+// committed contents.  The contents follow the balances (solve_step): the
+// oil is conserved exactly, so the committed step may end on a step under
+// TOL_COMMIT_PA within one regime.
 void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1, double v,
                        double dt) {
-  double gc = w[DSSA_W_PC], gr = w[DSSA_W_PR], ga = w[DSSA_W_PA];
+  (void)x0;  // the committed contents carry the step's start
+  double g[3] = {w[DSSA_W_PC], w[DSSA_W_PR], w[DSSA_W_PA]};
   if (w[DSSA_W_X_PRED] == w[DSSA_W_X_PRED]) {  // not NaN: a prediction exists
     double dx = x1 - w[DSSA_W_X_PRED];
-    gc = fmax(w[DSSA_W_PRED] + w[DSSA_W_SENS] * dx, P_MIN);
-    gr = fmax(w[DSSA_W_PRED + 1] + w[DSSA_W_SENS + 1] * dx, P_MIN);
-    ga = fmax(w[DSSA_W_PRED + 2] + w[DSSA_W_SENS + 2] * dx, 1.0);
+    g[0] = fmax(w[DSSA_W_PRED] + w[DSSA_W_SENS] * dx, P_MIN);
+    g[1] = fmax(w[DSSA_W_PRED + 1] + w[DSSA_W_SENS + 1] * dx, P_MIN);
+    g[2] = fmax(w[DSSA_W_PRED + 2] + w[DSSA_W_SENS + 2] * dx, 1.0);
   }
-  double a[10], b[10], f[2];
-  implicit_step(c, w[DSSA_W_PC], w[DSSA_W_PR], w[DSSA_W_PA], x0, x1, dt, gc, gr, ga,
-                w[DSSA_W_NODE], w[DSSA_W_NODE + 1], TOL_SMOOTH_PA, a);
-  double pc = a[0], pr = a[1], pa = a[2];
-  w[DSSA_W_NODE] = a[8];
-  w[DSSA_W_NODE + 1] = a[9];
-  double x2 = x1 + v * dt;
-  implicit_step(c, pc, pr, pa, x1, x2, dt, pc, pr, pa, a[8], a[9], TOL_PREDICT_PA, b);
-  double qc = b[0], qr = b[1], qa = b[2];
-  w[DSSA_W_PC] = pc;
-  w[DSSA_W_PR] = pr;
-  w[DSSA_W_PA] = pa;
+  solved a = solve_step(c, w + DSSA_W_M, x1, dt, g, w[DSSA_W_NODE], w[DSSA_W_NODE + 1],
+                        TOL_COMMIT_PA);
+  double x2 = x1 + v * dt, f[2];
+  solved b = solve_step(c, a.m, x2, dt, a.p, a.sp, a.sb, TOL_PREDICT_PA);
+  double pc = a.p[0], pr = a.p[1], qc = b.p[0], qr = b.p[1];
+  for (int i = 0; i < 3; i++) {
+    w[DSSA_W_PC + i] = a.p[i];
+    w[DSSA_W_M + i] = a.m[i];
+    w[DSSA_W_PRED + i] = b.p[i];
+    w[DSSA_W_SENS + i] = b.sens[i];
+  }
+  w[DSSA_W_NODE] = a.sp;
+  w[DSSA_W_NODE + 1] = a.sb;
   w[DSSA_W_FORCE] = dssa_rod_force(c, pc, pr, v);
   w[DSSA_W_F_PRED] = dssa_rod_force(c, qc, qr, v);
   // a cavitating chamber's pressure no longer follows the stroke
   dssa_friction(c, v, f);
-  w[DSSA_W_TANGENT] = dt * ((qr > c->p_vap ? c->a_r * b[4] : 0.0)
-                            - (qc > c->p_vap ? c->a_p * b[3] : 0.0)) + f[1];
+  w[DSSA_W_TANGENT] = dt * ((qr > c->p_vap ? c->a_r * b.sens[1] : 0.0)
+                            - (qc > c->p_vap ? c->a_p * b.sens[0] : 0.0)) + f[1];
   w[DSSA_W_CAV] = fmin(pc, pr) < c->p_vap ? 1.0 : 0.0;
-  w[DSSA_W_PRED] = qc;
-  w[DSSA_W_PRED + 1] = qr;
-  w[DSSA_W_PRED + 2] = qa;
-  w[DSSA_W_SENS] = b[3];
-  w[DSSA_W_SENS + 1] = b[4];
-  w[DSSA_W_SENS + 2] = b[5];
   w[DSSA_W_X_PRED] = x2;
-  w[DSSA_W_STATUS] = (a[7] != 0.0 && b[7] != 0.0) ? 0.0 : 1.0;
+  w[DSSA_W_STATUS] = (a.converged && b.converged) ? 0.0 : 1.0;
 }
 
 //---------------------------------- any damper ----------------------------------------------------
@@ -541,6 +595,7 @@ void dssa_rest_state(const dssa_damper* d, double* w, double x) {
     w[DSSA_W_PC] = w[DSSA_W_PR] = w[DSSA_W_PA] = p0;
     w[DSSA_W_PRED] = w[DSSA_W_PRED + 1] = w[DSSA_W_PRED + 2] = p0;
     w[DSSA_W_X_PRED] = NAN;
+    contents(c, w + DSSA_W_PC, x, w + DSSA_W_M);
   }
 }
 
