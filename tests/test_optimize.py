@@ -178,6 +178,20 @@ def test_the_dask_path_gives_a_study(tmp_path):
     assert len(trials) == 4 and all(t.status == 'ok' for t in trials)
 
 
+def test_a_study_on_threads_gives_the_metrics_of_processes(tmp_path):
+    path = tmp_path / 'two.toml'
+    path.write_text(TWO.format(travel=1.0).replace('budget = 10', 'budget = 3'))
+    study = load_study(path)
+    (tmp_path / 'threads').mkdir()
+    (tmp_path / 'processes').mkdir()
+    threads = O.run_study(study, tmp_path / 'threads', workers=2, threads=True, quiet=True)
+    processes = O.run_study(study, tmp_path / 'processes', workers=1, quiet=True)
+    assert len(threads) == 3 and all(t.status == 'ok' for t in threads)
+    first = {t.number: t for t in threads}[0], {t.number: t for t in processes}[0]
+    assert first[0].values == first[1].values            # the study's start values
+    assert first[0].metrics == first[1].metrics
+
+
 BAD = [
     ('[study]\nscenario = "bump_30kmh"\nbudget = 0\n', r"study.budget = 0 must be a positive"),
     ('[study]\nscenario = "bump_30kmh"\nbudget = 4\nfoo = 1\n', r"unknown key study.'foo'"),
