@@ -25,13 +25,18 @@
 #include <math.h>
 #include <string.h>
 
+// fmax without the call into libm that the compiler emits for it (the same
+// rule for NaN: the other argument).
+static inline double max2(double a, double b) { return (a > b || b != b) ? a : b; }
+
 //---------------------------------- flow laws -----------------------------------------------------
 
 void dssa_orifice_flow(double dp, double k, double dp_t, double out[2]) {
   double s = dp * dp + dp_t * dp_t;
   double r = 1.0 / sqrt(sqrt(s));  // s^(-1/4)
+  double r2 = r * r;
   out[0] = k * dp * r;
-  out[1] = k * (0.5 * dp * dp + dp_t * dp_t) * r / s;
+  out[1] = k * (0.5 * dp * dp + dp_t * dp_t) * (r * r2 * r2);  // r / s = r^5
 }
 
 void dssa_valve_flow(double dp, const double* law, double out[2]) {
@@ -260,8 +265,8 @@ void dssa_friction(const dssa_hydraulic* c, double v, double out[2]) {
 // a cavitating chamber pushes with p_vap.
 double dssa_rod_force(const dssa_hydraulic* c, double p_c, double p_r, double v) {
   double f[2];
-  p_c = fmax(p_c, c->p_vap);
-  p_r = fmax(p_r, c->p_vap);
+  p_c = max2(p_c, c->p_vap);
+  p_r = max2(p_r, c->p_vap);
   dssa_friction(c, v, f);
   return (p_r - c->p_atm) * c->a_r - (p_c - c->p_atm) * c->a_p + f[0];
 }
@@ -290,6 +295,7 @@ typedef struct {
   double sp, sb;
   double fp, fb;                    // content flows F_p (rebound -> compression), F_b
   double fp_c, fp_r, fb_c, fb_a;    // their derivatives: dF_p/dp_c, dF_p/dp_r, ...
+  double i22, i33, i_schur;         // 1/j22, 1/j33, 1/(j11 - j12 j21/j22 - j13 j31/j33)
 } residual;
 
 typedef struct {
@@ -344,7 +350,10 @@ static void residual_at(const dssa_hydraulic* c, double pc, double pr, double pa
   r->j22 = s->v_r1 * er[1] + dt * fp[1];
   r->j31 = dt * fb[2];
   r->j33 = vg / (c->n_gas * pa) + dt * fb[1];
-  double e_up = pf[0] != 0.0 ? fp[0] / pf[0] : ec[0];
+  r->i22 = 1.0 / r->j22;
+  r->i33 = 1.0 / r->j33;
+  r->i_schur = 1.0 / (r->j11 - r->j12 * r->j21 * r->i22 - r->j13 * r->j31 * r->i33);
+  double e_up = pf[0] >= 0.0 ? orr[0] : oc[0];   // the upstream density (content_flow)
   r->dfx = e_up * pf[2];
   r->ec = ec[0];
   r->er = er[0];
@@ -379,12 +388,13 @@ static unsigned regime(const dssa_hydraulic* c, double pc, double pr, double pa)
   return r;
 }
 
-// Solve [[j11, j12, j13], [j21, j22, 0], [j31, 0, j33]] y = b in closed form.
+// Solve [[j11, j12, j13], [j21, j22, 0], [j31, 0, j33]] y = b in closed form
+// (residual_at keeps 1/j22, 1/j33 and the inverse of the Schur complement).
 static void solve_arrow(const residual* r, double b1, double b2, double b3, double y[3]) {
-  y[0] = (b1 - r->j12 * b2 / r->j22 - r->j13 * b3 / r->j33)
-         / (r->j11 - r->j12 * r->j21 / r->j22 - r->j13 * r->j31 / r->j33);
-  y[1] = (b2 - r->j21 * y[0]) / r->j22;
-  y[2] = (b3 - r->j31 * y[0]) / r->j33;
+  double u = b2 * r->i22, w = b3 * r->i33;
+  y[0] = (b1 - r->j12 * u - r->j13 * w) * r->i_schur;
+  y[1] = u - r->j21 * r->i22 * y[0];
+  y[2] = w - r->j31 * r->i33 * y[0];
 }
 
 // One backward-Euler step from the contents m0 = (m_c, m_r, V_g) at its start
@@ -416,7 +426,7 @@ static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1,
     it++;
     double d[3];
     solve_arrow(&r, -r.r_c, -r.r_r, -r.r_a, d);
-    double full = fmax(fmax(fabs(d[0]), fabs(d[1])), fabs(d[2]));
+    double full = max2(max2(fabs(d[0]), fabs(d[1])), fabs(d[2]));
     double nc = pc + d[0], nr = pr + d[1], na = pa + d[2];
     if (full < TOL_PA
         || (full < tol_smooth && nc > P_MIN && nr > P_MIN && na > 1.0
@@ -425,18 +435,18 @@ static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1,
       at[0] = pc;
       at[1] = pr;
       at[2] = pa;
-      pc = fmax(nc, P_MIN);
-      pr = fmax(nr, P_MIN);
-      pa = fmax(na, 1.0);
+      pc = max2(nc, P_MIN);
+      pr = max2(nr, P_MIN);
+      pa = max2(na, 1.0);
       converged = isfinite(pc) && isfinite(pr) && isfinite(pa);
       break;
     }
     // backtrack while the residual grows (valve kinks), but always move
     double step = 1.0, npc = pc, npr = pr, npa = pa, new_norm = norm;
     for (int k = 0; k < 12; k++) {
-      npc = fmax(pc + step * d[0], P_MIN);
-      npr = fmax(pr + step * d[1], P_MIN);
-      npa = fmax(pa + step * d[2], 1.0);
+      npc = max2(pc + step * d[0], P_MIN);
+      npr = max2(pr + step * d[1], P_MIN);
+      npa = max2(pa + step * d[2], 1.0);
       residual_at(c, npc, npr, npa, &s, sp, sb, &r);
       sp = r.sp;
       sb = r.sb;
@@ -509,9 +519,9 @@ void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1,
   double g[3] = {w[DSSA_W_PC], w[DSSA_W_PR], w[DSSA_W_PA]};
   if (w[DSSA_W_X_PRED] == w[DSSA_W_X_PRED]) {  // not NaN: a prediction exists
     double dx = x1 - w[DSSA_W_X_PRED];
-    g[0] = fmax(w[DSSA_W_PRED] + w[DSSA_W_SENS] * dx, P_MIN);
-    g[1] = fmax(w[DSSA_W_PRED + 1] + w[DSSA_W_SENS + 1] * dx, P_MIN);
-    g[2] = fmax(w[DSSA_W_PRED + 2] + w[DSSA_W_SENS + 2] * dx, 1.0);
+    g[0] = max2(w[DSSA_W_PRED] + w[DSSA_W_SENS] * dx, P_MIN);
+    g[1] = max2(w[DSSA_W_PRED + 1] + w[DSSA_W_SENS + 1] * dx, P_MIN);
+    g[2] = max2(w[DSSA_W_PRED + 2] + w[DSSA_W_SENS + 2] * dx, 1.0);
   }
   solved a = solve_step(c, w + DSSA_W_M, x1, dt, g, w[DSSA_W_NODE], w[DSSA_W_NODE + 1],
                         TOL_COMMIT_PA);
@@ -646,8 +656,8 @@ int dssa_drive_stroke(const dssa_damper* d, const double* x, int64_t n, double d
     dssa_step_result r = dssa_damper_step(d, w, x0, x[k], (x[k] - x0) / dt, dt);
     force[k] = r.force;
     if (hydraulic) {
-      p_c[k] = fmax(w[DSSA_W_PC], d->h.p_vap);
-      p_r[k] = fmax(w[DSSA_W_PR], d->h.p_vap);
+      p_c[k] = max2(w[DSSA_W_PC], d->h.p_vap);
+      p_r[k] = max2(w[DSSA_W_PR], d->h.p_vap);
       p_a[k] = w[DSSA_W_PA];
       cav[k] = w[DSSA_W_CAV];
     } else {
@@ -804,8 +814,8 @@ void dssa_steady_state(const dssa_hydraulic* c, double v, double x, double out[3
       new_c = brent(cavity_balance, &s, p_vap, 1e9, XTOL, RTOL, ITER);
     }
     double ec[2], er[2];
-    dssa_density_ratio(c, fmax(new_c, p_vap), ec);
-    dssa_density_ratio(c, fmax(new_r, p_vap), er);
+    dssa_density_ratio(c, max2(new_c, p_vap), ec);
+    dssa_density_ratio(c, max2(new_r, p_vap), er);
     double v_g = v_c * ec[0] + v_r * er[0] - content0;
     double new_a = c->p_g0 * pow(c->v_g0 / v_g, c->n_gas);
     int done = fabs(new_c - p_c) + fabs(new_r - p_r) + fabs(new_a - p_a) < 1e-6;
