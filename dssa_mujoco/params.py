@@ -388,6 +388,12 @@ def numeric_leaves(obj, prefix: str = '', skip=()):
 
 def valid_keys(cls, prefix: str = '') -> list[str]:
     """Every dotted leaf key of a parameter class."""
+    return list(_valid_keys(cls, prefix))
+
+
+@functools.lru_cache(maxsize=None)
+def _valid_keys(cls, prefix: str) -> tuple[str, ...]:
+    # a class's keys never change: every variant of a sweep asks for the same ones
     keys = []
     names = {key_of(f): f.name for f in dataclasses.fields(cls)}
     for f in dataclasses.fields(cls):
@@ -395,8 +401,8 @@ def valid_keys(cls, prefix: str = '') -> list[str]:
         key = _where(prefix, key_of(f))
         if 'overrides' in f.metadata:     # the keys of the table it overrides
             tp = _type_of(cls, names[f.metadata['overrides']])
-        keys.extend(valid_keys(tp, key) if dataclasses.is_dataclass(tp) else [key])
-    return keys
+        keys.extend(_valid_keys(tp, key) if dataclasses.is_dataclass(tp) else [key])
+    return tuple(keys)
 
 
 def plain(value, *, nonfinite_as_none: bool = False):

@@ -103,6 +103,17 @@ def damper_of(config, name: str) -> Damper:
     return make_damper(p, base_dir=base_dir)
 
 
+def _compiled_damper(config: dict[str, str], name: str) -> Damper:
+    """The damper of a plugin instance's configuration."""
+    compiled = damper_keys.from_config(config, f'dssa.damper instance of {name!r}')
+    if compiled.mode != 'table':
+        return make_damper(compiled)
+    # a table from the model: its points are in the configuration
+    tv = [float(v) for v in config['table.vel_mps'].split()]
+    tf = [float(v) for v in config['table.force_N'].split()]
+    return Damper('table', 3, table=(tv, tf), params=compiled.table, source=compiled)
+
+
 def plugin_config(damper: Damper) -> dict[str, str]:
     """The engine plugin's configuration of a damper (``damper_keys.config``;
     a table damper carries its points)."""
@@ -217,24 +228,18 @@ class DamperPlugin:
                                  'DamperPlugin.prepare(spec, {name: damper}) before compiling')
             a, inst, j = found[name]
             config = library.instance_config(model, inst)
-            compiled = damper_keys.from_config(config, f'dssa.damper instance of {name!r}')
-            damper = make_damper(compiled) if compiled.mode != 'table' else None
             if dampers is not None and dampers[name] is not None:
-                wanted = damper_of(dampers[name], name)
-                want = plugin_config(wanted)
+                # the damper given, if it is the one compiled in (no need to read it back)
+                damper = damper_of(dampers[name], name)
                 have = {k: v for k, v in config.items()
                         if k != 'ride_keyframe' and not k.startswith(STOP_PREFIXES)}
-                if want != have:
+                if plugin_config(damper) != have:
                     raise ValueError(
                         f'actuator {name!r}: the model was compiled with another damper '
                         f'({have.get("mode", "dssa")}); the damper is part of the model: pass '
                         'it to DamperPlugin.prepare(spec, {name: damper}) before compiling')
-                damper = wanted
-            if damper is None:   # a table from the model: its points are in the config
-                tv = [float(v) for v in config['table.vel_mps'].split()]
-                tf = [float(v) for v in config['table.force_N'].split()]
-                damper = Damper('table', 3, table=(tv, tf), params=compiled.table,
-                                source=compiled)
+            else:
+                damper = _compiled_damper(config, name)
             if ride_keyframe is not None and config.get('ride_keyframe') != ride_keyframe:
                 raise ValueError(f'actuator {name!r}: its ride pose is '
                                  f'{config.get("ride_keyframe", "qpos0")!r}, not '

@@ -43,11 +43,15 @@ def rows_times(rows: np.ndarray, samples: np.ndarray) -> np.ndarray:
     """``samples @ rows.T``: each sample (a row of qpos or qvel) times each of
     ``rows`` (heights or rates of the model's parts), shape (samples, rows).
 
-    Evaluated by ``einsum``'s own loop rather than BLAS: a chunk's product
-    is big enough for OpenBLAS to wake its threads, which then spin on every
-    core for a while after it, taking the cores from the other workers of a
-    sweep or a batched run."""
-    return np.einsum('sj,rj->sr', samples, rows)
+    Summed over each row's non-zero entries (a part's height takes a few
+    coordinates) rather than by BLAS: a chunk's product is big enough for
+    OpenBLAS to wake its threads, which then spin on every core for a while
+    after it, taking the cores from the other workers of a sweep."""
+    out = np.zeros((len(samples), len(rows)))
+    for r, row in enumerate(rows):
+        for j in np.flatnonzero(row):
+            out[:, r] += samples[:, j] * row[j]
+    return out
 
 
 def sample_every(timestep_s: float, sample_hz: float) -> int:

@@ -28,6 +28,7 @@ from __future__ import annotations
 import copy
 import ctypes
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import mujoco
@@ -208,16 +209,20 @@ class Stepper:
       chunk: the most steps of one ``run``.
       sites: ids of sites whose height and vertical velocity are recorded,
         with their heights in the ride pose ``site_z0_m``.
+      dampers: optional, damper actuator name -> the damper it was compiled
+        with (checked; spares reading it back from the model).
     """
 
     def __init__(self, model: mujoco.MjModel, explicit: np.ndarray, corners: list[Corner],
                  zr: np.ndarray, vr: np.ndarray, every: int, chunk: int, *,
-                 sites: tuple[int, ...] = (), site_z0_m: tuple[float, ...] = ()):
+                 sites: tuple[int, ...] = (), site_z0_m: tuple[float, ...] = (),
+                 dampers: Mapping | None = None):
         lib = library.load()
         _declare(lib)
         self.lib = lib
         self.model = model
-        self.plugin = DamperPlugin(model, {c.damper: None for c in corners})
+        known = dampers or {}
+        self.plugin = DamperPlugin(model, {c.damper: known.get(c.damper) for c in corners})
         nv = model.nv
         self.corners = corners
         self._explicit = np.ascontiguousarray(explicit, dtype=float)

@@ -187,7 +187,8 @@ def run(car: FullCar, dampers: dict, zr: np.ndarray, vr: np.ndarray, dt: float,
     mujoco.mj_resetDataKeyframe(m, d, 0)
     zr = np.ascontiguousarray(zr, dtype=float)
     vr = np.ascontiguousarray(vr, dtype=float)
-    stepper = Stepper(m, explicit, corners(car, dt), zr, vr, every, CHUNK_STEPS)
+    stepper = Stepper(m, explicit, corners(car, dt), zr, vr, every, CHUNK_STEPS,
+                      dampers={names[c]: dampers[c] for c in CORNERS})
 
     def reason(status, corner):
         if corner < 0:

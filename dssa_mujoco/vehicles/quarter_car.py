@@ -317,7 +317,7 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     zr = np.ascontiguousarray(zr, dtype=float)
     vr = np.ascontiguousarray(vr, dtype=float)
     stepper = Stepper(m, explicit, [corner(vehicle, dt)], zr[None, :], vr[None, :], every,
-                      CHUNK_STEPS)
+                      CHUNK_STEPS, dampers={'damper': damper})
 
     def reason(status, _corner):
         x = d.plugin_state[stepper.plugin.blocks['damper'] + pl.B_X]
