@@ -19,10 +19,11 @@
 // forces (dssa_mujoco.mj.stepper).  The dampers step inside mj_step (the
 // dssa.damper plugin).  Every `every` steps a sample is recorded: qpos and
 // qvel before the step, qvel after it, and per corner the tire's force
-// control (a post: the vertical load it carries, post_load), the contact flag
-// and the damper's plugin-state block after it; and per site its height, from
+// control (a post: the vertical load it carries, post_load), the contact flag,
+// the damper's stroke rate and plugin-state block after it; and per site its height, from
 // its height z0 in the ride pose, and its vertical velocity before and after
-// the step (the site's Jacobian at the step's start).
+// the step (the site's Jacobian at the step's start); and per row r of the
+// linear outputs r . qpos (where nq = nv) and r . qvel before and after it.
 //
 // Nothing is written into the model.
 
@@ -61,6 +62,8 @@ typedef struct {
   int64_t nsite;
   const int64_t* site;      // nsite: sites whose height is recorded
   const double* site_z0;    // nsite: their heights in the ride pose, m
+  int64_t nrow;
+  const double* rows;       // nrow x nv: linear outputs r . qpos (if nq = nv), r . qvel
 } dssa_rig;
 
 static double dot(const double* a, const double* x, int n) {
@@ -70,7 +73,7 @@ static double dot(const double* a, const double* x, int n) {
 }
 
 DSSA_API int64_t dssa_rig_sample_size(const mjModel* m, const dssa_rig* rig) {
-  return m->nq + 2 * m->nv + rig->ncorner * (2 + B_BLOCK) + 3 * rig->nsite;
+  return m->nq + 2 * m->nv + rig->ncorner * (3 + B_BLOCK) + 3 * rig->nsite + 3 * rig->nrow;
 }
 
 // Tension of tendon t, N: its spring beyond the dead band [lo, hi] of its
@@ -196,8 +199,9 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
           c[0] = d->ctrl[rig->act[3 * i]];
           c[1] = contact[i];
         }
-        memcpy(c + 2, d->plugin_state + rig->block[i], B_BLOCK * sizeof(double));
-        c += 2 + B_BLOCK;
+        c[2] = dot(rig->stroke + nv * i, d->qvel, nv);
+        memcpy(c + 3, d->plugin_state + rig->block[i], B_BLOCK * sizeof(double));
+        c += 3 + B_BLOCK;
       }
       for (int64_t s = 0; s < rig->nsite; s++) {
         int id = (int)rig->site[s];
@@ -205,6 +209,13 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
         c[0] = d->site_xpos[3 * id + 2] - rig->site_z0[s];
         c[1] = dot(jac + 2 * nv, v0, nv);
         c[2] = dot(jac + 2 * nv, d->qvel, nv);
+        c += 3;
+      }
+      for (int64_t r = 0; r < rig->nrow; r++) {
+        const double* a = rig->rows + nv * r;
+        c[0] = nq == nv ? dot(a, row, nv) : NAN;   // qpos at the step's start, the sample's head
+        c[1] = dot(a, v0, nv);
+        c[2] = dot(a, d->qvel, nv);
         c += 3;
       }
       row += width;

@@ -46,7 +46,7 @@ class Moments:
         d = x - self.shift
         self.n += x.size
         self.s1 += float(np.sum(d))
-        self.s2 += float(np.einsum('i,i', d, d))    # not BLAS: see mj.record.rows_times
+        self.s2 += float(np.einsum('i,i', d, d))    # not BLAS, whose threads would spin
         self.lo = min(self.lo, float(np.min(x)))
         self.hi = max(self.hi, float(np.max(x)))
 

@@ -39,21 +39,6 @@ class Record:
         return None if self.failure is None else str(self.failure)
 
 
-def rows_times(rows: np.ndarray, samples: np.ndarray) -> np.ndarray:
-    """``samples @ rows.T``: each sample (a row of qpos or qvel) times each of
-    ``rows`` (heights or rates of the model's parts), shape (samples, rows).
-
-    Summed over each row's non-zero entries (a part's height takes a few
-    coordinates) rather than by BLAS: a chunk's product is big enough for
-    OpenBLAS to wake its threads, which then spin on every core for a while
-    after it, taking the cores from the other workers of a sweep."""
-    out = np.zeros((len(samples), len(rows)))
-    for r, row in enumerate(rows):
-        for j in np.flatnonzero(row):
-            out[:, r] += samples[:, j] * row[j]
-    return out
-
-
 def sample_every(timestep_s: float, sample_hz: float) -> int:
     """Steps between output samples: every step up to ``sample_hz``."""
     return max(1, int(round(1.0 / (timestep_s * sample_hz))))

@@ -91,7 +91,8 @@ class _Rig(ctypes.Structure):
                 ('nsteps', ctypes.c_int64)] + [
         (name, ctypes.c_void_p) for name in ('explicit', 'act', 'type', 'k', 'wheel',
                                              'stroke', 'block', 'zr', 'vr')] + [
-        ('nsite', ctypes.c_int64), ('site', ctypes.c_void_p), ('site_z0', ctypes.c_void_p)]
+        ('nsite', ctypes.c_int64), ('site', ctypes.c_void_p), ('site_z0', ctypes.c_void_p),
+        ('nrow', ctypes.c_int64), ('rows', ctypes.c_void_p)]
 
 
 def _declare(lib) -> None:
@@ -172,10 +173,14 @@ class Samples:
 
     ``qpos`` and ``qvel0`` at the step's start, ``qvel1`` at its end; per
     corner ``tire_ctrl`` (the tire's force control; on a post the vertical
-    load the post carries, N), ``contact`` and ``block`` (the damper's
+    load the post carries, N), ``contact``, ``stroke_rate1`` (the damper's
+    stroke rate after the step, m/s) and ``block`` (the damper's
     plugin-state block after the step, layout ``plugin.B_*``); per recorded
     site ``site_z`` (its height from the ride pose, m) and its vertical
-    velocity before and after the step, ``site_vz0`` and ``site_vz1`` (m/s).
+    velocity before and after the step, ``site_vz0`` and ``site_vz1`` (m/s);
+    per row ``r`` of the stepper's linear outputs ``row_q`` (``r @ qpos``,
+    NaN where ``nq != nv``), ``row_v0`` and ``row_v1`` (``r @ qvel`` before
+    and after the step), computed in the loop.
     """
 
     qpos: np.ndarray
@@ -183,10 +188,14 @@ class Samples:
     qvel1: np.ndarray
     tire_ctrl: np.ndarray      # (samples, corners)
     contact: np.ndarray        # (samples, corners), bool
+    stroke_rate1: np.ndarray   # (samples, corners): the damper's stroke rate after the step
     block: np.ndarray          # (samples, corners, block size)
     site_z: np.ndarray         # (samples, sites)
     site_vz0: np.ndarray
     site_vz1: np.ndarray
+    row_q: np.ndarray          # (samples, rows)
+    row_v0: np.ndarray
+    row_v1: np.ndarray
 
     def __len__(self) -> int:
         return len(self.qpos)
@@ -211,12 +220,16 @@ class Stepper:
         with their heights in the ride pose ``site_z0_m``.
       dampers: optional, damper actuator name -> the damper it was compiled
         with (checked; spares reading it back from the model).
+      rows: optional (rows, nv): linear outputs recorded with each sample,
+        e.g. the heights of the model's parts (``Samples.row_*``).  In the
+        loop they cost nothing to speak of; a NumPy product of a chunk would
+        wake OpenBLAS's threads, which then spin on every core.
     """
 
     def __init__(self, model: mujoco.MjModel, explicit: np.ndarray, corners: list[Corner],
                  zr: np.ndarray, vr: np.ndarray, every: int, chunk: int, *,
                  sites: tuple[int, ...] = (), site_z0_m: tuple[float, ...] = (),
-                 dampers: Mapping | None = None):
+                 dampers: Mapping | None = None, rows: np.ndarray | None = None):
         lib = library.load()
         _declare(lib)
         self.lib = lib
@@ -242,10 +255,14 @@ class Stepper:
             raise ValueError(f'{len(sites)} sites and {len(site_z0_m)} ride heights')
         self._site = np.array(sites, dtype=np.int64).reshape(-1)
         self._site_z0 = np.array(site_z0_m, dtype=float).reshape(-1)
+        self._rows = np.ascontiguousarray(np.zeros((0, nv)) if rows is None else rows,
+                                          dtype=float)
+        if self._rows.ndim != 2 or self._rows.shape[1] != nv:
+            raise ValueError(f'rows of shape {self._rows.shape}: (rows, nv = {nv}) expected')
         self.rig = _Rig(len(corners), every, self.nsteps, *(a.ctypes.data for a in (
             self._explicit, self._act, self._type, self._k, self._wheel, self._stroke,
             self._block, self._zr, self._vr)), len(sites), self._site.ctypes.data,
-            self._site_z0.ctypes.data)
+            self._site_z0.ctypes.data, len(self._rows), self._rows.ctypes.data)
         self.width = int(lib.dssa_rig_sample_size(model._address, ctypes.byref(self.rig)))
         self.rows = np.empty(((chunk + every - 1) // every + 1, self.width))
         self.energy_J = np.zeros(len(corners))
@@ -265,12 +282,15 @@ class Stepper:
         return Status(status), stop.value, corner.value, self.samples(nrec.value)
 
     def samples(self, n: int) -> Samples:
-        m, nc, ns = self.model, len(self.corners), len(self._site)
+        m, nc, ns, nr = self.model, len(self.corners), len(self._site), len(self._rows)
         rows = self.rows[:n].copy()     # the buffer is the next run's
-        start, end = m.nq + 2 * m.nv, self.width - 3 * ns
+        start, end = m.nq + 2 * m.nv, self.width - 3 * (ns + nr)
         per = rows[:, start:end].reshape(n, nc, (end - start) // nc)
-        site = rows[:, end:].reshape(n, ns, 3)
+        site = rows[:, end:end + 3 * ns].reshape(n, ns, 3)
+        out = rows[:, end + 3 * ns:].reshape(n, nr, 3)
         return Samples(qpos=rows[:, :m.nq], qvel0=rows[:, m.nq:m.nq + m.nv],
                        qvel1=rows[:, m.nq + m.nv:m.nq + 2 * m.nv], tire_ctrl=per[:, :, 0],
-                       contact=per[:, :, 1] > 0.5, block=per[:, :, 2:], site_z=site[:, :, 0],
-                       site_vz0=site[:, :, 1], site_vz1=site[:, :, 2])
+                       contact=per[:, :, 1] > 0.5, stroke_rate1=per[:, :, 2],
+                       block=per[:, :, 3:], site_z=site[:, :, 0],
+                       site_vz0=site[:, :, 1], site_vz1=site[:, :, 2], row_q=out[:, :, 0],
+                       row_v0=out[:, :, 1], row_v1=out[:, :, 2])

@@ -31,7 +31,7 @@ import numpy as np
 from ..damper.dampers import make_damper
 from ..mj.plugin import DamperPlugin
 from ..mj.driver import CHUNK_STEPS, drive
-from ..mj.record import Record, damper_columns, hydraulic_columns, rows_times, sample_every
+from ..mj.record import Record, damper_columns, hydraulic_columns, sample_every
 from ..mj.status import message
 from ..mj.stepper import Base, Corner, Samples, Stepper, trapezoidal_model, trapezoidal_split
 from .full_car_model import CG, DRIVER, FullCar, build
@@ -132,7 +132,7 @@ def columns(s: Samples, steps: np.ndarray, car: FullCar, dampers: dict, zr: np.n
     at each step's start, velocities the mean over the steps before and after,
     accelerations their difference (as the quarter car's)."""
     h = car.heights
-    z, vz0, vz1 = (rows_times(h, x) for x in (s.qpos, s.qvel0, s.qvel1))
+    z, vz0, vz1 = s.row_q, s.row_v0, s.row_v1     # of h, recorded by the stepper
     q_pitch, q_roll = car.q['pitch'], car.q['roll']
     col = {'t_s': steps * dt, 'body_z_m': z[:, CG], 'body_vel_mps': 0.5 * (vz0[:, CG] + vz1[:, CG]),
            'body_acc_mps2': (vz1[:, CG] - vz0[:, CG]) / dt,
@@ -188,7 +188,7 @@ def run(car: FullCar, dampers: dict, zr: np.ndarray, vr: np.ndarray, dt: float,
     zr = np.ascontiguousarray(zr, dtype=float)
     vr = np.ascontiguousarray(vr, dtype=float)
     stepper = Stepper(m, explicit, corners(car, dt), zr, vr, every, CHUNK_STEPS,
-                      dampers={names[c]: dampers[c] for c in CORNERS})
+                      dampers={names[c]: dampers[c] for c in CORNERS}, rows=car.heights)
 
     def reason(status, corner):
         if corner < 0:

@@ -354,14 +354,14 @@ def columns(s, steps: np.ndarray, vehicle: PostRigVehicle, plugin: DamperPlugin,
     velocities the mean over the steps before and after, accelerations their
     difference (as the bundled vehicles'); each post's load from the forces
     the step applied."""
-    from ..mj.record import damper_columns, hydraulic_columns, rows_times
+    from ..mj.record import damper_columns, hydraulic_columns
     col = {'t_s': steps * dt}
     for i, c in enumerate(vehicle.names):
         act = vehicle.corners[i].damper
         b = s.block[:, i]
         col[f'{c}_road_m'] = zr[i, steps]
         col[f'{c}_road_vel_mps'] = vr[i, steps]
-        for k, x in damper_columns(b, rows_times(plugin.rows[act][None], s.qvel1)[:, 0]).items():
+        for k, x in damper_columns(b, s.stroke_rate1[:, i]).items():
             col[f'{c}_{k}'] = x
         col[f'{c}_tire_force_N'] = s.tire_ctrl[:, i]
         for k, x in hydraulic_columns(b, plugin.dampers[act]).items():

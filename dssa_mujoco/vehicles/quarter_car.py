@@ -53,7 +53,7 @@ from ..mj import plugin as pl
 from ..mj.driver import CHUNK_STEPS, drive
 from ..mj.models import load_spec, plain_force_actuator, set_tendon, strip_to_mechanics
 from ..mj.plugin import DamperPlugin
-from ..mj.record import Record, damper_columns, hydraulic_columns, rows_times, sample_every
+from ..mj.record import Record, damper_columns, hydraulic_columns, sample_every
 from ..mj.status import message
 from ..mj.stepper import Base, Corner, Samples, Stepper, trapezoidal_model, trapezoidal_split
 from .vehicle import StaticLoads, VehicleParams, static_loads
@@ -244,7 +244,7 @@ def columns(s: Samples, steps: np.ndarray, vehicle: Vehicle, damper, zr: np.ndar
     """
     p, loads = vehicle.params, vehicle.loads
     h = vehicle.heights
-    z, vz0, vz1 = (rows_times(h, x) for x in (s.qpos, s.qvel0, s.qvel1))
+    z, vz0, vz1 = s.row_q, s.row_v0, s.row_v1     # of h, recorded by the stepper
     b = s.block[:, 0]
     v1 = s.qvel1[:, vehicle.q_stroke]
     n = len(s)
@@ -317,7 +317,7 @@ def run_loop(vehicle: Vehicle, damper, zr: np.ndarray, vr: np.ndarray, dt: float
     zr = np.ascontiguousarray(zr, dtype=float)
     vr = np.ascontiguousarray(vr, dtype=float)
     stepper = Stepper(m, explicit, [corner(vehicle, dt)], zr[None, :], vr[None, :], every,
-                      CHUNK_STEPS, dampers={'damper': damper})
+                      CHUNK_STEPS, dampers={'damper': damper}, rows=vehicle.heights)
 
     def reason(status, _corner):
         x = d.plugin_state[stepper.plugin.blocks['damper'] + pl.B_X]
