@@ -75,15 +75,22 @@ void dssa_ds_orifice_area(double x, double wh, double x_center, double z1, doubl
   out[1] = s > 0.0 ? slope : -slope;
 }
 
-void dssa_shared_port_flow(double dp, double a_port, double k_bleed, const double* law,
-                           double dp_t, double dp_open, double k_series, double s_guess,
-                           double out[3]) {
+// The node drop's last Newton step that ends the shared port's solve, Pa (the
+// flow takes that step to first order).  The solve starts from the last
+// solution moved along ds/d(dp) (node_guess), mostly one step from the root.
+static const double NODE_TOL_PA = 1e-2;
+
+// dssa_shared_port_flow, with out[3] = ds/d(dp) of the node drop (0 if closed).
+static void shared_port(double dp, double a_port, double k_bleed, const double* law,
+                        double dp_t, double dp_open, double k_series, double s_guess,
+                        double out[4]) {
   double f[2];
   if (dp <= dp_open) {
     dssa_orifice_flow(dp, k_series, dp_t, f);
     out[0] = f[0];
     out[1] = f[1];
     out[2] = -1.0;
+    out[3] = 0.0;
     return;
   }
   double lo = law[DSSA_P_CR], hi = dp;
@@ -106,7 +113,7 @@ void dssa_shared_port_flow(double dp, double a_port, double k_bleed, const doubl
     if (!(lo < s_new && s_new < hi)) {
       s_new = 0.5 * (lo + hi);
     }
-    if (fabs(s_new - s) < 1e-2 || hi - lo < 1e-2) {
+    if (fabs(s_new - s) < NODE_TOL_PA || hi - lo < NODE_TOL_PA) {
       // converged (quadratically): the last correction to first order
       q += dq * (s_new - s);
       s = s_new;
@@ -114,9 +121,21 @@ void dssa_shared_port_flow(double dp, double a_port, double k_bleed, const doubl
     }
     s = s_new;
   }
+  double slope = 1.0 / (1.0 + 2.0 * a_port * q * dq);   // ds/d(dp)
   out[0] = q;
-  out[1] = dq / (1.0 + 2.0 * a_port * q * dq);
+  out[1] = dq * slope;
   out[2] = s;
+  out[3] = slope;
+}
+
+void dssa_shared_port_flow(double dp, double a_port, double k_bleed, const double* law,
+                           double dp_t, double dp_open, double k_series, double s_guess,
+                           double out[3]) {
+  double r[4];
+  shared_port(dp, a_port, k_bleed, law, dp_t, dp_open, k_series, s_guess, r);
+  out[0] = r[0];
+  out[1] = r[1];
+  out[2] = r[2];
 }
 
 //---------------------------------- hydraulics ----------------------------------------------------
@@ -157,18 +176,28 @@ void dssa_ds_area(const dssa_hydraulic* c, double x, double out[2]) {
   }
 }
 
-// Piston valve plus orifice flow from the rebound to the compression chamber,
-// dp = p_r - p_c: (Q, dQ/d(dp), dQ/dx, the blow-off's node drop or -1).
-void dssa_piston_flow(const dssa_hydraulic* c, double dp, double x, double s_guess,
-                      double out[4]) {
+// A blow-off's node: its drop s (-1: closed) at the assembly's drop dp, and
+// ds/d(dp) there; the start of its next solve, at another dp, moves along it.
+typedef struct {
+  double s, dp, slope;
+} node;
+
+static double node_guess(const node* n, double dp) {
+  return n->s < 0.0 ? -1.0 : n->s + n->slope * (dp - n->dp);
+}
+
+// dssa_piston_flow from the blow-off's node n, which it updates.
+static void piston_flow(const dssa_hydraulic* c, double dp, double x, node* n, double out[4]) {
   double q, g, s;
   if (dp > 0.0) {  // rebound: port, then bleed and blow-off (eqs. 13-15)
-    double r[3];
-    dssa_shared_port_flow(dp, c->piston_port, c->piston_bleed_orifice, c->piston_rebound,
-                          c->dp_t, c->piston_open_dp, c->piston_bleed, s_guess, r);
+    double r[4];
+    shared_port(dp, c->piston_port, c->piston_bleed_orifice, c->piston_rebound, c->dp_t,
+                c->piston_open_dp, c->piston_bleed, node_guess(n, dp), r);
     q = r[0];
     g = r[1];
     s = r[2];
+    n->dp = dp;
+    n->slope = r[3];
   } else {  // compression: bleed + port (eq. 6) and intake + its port (eq. 7)
     double f[2], v[2];
     dssa_orifice_flow(dp, c->piston_bleed, c->dp_t, f);
@@ -177,6 +206,7 @@ void dssa_piston_flow(const dssa_hydraulic* c, double dp, double x, double s_gue
     g = f[1] + v[1];
     s = -1.0;
   }
+  n->s = s;
   double area[2];
   dssa_ds_area(c, x, area);
   if (area[0] > 0.0 || area[1] != 0.0) {
@@ -194,16 +224,26 @@ void dssa_piston_flow(const dssa_hydraulic* c, double dp, double x, double s_gue
   out[3] = s;
 }
 
-// Body valve flow from the reservoir to the compression chamber, dp = p_a - p_c:
-// (Q, dQ/d(dp), the blow-off's node drop or -1).
-void dssa_body_flow(const dssa_hydraulic* c, double dp, double s_guess, double out[3]) {
+// Piston valve plus orifice flow from the rebound to the compression chamber,
+// dp = p_r - p_c: (Q, dQ/d(dp), dQ/dx, the blow-off's node drop or -1).
+void dssa_piston_flow(const dssa_hydraulic* c, double dp, double x, double s_guess,
+                      double out[4]) {
+  node n = {s_guess, dp, 0.0};
+  piston_flow(c, dp, x, &n, out);
+}
+
+// dssa_body_flow from the blow-off's node n (its drop p_c - p_a), which it updates.
+static void body_flow(const dssa_hydraulic* c, double dp, node* n, double out[3]) {
   if (dp < 0.0) {  // compression: port, then bleed and blow-off (eqs. 10-12)
-    double r[3];
-    dssa_shared_port_flow(-dp, c->body_port, c->body_bleed_orifice, c->body_compression,
-                          c->dp_t, c->body_open_dp, c->body_bleed, s_guess, r);
+    double r[4];
+    shared_port(-dp, c->body_port, c->body_bleed_orifice, c->body_compression, c->dp_t,
+                c->body_open_dp, c->body_bleed, node_guess(n, -dp), r);
     out[0] = -r[0];
     out[1] = r[1];
     out[2] = r[2];
+    n->s = r[2];
+    n->dp = -dp;
+    n->slope = r[3];
     return;
   }
   double f[2], v[2];  // rebound: eqs. 18 and 19
@@ -212,6 +252,14 @@ void dssa_body_flow(const dssa_hydraulic* c, double dp, double s_guess, double o
   out[0] = f[0] + v[0];
   out[1] = f[1] + v[1];
   out[2] = -1.0;
+  n->s = -1.0;
+}
+
+// Body valve flow from the reservoir to the compression chamber, dp = p_a - p_c:
+// (Q, dQ/d(dp), the blow-off's node drop or -1).
+void dssa_body_flow(const dssa_hydraulic* c, double dp, double s_guess, double out[3]) {
+  node n = {s_guess, -dp, 0.0};
+  body_flow(c, dp, &n, out);
 }
 
 // Oil content per chamber volume e(p) = rho(p)/rho0 and de/dp; below the
@@ -292,7 +340,7 @@ typedef struct {
   double j11, j12, j13, j21, j22, j31, j33;
   double dfx;   // d(F_p)/dx at fixed pressures
   double ec, er;
-  double sp, sb;
+  node np, nb;                      // the blow-offs' nodes at this point
   double fp, fb;                    // content flows F_p (rebound -> compression), F_b
   double fp_c, fp_r, fb_c, fb_a;    // their derivatives: dF_p/dp_c, dF_p/dp_r, ...
   double i22, i33, i_schur;         // 1/j22, 1/j33, 1/(j11 - j12 j21/j22 - j13 j31/j33)
@@ -306,15 +354,18 @@ typedef struct {
 // stroke; the contents there (m_c, m_r, V_g) by the balances; the blow-offs'
 // node drops; Newton's iterations and whether it converged.
 typedef struct {
-  double p[3], sens[3], m[3], sp, sb;
+  double p[3], sens[3], m[3];
+  node np, nb;
   int it, converged;
 } solved;
 
 static void residual_at(const dssa_hydraulic* c, double pc, double pr, double pa,
-                        const step_data* s, double sp, double sb, residual* r) {
+                        const step_data* s, const node* np, const node* nb, residual* r) {
   double pf[4], bf[3], ec[2], er[2], oc[2], orr[2], oa[2], fp[3], fb[3];
-  dssa_piston_flow(c, pr - pc, s->x1, sp, pf);
-  dssa_body_flow(c, pa - pc, sb, bf);
+  r->np = *np;
+  r->nb = *nb;
+  piston_flow(c, pr - pc, s->x1, &r->np, pf);
+  body_flow(c, pa - pc, &r->nb, bf);
   dssa_density_ratio(c, pc, ec);
   dssa_density_ratio(c, pr, er);
   // the oil leaving a chamber: its density, or at the vapour pressure in a cavity
@@ -357,8 +408,6 @@ static void residual_at(const dssa_hydraulic* c, double pc, double pr, double pa
   r->dfx = e_up * pf[2];
   r->ec = ec[0];
   r->er = er[0];
-  r->sp = pf[3];
-  r->sb = bf[2];
   r->fp = fp[0];
   r->fb = fb[0];
   r->fp_r = fp[1];
@@ -404,7 +453,7 @@ static void solve_arrow(const residual* r, double b1, double b2, double b3, doub
 // accepted pressures (to first order from the last evaluation): the oil is
 // conserved exactly, whatever the solve left.
 static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1, double dt,
-                         const double g[3], double sp, double sb, double tol_smooth) {
+                         const double g[3], node np, node nb, double tol_smooth) {
   step_data s;
   s.x1 = x1;
   s.dt = dt;
@@ -415,9 +464,7 @@ static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1,
   s.vg_0 = m0[2];
   double pc = g[0], pr = g[1], pa = g[2];
   residual r;
-  residual_at(c, pc, pr, pa, &s, sp, sb, &r);
-  sp = r.sp;
-  sb = r.sb;
+  residual_at(c, pc, pr, pa, &s, &np, &nb, &r);
   double norm = fabs(r.r_c) + fabs(r.r_r) + fabs(r.r_a);
   int converged = 0;
   int it = 0;
@@ -447,9 +494,7 @@ static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1,
       npc = max2(pc + step * d[0], P_MIN);
       npr = max2(pr + step * d[1], P_MIN);
       npa = max2(pa + step * d[2], 1.0);
-      residual_at(c, npc, npr, npa, &s, sp, sb, &r);
-      sp = r.sp;
-      sb = r.sb;
+      residual_at(c, npc, npr, npa, &s, &r.np, &r.nb, &r);
       new_norm = fabs(r.r_c) + fabs(r.r_r) + fabs(r.r_a);
       if (new_norm <= norm) {
         break;
@@ -473,8 +518,8 @@ static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1,
   out.m[0] = m0[0] + dt * (fp + fb);
   out.m[1] = m0[1] - dt * fp;
   out.m[2] = m0[2] + dt * fb;
-  out.sp = sp;
-  out.sb = sb;
+  out.np = r.np;
+  out.nb = r.nb;
   out.it = it;
   out.converged = converged;
   return out;
@@ -495,15 +540,16 @@ void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double 
                         double sp, double sb, double out[10]) {
   double p0[3] = {pc0, pr0, pa0}, m0[3], g[3] = {gc, gr, ga};
   contents(c, p0, x0, m0);
-  solved a = solve_step(c, m0, x1, dt, g, sp, sb, TOL_SMOOTH_PA);
+  node np = {sp, 0.0, 0.0}, nb = {sb, 0.0, 0.0};
+  solved a = solve_step(c, m0, x1, dt, g, np, nb, TOL_SMOOTH_PA);
   for (int i = 0; i < 3; i++) {
     out[i] = a.p[i];
     out[3 + i] = a.sens[i];
   }
   out[6] = a.it;
   out[7] = a.converged;
-  out[8] = a.sp;
-  out[9] = a.sb;
+  out[8] = a.np.s;
+  out[9] = a.nb.s;
 }
 
 // Commit the step x0 -> x1 and predict the next one, x1 -> x1 + v dt, in
@@ -523,10 +569,11 @@ void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1,
     g[1] = max2(w[DSSA_W_PRED + 1] + w[DSSA_W_SENS + 1] * dx, P_MIN);
     g[2] = max2(w[DSSA_W_PRED + 2] + w[DSSA_W_SENS + 2] * dx, 1.0);
   }
-  solved a = solve_step(c, w + DSSA_W_M, x1, dt, g, w[DSSA_W_NODE], w[DSSA_W_NODE + 1],
-                        TOL_COMMIT_PA);
+  double* wn = w + DSSA_W_NODE;
+  node np = {wn[0], wn[1], wn[2]}, nb = {wn[3], wn[4], wn[5]};
+  solved a = solve_step(c, w + DSSA_W_M, x1, dt, g, np, nb, TOL_COMMIT_PA);
   double x2 = x1 + v * dt, f[2];
-  solved b = solve_step(c, a.m, x2, dt, a.p, a.sp, a.sb, TOL_PREDICT_PA);
+  solved b = solve_step(c, a.m, x2, dt, a.p, a.np, a.nb, TOL_PREDICT_PA);
   double pc = a.p[0], pr = a.p[1], qc = b.p[0], qr = b.p[1];
   for (int i = 0; i < 3; i++) {
     w[DSSA_W_PC + i] = a.p[i];
@@ -534,8 +581,12 @@ void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1,
     w[DSSA_W_PRED + i] = b.p[i];
     w[DSSA_W_SENS + i] = b.sens[i];
   }
-  w[DSSA_W_NODE] = a.sp;
-  w[DSSA_W_NODE + 1] = a.sb;
+  wn[0] = a.np.s;
+  wn[1] = a.np.dp;
+  wn[2] = a.np.slope;
+  wn[3] = a.nb.s;
+  wn[4] = a.nb.dp;
+  wn[5] = a.nb.slope;
   w[DSSA_W_FORCE] = dssa_rod_force(c, pc, pr, v);
   w[DSSA_W_F_PRED] = dssa_rod_force(c, qc, qr, v);
   // a cavitating chamber's pressure no longer follows the stroke
@@ -605,6 +656,7 @@ void dssa_rest_state(const dssa_damper* d, double* w, double x) {
     w[DSSA_W_PC] = w[DSSA_W_PR] = w[DSSA_W_PA] = p0;
     w[DSSA_W_PRED] = w[DSSA_W_PRED + 1] = w[DSSA_W_PRED + 2] = p0;
     w[DSSA_W_X_PRED] = NAN;
+    w[DSSA_W_NODE] = w[DSSA_W_NODE + 3] = -1.0;   // the blow-offs closed
     contents(c, w + DSSA_W_PC, x, w + DSSA_W_M);
   }
 }

@@ -77,9 +77,10 @@ enum {
   DSSA_W_SENS = 10,                 // their sensitivities to the stroke (3)
   DSSA_W_X_PRED = 13,               // stroke the prediction was made for (NaN: none)
   DSSA_W_STATUS = 14,               // 0 ok, 1 a pressure solve failed
-  DSSA_W_NODE = 15,                 // the blow-off valves' last node drops (2)
-  DSSA_W_M = 17,                    // committed oil contents m_c, m_r and gas volume V_g (3)
-  DSSA_WORKSPACE = 20
+  DSSA_W_NODE = 15,                 // the blow-offs' last nodes: drop s (-1: closed), the
+                                    // assembly's drop, ds/d(dp); piston then body (6)
+  DSSA_W_M = 21,                    // committed oil contents m_c, m_r and gas volume V_g (3)
+  DSSA_WORKSPACE = 24
 };
 
 // Damper kinds.

@@ -78,7 +78,7 @@ for _name, (_args, _res) in _SIGNATURES.items():
     _fn = getattr(lib, _name)
     _fn.argtypes, _fn.restype = _args, _res
 
-WORKSPACE = 20
+WORKSPACE = 24
 
 
 def doubles(n: int):

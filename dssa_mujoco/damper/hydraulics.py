@@ -216,7 +216,7 @@ def implicit_step(carr, pc0, pr0, pa0, x0, x1, dt, gc, gr, ga, sp=-1.0, sb=-1.0)
 # Layout of the workspace of ``coupled_step`` (dssa_core.h, DSSA_W_*).
 W_PC, W_PR, W_PA, W_FORCE, W_F_PRED, W_TANGENT, W_CAV = range(7)
 W_PRED, W_SENS, W_X_PRED, W_STATUS, W_NODE = 7, 10, 13, 14, 15
-W_M = 17    # the committed oil contents m_c, m_r (m^3 at reference density) and gas volume V_g
+W_M = 21    # the committed oil contents m_c, m_r (m^3 at reference density) and gas volume V_g
 WORKSPACE = _core.WORKSPACE
 
 
@@ -274,7 +274,7 @@ def new_workspace(carr, x: float = 0.0) -> np.ndarray:
     w[W_PC] = w[W_PR] = w[W_PA] = p0
     w[W_PRED:W_PRED + 3] = p0
     w[W_X_PRED] = np.nan
-    w[W_NODE:W_NODE + 2] = -1.0
+    w[W_NODE] = w[W_NODE + 3] = -1.0      # the blow-offs' nodes: closed
     v_c, v_r = chamber_volumes(carr, x)
     e = density_ratio(carr, p0)[0]
     w[W_M:W_M + 3] = v_c * e, v_r * e, gas_volume(carr, p0)
