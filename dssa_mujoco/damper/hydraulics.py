@@ -232,11 +232,14 @@ def coupled_step(carr, w, x0, x1, v, dt):
     """Commit the step x0 -> x1 and predict the next one, in place on ``w``.
 
     The workspace ``w`` (``WORKSPACE`` floats, layout ``W_*``) holds the
-    committed pressures, the last prediction and the blow-off valves' last
-    pressure drops (the start of their next solve).  This call
+    committed pressures and oil contents (``W_M``: m_c, m_r, V_g), the last
+    prediction with its sensitivities to the stroke, and the blow-offs' last
+    nodes (the start of their next solve).  This call
 
-    1. integrates the pressures over the step just taken, x0 -> x1 (Newton
-       starting from the last prediction moved along its sensitivity);
+    1. integrates over the step just taken, to x1, from the committed
+       contents (which stand for x0): Newton starting from the last
+       prediction moved along its sensitivities; the contents follow the
+       balances, so the oil is conserved exactly;
     2. records the rod force at the new state at stroke velocity v;
     3. predicts the next step, x1 -> x1 + v dt: its rod force and the
        derivative of that force with respect to v.

@@ -131,8 +131,7 @@ def columns(s: Samples, steps: np.ndarray, car: FullCar, dampers: dict, zr: np.n
     """The recorded columns (``COLUMNS``) of the samples at ``steps``: positions
     at each step's start, velocities the mean over the steps before and after,
     accelerations their difference (as the quarter car's)."""
-    h = car.heights
-    z, vz0, vz1 = s.row_q, s.row_v0, s.row_v1     # of h, recorded by the stepper
+    z, vz0, vz1 = s.row_q, s.row_v0, s.row_v1     # of car.heights, recorded by the stepper
     q_pitch, q_roll = car.q['pitch'], car.q['roll']
     col = {'t_s': steps * dt, 'body_z_m': z[:, CG], 'body_vel_mps': 0.5 * (vz0[:, CG] + vz1[:, CG]),
            'body_acc_mps2': (vz1[:, CG] - vz0[:, CG]) / dt,

@@ -243,8 +243,7 @@ def columns(s: Samples, steps: np.ndarray, vehicle: Vehicle, damper, zr: np.ndar
     acceleration their difference, the forces those the step applied.
     """
     p, loads = vehicle.params, vehicle.loads
-    h = vehicle.heights
-    z, vz0, vz1 = s.row_q, s.row_v0, s.row_v1     # of h, recorded by the stepper
+    z, vz0, vz1 = s.row_q, s.row_v0, s.row_v1     # of vehicle.heights, recorded by the stepper
     b = s.block[:, 0]
     v1 = s.qvel1[:, vehicle.q_stroke]
     n = len(s)
