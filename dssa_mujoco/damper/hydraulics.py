@@ -271,16 +271,13 @@ def static_pressure(carr, x: float = 0.0) -> float:
 
 
 def new_workspace(carr, x: float = 0.0) -> np.ndarray:
-    """Workspace at rest at stroke x, every pressure at the gas pressure."""
+    """Workspace at rest at stroke x, every pressure at the gas pressure
+    (``static_pressure``), the contents theirs (the C core's rest state)."""
+    _c(carr)                                     # a constants record, or TypeError
+    record = np.zeros(1, dtype=_core.DAMPER)     # kind 0: DSSA_HYDRAULIC (dssa_core.h)
+    record[0]['h'] = np.asarray(carr).reshape(-1)[0]
     w = np.zeros(WORKSPACE)
-    p0 = static_pressure(carr, x)
-    w[W_PC] = w[W_PR] = w[W_PA] = p0
-    w[W_PRED:W_PRED + 3] = p0
-    w[W_X_PRED] = np.nan
-    w[W_NODE] = w[W_NODE + 3] = -1.0      # the blow-offs' nodes: closed
-    v_c, v_r = chamber_volumes(carr, x)
-    e = density_ratio(carr, p0)[0]
-    w[W_M:W_M + 3] = v_c * e, v_r * e, gas_volume(carr, p0)
+    _lib.dssa_rest_state(record.ctypes.data, _core.ptr(w), x)
     return w
 
 
