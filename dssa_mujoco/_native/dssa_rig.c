@@ -45,17 +45,27 @@ enum { B_STATUS = 7, B_BLOCK = 10 + DSSA_WORKSPACE };
 static const double MAX_SPEED = 100.0;     // m/s of any coordinate: the run diverged
 static const double MAX_EXCURSION = 10.0;  // m (or rad) from the reference pose
 
+// Rows of a sparse matrix: row i's entries are value[k] in column index[k]
+// for k in start[i] .. start[i+1]-1.  The loop's linear maps (the explicit
+// forces, the wheels' heights, the strokes, the recorded rows) have a few
+// entries in each row of nv.
+typedef struct {
+  const int64_t* start;
+  const int64_t* index;
+  const double* value;
+} sparse_rows;
+
 typedef struct {
   int64_t ncorner;
   int64_t every;            // steps between samples
   int64_t nsteps;           // length of the road arrays
-  const double* explicit_;  // nv x nv
+  sparse_rows explicit_;    // nv x nv
   const int64_t* act;       // ncorner x 3: tire force, stiffness, damping actuators;
                             // input actuator, -1, -1; post's mocap index, body, -1
   const int64_t* type;      // ncorner: C_*
   const double* k;          // ncorner x NK
-  const double* wheel;      // ncorner x nv: the wheel's height row
-  const double* stroke;     // ncorner x nv: the damper's stroke-rate row
+  sparse_rows wheel;        // ncorner x nv: the wheel's height row
+  sparse_rows stroke;       // ncorner x nv: the damper's stroke-rate row
   const int64_t* block;     // ncorner: offset of the damper's block in plugin_state
   const double* zr;         // ncorner x nsteps: road height under each corner, m
   const double* vr;         // ncorner x nsteps: its rate, m/s
@@ -63,13 +73,38 @@ typedef struct {
   const int64_t* site;      // nsite: sites whose height is recorded
   const double* site_z0;    // nsite: their heights in the ride pose, m
   int64_t nrow;
-  const double* rows;       // nrow x nv: linear outputs r . qpos (if nq = nv), r . qvel
+  sparse_rows rows;         // nrow x nv: linear outputs r . qpos (if nq = nv), r . qvel
 } dssa_rig;
 
 static double dot(const double* a, const double* x, int n) {
   double s = 0.0;
   for (int j = 0; j < n; j++) s += a[j] * x[j];
   return s;
+}
+
+// Row i of a times x, summed in the order of the columns: the dense row's dot
+// product bit for bit (its zeros add nothing to a finite sum).
+static double dot_row(const sparse_rows* a, int64_t i, const double* x) {
+  double s = 0.0;
+  for (int64_t k = a->start[i]; k < a->start[i + 1]; k++) s += a->value[k] * x[a->index[k]];
+  return s;
+}
+
+// Row i of a times x, y and z in one pass: three independent sums, each in
+// dot_row's order (bit for bit), whose additions overlap.
+static void dot_row3(const sparse_rows* a, int64_t i, const double* x, const double* y,
+                     const double* z, double out[3]) {
+  double sx = 0.0, sy = 0.0, sz = 0.0;
+  for (int64_t k = a->start[i]; k < a->start[i + 1]; k++) {
+    double v = a->value[k];
+    int64_t j = a->index[k];
+    sx += v * x[j];
+    sy += v * y[j];
+    sz += v * z[j];
+  }
+  out[0] = sx;
+  out[1] = sy;
+  out[2] = sz;
 }
 
 DSSA_API int64_t dssa_rig_sample_size(const mjModel* m, const dssa_rig* rig) {
@@ -141,8 +176,8 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
         contact[i] = 0;
         d->mocap_pos[3 * a[0] + 2] = k[K_Z0] + z_road;
       } else if (rig->type[i] == C_TIRE) {
-        double zw = dot(rig->wheel + nv * i, d->qpos, nv);
-        double vw = dot(rig->wheel + nv * i, d->qvel, nv);
+        double zw = dot_row(&rig->wheel, i, d->qpos);
+        double vw = dot_row(&rig->wheel, i, d->qvel);
         // In contact where the tire is compressed and pushes: not while the
         // road, rising fast, has not reached the wheel yet; nor pulling.
         double pen = z_road - zw + k[K_DELTA0];
@@ -160,7 +195,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
       }
     }
     memcpy(v0, d->qvel, nv * sizeof(double));
-    for (int j = 0; j < nv; j++) d->qfrc_applied[j] = dot(rig->explicit_ + nv * j, v0, nv);
+    for (int j = 0; j < nv; j++) d->qfrc_applied[j] = dot_row(&rig->explicit_, j, v0);
     int record = n % rig->every == 0;
     if (record) {
       memcpy(row, d->qpos, nq * sizeof(double));
@@ -184,7 +219,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
     }
     for (int64_t i = 0; i < nc; i++) {
       const double* b = d->plugin_state + rig->block[i];
-      double v1 = dot(rig->stroke + nv * i, d->qvel, nv);
+      double v1 = dot_row(&rig->stroke, i, d->qvel);
       double f = b[4] + 0.5 * b[5] * (v1 - b[3]);  // B_F0 + (B_C / 2)(v' - B_V)
       energy[i] += f * v1 * dt;
     }
@@ -199,7 +234,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
           c[0] = d->ctrl[rig->act[3 * i]];
           c[1] = contact[i];
         }
-        c[2] = dot(rig->stroke + nv * i, d->qvel, nv);
+        c[2] = dot_row(&rig->stroke, i, d->qvel);
         memcpy(c + 3, d->plugin_state + rig->block[i], B_BLOCK * sizeof(double));
         c += 3 + B_BLOCK;
       }
@@ -212,10 +247,9 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
         c += 3;
       }
       for (int64_t r = 0; r < rig->nrow; r++) {
-        const double* a = rig->rows + nv * r;
-        c[0] = nq == nv ? dot(a, row, nv) : NAN;   // qpos at the step's start, the sample's head
-        c[1] = dot(a, v0, nv);
-        c[2] = dot(a, d->qvel, nv);
+        // qpos at the step's start is the sample's head
+        dot_row3(&rig->rows, r, row, v0, d->qvel, c);
+        if (nq != nv) c[0] = NAN;
         c += 3;
       }
       row += width;

@@ -65,7 +65,8 @@ def drive(stepper: Stepper, data: mujoco.MjData,
             n0 = n
             status, n, corner, samples = stepper.run(data, n0, min(n0 + CHUNK_STEPS, n_steps))
             first = -(-n0 // every) * every
-            chunk = columns(samples, np.arange(first, first + every * len(samples), every))
+            chunk = stepper.keep(columns(samples,
+                                         np.arange(first, first + every * len(samples), every)))
             if on_chunk is not None:
                 on_chunk(chunk)
             else:

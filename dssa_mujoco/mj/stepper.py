@@ -86,13 +86,42 @@ class Corner:
                 self.input_c_Ns_per_m, self.post_z0_m]
 
 
+class _SparseRows(ctypes.Structure):
+    _fields_ = [('start', ctypes.c_void_p), ('index', ctypes.c_void_p),
+                ('value', ctypes.c_void_p)]
+
+
 class _Rig(ctypes.Structure):
     _fields_ = [('ncorner', ctypes.c_int64), ('every', ctypes.c_int64),
-                ('nsteps', ctypes.c_int64)] + [
-        (name, ctypes.c_void_p) for name in ('explicit', 'act', 'type', 'k', 'wheel',
-                                             'stroke', 'block', 'zr', 'vr')] + [
+                ('nsteps', ctypes.c_int64), ('explicit', _SparseRows)] + [
+        (name, ctypes.c_void_p) for name in ('act', 'type', 'k')] + [
+        ('wheel', _SparseRows), ('stroke', _SparseRows)] + [
+        (name, ctypes.c_void_p) for name in ('block', 'zr', 'vr')] + [
         ('nsite', ctypes.c_int64), ('site', ctypes.c_void_p), ('site_z0', ctypes.c_void_p),
-        ('nrow', ctypes.c_int64), ('rows', ctypes.c_void_p)]
+        ('nrow', ctypes.c_int64), ('rows', _SparseRows)]
+
+
+@dataclass(frozen=True)
+class SparseRows:
+    """The non-zero entries of a matrix's rows, in the order of the columns
+    (``dssa_rig.c`` ``sparse_rows``): row ``i`` has ``value[k]`` in column
+    ``index[k]`` for ``k`` in ``start[i] .. start[i+1]-1``.  Products with it
+    equal the dense rows' bit for bit on finite vectors."""
+
+    start: np.ndarray    # (rows + 1,) int64
+    index: np.ndarray    # (entries,) int64
+    value: np.ndarray    # (entries,) float
+
+    @classmethod
+    def of(cls, matrix: np.ndarray) -> SparseRows:
+        a = np.asarray(matrix, dtype=float)
+        rows, cols = np.nonzero(a)
+        start = np.searchsorted(rows, np.arange(a.shape[0] + 1)).astype(np.int64)
+        return cls(start, cols.astype(np.int64), np.ascontiguousarray(a[rows, cols]))
+
+    def struct(self) -> _SparseRows:
+        return _SparseRows(self.start.ctypes.data, self.index.ctypes.data,
+                           self.value.ctypes.data)
 
 
 def _declare(lib) -> None:
@@ -238,12 +267,17 @@ class Stepper:
         self.plugin = DamperPlugin(model, {c.damper: known.get(c.damper) for c in corners})
         nv = model.nv
         self.corners = corners
-        self._explicit = np.ascontiguousarray(explicit, dtype=float)
+        explicit = np.asarray(explicit, dtype=float)
+        if explicit.shape != (nv, nv):
+            raise ValueError(f'explicit matrix of shape {explicit.shape}: ({nv}, {nv}) expected')
+        self._explicit = SparseRows.of(explicit)
         self._act = np.array([c.actuators for c in corners], dtype=np.int64)
         self._type = np.array([int(c.base) for c in corners], dtype=np.int64)
         self._k = np.array([c.constants() for c in corners], dtype=float)
-        self._wheel = np.array([np.broadcast_to(c.wheel_row, (nv,)) for c in corners], dtype=float)
-        self._stroke = np.array([self.plugin.rows[c.damper] for c in corners], dtype=float)
+        self._wheel = SparseRows.of(np.array(
+            [np.broadcast_to(c.wheel_row, (nv,)) for c in corners], dtype=float).reshape(-1, nv))
+        self._stroke = SparseRows.of(np.array(
+            [self.plugin.rows[c.damper] for c in corners], dtype=float).reshape(-1, nv))
         self._block = np.array([self.plugin.blocks[c.damper] for c in corners], dtype=np.int64)
         self._zr = np.ascontiguousarray(np.atleast_2d(zr), dtype=float)
         self._vr = np.ascontiguousarray(np.atleast_2d(vr), dtype=float)
@@ -255,21 +289,27 @@ class Stepper:
             raise ValueError(f'{len(sites)} sites and {len(site_z0_m)} ride heights')
         self._site = np.array(sites, dtype=np.int64).reshape(-1)
         self._site_z0 = np.array(site_z0_m, dtype=float).reshape(-1)
-        self._rows = np.ascontiguousarray(np.zeros((0, nv)) if rows is None else rows,
-                                          dtype=float)
-        if self._rows.ndim != 2 or self._rows.shape[1] != nv:
-            raise ValueError(f'rows of shape {self._rows.shape}: (rows, nv = {nv}) expected')
-        self.rig = _Rig(len(corners), every, self.nsteps, *(a.ctypes.data for a in (
-            self._explicit, self._act, self._type, self._k, self._wheel, self._stroke,
-            self._block, self._zr, self._vr)), len(sites), self._site.ctypes.data,
-            self._site_z0.ctypes.data, len(self._rows), self._rows.ctypes.data)
+        rows = np.zeros((0, nv)) if rows is None else np.asarray(rows, dtype=float)
+        if rows.ndim != 2 or rows.shape[1] != nv:
+            raise ValueError(f'rows of shape {rows.shape}: (rows, nv = {nv}) expected')
+        self._nrow = len(rows)
+        self._rows = SparseRows.of(rows)
+        self.rig = _Rig(len(corners), every, self.nsteps, self._explicit.struct(),
+                        *(a.ctypes.data for a in (self._act, self._type, self._k)),
+                        self._wheel.struct(), self._stroke.struct(),
+                        *(a.ctypes.data for a in (self._block, self._zr, self._vr)),
+                        len(sites), self._site.ctypes.data, self._site_z0.ctypes.data,
+                        self._nrow, self._rows.struct())
         self.width = int(lib.dssa_rig_sample_size(model._address, ctypes.byref(self.rig)))
         self.rows = np.empty(((chunk + every - 1) // every + 1, self.width))
         self.energy_J = np.zeros(len(corners))
 
     def run(self, data: mujoco.MjData, n0: int, n1: int) -> tuple[Status, int, int, Samples]:
         """Steps ``n0 .. n1-1`` (at most ``chunk``): (status, the step it stopped
-        at or n1, the corner whose damper stopped or -1, the samples)."""
+        at or n1, the corner whose damper stopped or -1, the samples).
+
+        The samples are views of the stepper's buffer, valid until the next
+        run (copy what is kept: ``keep``)."""
         if n1 - n0 > (len(self.rows) - 1) * self.every:
             raise ValueError(f'at most {(len(self.rows) - 1) * self.every} steps per run')
         if not 0 <= n0 <= n1 <= self.nsteps:
@@ -281,9 +321,15 @@ class Stepper:
                                        ctypes.byref(corner))
         return Status(status), stop.value, corner.value, self.samples(nrec.value)
 
+    def keep(self, columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """``columns`` with those that are views of the buffer copied (the next
+        run overwrites the buffer; the others are left as they are)."""
+        return {k: v.copy() if np.may_share_memory(v, self.rows) else v
+                for k, v in columns.items()}
+
     def samples(self, n: int) -> Samples:
-        m, nc, ns, nr = self.model, len(self.corners), len(self._site), len(self._rows)
-        rows = self.rows[:n].copy()     # the buffer is the next run's
+        m, nc, ns, nr = self.model, len(self.corners), len(self._site), self._nrow
+        rows = self.rows[:n]     # views: the next run overwrites them
         start, end = m.nq + 2 * m.nv, self.width - 3 * (ns + nr)
         per = rows[:, start:end].reshape(n, nc, (end - start) // nc)
         site = rows[:, end:end + 3 * ns].reshape(n, ns, 3)

@@ -1,0 +1,44 @@
+"""The compiled stepper's bookkeeping: its sparse rows and its chunk buffer."""
+
+import numpy as np
+import pytest
+
+from dssa_mujoco.mj import driver
+from dssa_mujoco.mj.stepper import SparseRows
+from dssa_mujoco.scenario import load_scenario
+from dssa_mujoco.vehicles.kinds import simulate
+
+
+def dense(rows: SparseRows, ncol: int) -> np.ndarray:
+    out = np.zeros((len(rows.start) - 1, ncol))
+    for i in range(len(rows.start) - 1):
+        k = slice(rows.start[i], rows.start[i + 1])
+        out[i, rows.index[k]] = rows.value[k]
+    return out
+
+
+@pytest.mark.parametrize('shape', [(0, 5), (4, 1), (7, 11)])
+def test_sparse_rows_hold_every_non_zero_entry_in_column_order(shape):
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=shape) * (rng.random(shape) < 0.3)
+    if shape[0] > 1:
+        a[1] = 0.0                         # an empty row
+    rows = SparseRows.of(a)
+    assert rows.start.dtype == rows.index.dtype == np.int64
+    assert len(rows.start) == shape[0] + 1 and rows.start[-1] == np.count_nonzero(a)
+    np.testing.assert_array_equal(dense(rows, shape[1]), a)
+    for i in range(shape[0]):
+        assert np.all(np.diff(rows.index[rows.start[i]:rows.start[i + 1]]) > 0)
+
+
+@pytest.mark.parametrize('name', ['iso8608_C_60kmh', 'full_car_iso8608_C_60kmh'])
+def test_short_chunks_give_the_columns_of_long_ones(monkeypatch, name):
+    """The samples are views of a buffer the next chunk overwrites: what the
+    columns keep of them must be copied, whatever the chunking."""
+    scn, _ = load_scenario(name, overrides=['scenario.duration_s=0.5'])
+    whole = simulate(scn).columns
+    monkeypatch.setattr(driver, 'CHUNK_STEPS', 37)
+    chunked = simulate(scn).columns
+    assert whole.keys() == chunked.keys()
+    for k in whole:
+        np.testing.assert_array_equal(chunked[k], whole[k], err_msg=k)
