@@ -158,8 +158,9 @@ static const double TOL_PA = 0.1;
 //   TOL_PREDICT_PA  its prediction, which sets the force's trapezoidal mean
 //                   and its tangent (linear in its error) and starts the
 //                   next solve.
-// Every bundled road's force and pressures stay within 6e-6 of their range
-// of solves to 1e-5 Pa (tests/test_hydraulics, docs/damper_model.md).
+// Every bundled road's force and pressures stay within 9e-6 of their range
+// of solves to 1e-5 Pa, every column within 4.5e-5 (docs/damper_model.md);
+// tests/test_hydraulics checks the solves against solves from afar.
 static const double TOL_SMOOTH_PA = 1.0;
 static const double TOL_COMMIT_PA = 100.0;
 static const double TOL_PREDICT_PA = 3.0;
@@ -352,9 +353,10 @@ typedef struct {
 
 // A solved step: the pressures at its end and their sensitivities to its end
 // stroke; the contents there (m_c, m_r, V_g) by the balances; the blow-offs'
-// node drops; Newton's iterations and whether it converged.
+// node drops; Newton's iterations and whether it converged; and the start of
+// the next step's solve (next_guess).
 typedef struct {
-  double p[3], sens[3], m[3];
+  double p[3], sens[3], m[3], next[3];
   node np, nb;
   int it, converged;
 } solved;
@@ -452,8 +454,16 @@ static void solve_arrow(const residual* r, double b1, double b2, double b3, doub
 // are the balances' m0 + dt (F_p + F_b, -F_p, F_b), with the flows at the
 // accepted pressures (to first order from the last evaluation): the oil is
 // conserved exactly, whatever the solve left.
+//
+// next: where the solve of the following step, from the contents m1 reached
+// here to the stroke x1 + dx_next, starts.  That step's residual differs from
+// this one's at fixed pressures by R_x dx_next + R_m (m1 - m0), so to first
+// order (with this step's Jacobian J at its last evaluation) its pressures are
+//     p + sens dx_next + J^-1 (dm_c, dm_r, -dV_g),
+// Newton's first step of that solve, taken without evaluating its residual.
 static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1, double dt,
-                         const double g[3], node np, node nb, double tol_smooth) {
+                         const double g[3], node np, node nb, double tol_smooth,
+                         double dx_next) {
   step_data s;
   s.x1 = x1;
   s.dt = dt;
@@ -518,6 +528,11 @@ static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1,
   out.m[0] = m0[0] + dt * (fp + fb);
   out.m[1] = m0[1] - dt * fp;
   out.m[2] = m0[2] + dt * fb;
+  double dm[3];
+  solve_arrow(&r, out.m[0] - m0[0], out.m[1] - m0[1], -(out.m[2] - m0[2]), dm);
+  out.next[0] = max2(pc + out.sens[0] * dx_next + dm[0], P_MIN);
+  out.next[1] = max2(pr + out.sens[1] * dx_next + dm[1], P_MIN);
+  out.next[2] = max2(pa + out.sens[2] * dx_next + dm[2], 1.0);
   out.np = r.np;
   out.nb = r.nb;
   out.it = it;
@@ -541,7 +556,7 @@ void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double 
   double p0[3] = {pc0, pr0, pa0}, m0[3], g[3] = {gc, gr, ga};
   contents(c, p0, x0, m0);
   node np = {sp, 0.0, 0.0}, nb = {sb, 0.0, 0.0};
-  solved a = solve_step(c, m0, x1, dt, g, np, nb, TOL_SMOOTH_PA);
+  solved a = solve_step(c, m0, x1, dt, g, np, nb, TOL_SMOOTH_PA, 0.0);
   for (int i = 0; i < 3; i++) {
     out[i] = a.p[i];
     out[3 + i] = a.sens[i];
@@ -556,7 +571,8 @@ void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double 
 // place on the workspace w (DSSA_W_*).  The committed step is solved from
 // the contents at x0, starting from the last prediction moved along its
 // sensitivities to the stroke actually reached; the prediction from the
-// committed contents.  The contents follow the balances (solve_step): the
+// committed contents, starting from the committed step's first-order guess
+// of it (solve_step's next: one residual evaluation fewer).  The contents follow the balances (solve_step): the
 // oil is conserved exactly, so the committed step may end on a step under
 // TOL_COMMIT_PA within one regime.
 void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1, double v,
@@ -571,9 +587,9 @@ void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1,
   }
   double* wn = w + DSSA_W_NODE;
   node np = {wn[0], wn[1], wn[2]}, nb = {wn[3], wn[4], wn[5]};
-  solved a = solve_step(c, w + DSSA_W_M, x1, dt, g, np, nb, TOL_COMMIT_PA);
+  solved a = solve_step(c, w + DSSA_W_M, x1, dt, g, np, nb, TOL_COMMIT_PA, v * dt);
   double x2 = x1 + v * dt, f[2];
-  solved b = solve_step(c, a.m, x2, dt, a.p, a.np, a.nb, TOL_PREDICT_PA);
+  solved b = solve_step(c, a.m, x2, dt, a.next, a.np, a.nb, TOL_PREDICT_PA, 0.0);
   double pc = a.p[0], pr = a.p[1], qc = b.p[0], qr = b.p[1];
   for (int i = 0; i < 3; i++) {
     w[DSSA_W_PC + i] = a.p[i];
