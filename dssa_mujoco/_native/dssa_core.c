@@ -461,9 +461,12 @@ static void solve_arrow(const residual* r, double b1, double b2, double b3, doub
 // order (with this step's Jacobian J at its last evaluation) its pressures are
 //     p + sens dx_next + J^-1 (dm_c, dm_r, -dV_g),
 // Newton's first step of that solve, taken without evaluating its residual.
-static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1, double dt,
-                         const double g[3], node np, node nb, double tol_smooth,
-                         double dx_next) {
+//
+// Written in place through out (a returned struct is built on the stack and
+// copied, and the copy's loads stall on its narrower stores).
+static void solve_step(const dssa_hydraulic* c, const double m0[3], double x1, double dt,
+                       const double g[3], node np, node nb, double tol_smooth,
+                       double dx_next, solved* out) {
   step_data s;
   s.x1 = x1;
   s.dt = dt;
@@ -517,27 +520,25 @@ static solved solve_step(const dssa_hydraulic* c, const double m0[3], double x1,
     norm = new_norm;
   }
   // sensitivity d(p)/d(x1) = -J^-1 dR/dx1 at the solution
-  solved out;
-  solve_arrow(&r, -(c->a_p * r.ec - dt * r.dfx), -(-c->a_r * r.er + dt * r.dfx), 0.0, out.sens);
-  out.p[0] = pc;
-  out.p[1] = pr;
-  out.p[2] = pa;
+  solve_arrow(&r, -(c->a_p * r.ec - dt * r.dfx), -(-c->a_r * r.er + dt * r.dfx), 0.0, out->sens);
+  out->p[0] = pc;
+  out->p[1] = pr;
+  out->p[2] = pa;
   // the flows at the accepted pressures (to first order from the last evaluation)
   double fp = r.fp + r.fp_c * (pc - at[0]) + r.fp_r * (pr - at[1]);
   double fb = r.fb + r.fb_c * (pc - at[0]) + r.fb_a * (pa - at[2]);
-  out.m[0] = m0[0] + dt * (fp + fb);
-  out.m[1] = m0[1] - dt * fp;
-  out.m[2] = m0[2] + dt * fb;
+  out->m[0] = m0[0] + dt * (fp + fb);
+  out->m[1] = m0[1] - dt * fp;
+  out->m[2] = m0[2] + dt * fb;
   double dm[3];
-  solve_arrow(&r, out.m[0] - m0[0], out.m[1] - m0[1], -(out.m[2] - m0[2]), dm);
-  out.next[0] = max2(pc + out.sens[0] * dx_next + dm[0], P_MIN);
-  out.next[1] = max2(pr + out.sens[1] * dx_next + dm[1], P_MIN);
-  out.next[2] = max2(pa + out.sens[2] * dx_next + dm[2], 1.0);
-  out.np = r.np;
-  out.nb = r.nb;
-  out.it = it;
-  out.converged = converged;
-  return out;
+  solve_arrow(&r, out->m[0] - m0[0], out->m[1] - m0[1], -(out->m[2] - m0[2]), dm);
+  out->next[0] = max2(pc + out->sens[0] * dx_next + dm[0], P_MIN);
+  out->next[1] = max2(pr + out->sens[1] * dx_next + dm[1], P_MIN);
+  out->next[2] = max2(pa + out->sens[2] * dx_next + dm[2], 1.0);
+  out->np = r.np;
+  out->nb = r.nb;
+  out->it = it;
+  out->converged = converged;
 }
 
 // The oil contents (m_c, m_r, V_g) at pressures p and stroke x (equation of state).
@@ -556,7 +557,8 @@ void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double 
   double p0[3] = {pc0, pr0, pa0}, m0[3], g[3] = {gc, gr, ga};
   contents(c, p0, x0, m0);
   node np = {sp, 0.0, 0.0}, nb = {sb, 0.0, 0.0};
-  solved a = solve_step(c, m0, x1, dt, g, np, nb, TOL_SMOOTH_PA, 0.0);
+  solved a;
+  solve_step(c, m0, x1, dt, g, np, nb, TOL_SMOOTH_PA, 0.0, &a);
   for (int i = 0; i < 3; i++) {
     out[i] = a.p[i];
     out[3 + i] = a.sens[i];
@@ -587,9 +589,10 @@ void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1,
   }
   double* wn = w + DSSA_W_NODE;
   node np = {wn[0], wn[1], wn[2]}, nb = {wn[3], wn[4], wn[5]};
-  solved a = solve_step(c, w + DSSA_W_M, x1, dt, g, np, nb, TOL_COMMIT_PA, v * dt);
+  solved a, b;
+  solve_step(c, w + DSSA_W_M, x1, dt, g, np, nb, TOL_COMMIT_PA, v * dt, &a);
   double x2 = x1 + v * dt, f[2];
-  solved b = solve_step(c, a.m, x2, dt, a.next, a.np, a.nb, TOL_PREDICT_PA, 0.0);
+  solve_step(c, a.m, x2, dt, a.next, a.np, a.nb, TOL_PREDICT_PA, 0.0, &b);
   double pc = a.p[0], pr = a.p[1], qc = b.p[0], qr = b.p[1];
   for (int i = 0; i < 3; i++) {
     w[DSSA_W_PC + i] = a.p[i];
