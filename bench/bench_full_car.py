@@ -14,7 +14,12 @@ The ISO 8608 class C road at 60 km/h (isotropic tracks) at the default step:
    linear dampers through the plugin is printed too, to separate the loop's
    cost from the DSSA's.
 
-Prints medians over rounds, each round timing the three back to back (these
+3. the engine alone, like for like: the car with its four dampers on the
+   plugin (DSSA, and linear) in ``mujoco.rollout``, its tires' controls
+   precomputed as in 2 (always in contact; no recording, no trapezoidal
+   explicit forces), against the bare car of 2: target at most 1.4x.
+
+Prints medians over rounds, each round timing them back to back (these
 machines are noisy; only ratios within one run mean anything).
 """
 
@@ -61,6 +66,32 @@ def bare_linear_car(scn):
     return m, state0, ctrl
 
 
+def plugin_car(scn):
+    """(model, initial state, controls): the car with its dampers on the
+    plugin, its tires' force, stiffness and damping controls precomputed from
+    the road (always in contact)."""
+    dt = scn.scenario.timestep_s
+    dampers = full_car.corner_dampers(scn)
+    car = build(scn.vehicle, {c: d.static_force() for c, d in dampers.items()}, dt,
+                dampers=dampers)
+    m = car.model
+    n = int(round(scn.scenario.duration_s / dt))
+    zr, vr = full_car.road_inputs(scn, n, dt)
+    ctrl = np.zeros((n, m.nu))
+    for i, c in enumerate(CORNERS):
+        p = scn.vehicle.corner(c)
+        force, stiffness, damping = car.act_tire[i]
+        delta0 = car.loads[c].tire_N / p.tire_k_N_per_m
+        ctrl[:, force] = p.tire_k_N_per_m * (zr[i] + delta0) + p.tire_c_Ns_per_m * vr[i]
+        ctrl[:, stiffness] = -p.tire_k_N_per_m
+        ctrl[:, damping] = -p.tire_c_Ns_per_m
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    state0 = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    return m, state0, ctrl
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument('--repeat', type=int, default=5)
@@ -70,23 +101,28 @@ def main(argv=None) -> int:
     scn, _ = load_scenario('full_car_iso8608_C_60kmh', overrides=over)
     lin, _ = load_scenario('full_car_iso8608_C_60kmh', damper_mode='linear', overrides=over)
     full_car.simulate(scn)      # compile and warm the caches
-    m, s0, ctrl = bare_linear_car(scn)
-    d = mujoco.MjData(m)
-    rollout.rollout(m, d, s0, ctrl[None, :10])
+    cars = [bare_linear_car(scn), plugin_car(scn), plugin_car(lin)]
+    datas = [mujoco.MjData(m) for m, _, _ in cars]
+    for (m, s0, ctrl), d in zip(cars, datas):
+        rollout.rollout(m, d, s0, ctrl[None, :10])
 
-    def bare():
+    def roll(i):
+        (m, s0, ctrl), d = cars[i], datas[i]
         t0 = time.perf_counter()
         state, _ = rollout.rollout(m, d, s0, ctrl[None])
         assert np.all(np.isfinite(state))
         return time.perf_counter() - t0
-    # Each round times all three back to back, so that the ratios compare
+    # Each round times all five back to back, so that the ratios compare
     # runs under the same load of this shared machine; medians over rounds.
-    rounds = [(full_car.simulate(scn).wall_s, full_car.simulate(lin).wall_s, bare())
-              for _ in range(a.repeat)]
-    dssa, linear, floor = (statistics.median(r[i] for r in rounds) for i in range(3))
+    rounds = [(full_car.simulate(scn).wall_s, full_car.simulate(lin).wall_s, roll(0),
+               roll(1), roll(2)) for _ in range(a.repeat)]
+    dssa, linear, floor, engine, engine_lin = (statistics.median(r[i] for r in rounds)
+                                               for i in range(5))
     ratio = statistics.median(r[0] / r[2] for r in rounds)
     ratio_lin = statistics.median(r[1] / r[2] for r in rounds)
-    steps = ctrl.shape[0]
+    ratio_engine = statistics.median(r[3] / r[2] for r in rounds)
+    ratio_engine_lin = statistics.median(r[4] / r[2] for r in rounds)
+    steps = cars[0][2].shape[0]
     print(f'full car, {a.duration:g} s of the ISO C road at 60 km/h, '
           f'{1000 * scn.scenario.timestep_s:g} ms step, MuJoCo {mujoco.__version__}, '
           f'medians of {a.repeat}')
@@ -94,14 +130,21 @@ def main(argv=None) -> int:
     print(f'  four linear through the plugin  {linear:.3f} s  ({1e6 * linear / steps:.1f} us/step)')
     print(f'  bare MuJoCo, linear joint dampers (rollout)  {floor:.3f} s  '
           f'({1e6 * floor / steps:.1f} us/step)')
+    print(f'  the engine alone (rollout): four DSSA on the plugin {engine:.3f} s  '
+          f'({1e6 * engine / steps:.1f} us/step), four linear on the plugin '
+          f'{engine_lin:.3f} s ({1e6 * engine_lin / steps:.1f} us/step)')
     rtf = a.duration / dssa
     ok = []
     for name, value, target, met in (
             ('real-time factor, DSSA full car', f'{rtf:.0f}x', '>= 40x', rtf >= 40),
             ('DSSA full car / bare linear MuJoCo', f'{ratio:.2f}x', '<= 1.5x', ratio <= 1.5),
             ('linear through the plugin / bare linear MuJoCo', f'{ratio_lin:.2f}x', '-',
-             True)):
-        print(f'  {name:50s} {value:>8s}   target {target:8s} {"met" if met else "NOT MET"}')
+             True),
+            ('engine alone: DSSA on the plugin / bare (rollout)', f'{ratio_engine:.2f}x',
+             '<= 1.4x', ratio_engine <= 1.4),
+            ('engine alone: linear on the plugin / bare (rollout)',
+             f'{ratio_engine_lin:.2f}x', '-', True)):
+        print(f'  {name:52s} {value:>8s}   target {target:8s} {"met" if met else "NOT MET"}')
         ok.append(met)
     return 0 if all(ok) else 1
 
