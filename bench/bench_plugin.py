@@ -7,14 +7,18 @@ Prints medians and ratios (only ratios within one run mean anything):
 1. 60 s of the ISO class C road at 60 km/h against the quarter car with a
    linear tendon damper and no plugin (the cheapest damper MuJoCo has),
    stepped by ``mujoco.rollout`` on one thread: the project's recorded run
-   (``simulation.simulate``, the DSSA in the engine) and the car with the
-   DSSA plugin in ``mujoco.rollout``: target at most 1.5x each; the linear
-   damper on the plugin shows what the plugin itself costs;
+   (``simulation.simulate``, the DSSA in the engine): target at most 1.5x;
+   and the car with the DSSA plugin in ``mujoco.rollout``: target at most
+   1.15x; the linear damper on the plugin shows what the plugin itself costs;
 2. batched: ``mujoco.rollout`` of several variants on all cores with the
    plugin, in steps per second, against the bare car's batched rollout on
-   the same threads: target at least 0.8 of its throughput; and each car's
+   the same threads: target at least 0.85 of its throughput; and each car's
    speed-up of the batch over one thread (equal speed-ups: the threads lose
    nothing to each other, the batched ratio is the single-thread cost).
+
+Every rollout writes into output arrays allocated once (rollout allocates
+them on each call otherwise, and the first touch of a fresh array's pages
+costs more for the plugin's larger state: 43 numbers a step against 9).
 """
 
 from __future__ import annotations
@@ -95,15 +99,23 @@ def main(argv=None) -> int:
     q = mujoco.mj_name2id(bare_m, mujoco.mjtObj.mjOBJ_JOINT, 'wheel_z')
     col = 1 + bare_m.nq + bare_m.jnt_dofadr[q]
 
+    def outputs(m, s0, batch):
+        """rollout's output arrays, allocated once: a fresh state array per
+        call (the plugin's state makes it 43 numbers a step against the bare
+        car's 9) would time the page faults of its first touch."""
+        return {'state': np.empty((batch, steps, len(s0))),
+                'sensordata': np.empty((batch, steps, m.nsensordata))}
+
     def batch(car):
         """n variants, each starting with another wheel velocity."""
         m, s0, ctrl, _ = car
         states = np.repeat(s0[None], n, axis=0)
         states[:, col] = np.linspace(-0.2, 0.2, n)
         return m, [mujoco.MjData(m) for _ in range(threads)], states, \
-            np.repeat(ctrl[None], n, axis=0)
+            np.repeat(ctrl[None], n, axis=0), outputs(m, s0, n)
 
     batches = {k: batch(car) for k, car in cars.items()}
+    single = {k: outputs(m, s0, 1) for k, (m, s0, _, _) in cars.items()}
     one = {k: [] for k in cars}
     many = {k: [] for k in cars}
     recorded = []
@@ -114,10 +126,11 @@ def main(argv=None) -> int:
     for _ in range(a.repeat):
         for k, (m, s0, ctrl, _) in cars.items():
             d = mujoco.MjData(m)
-            one[k].append(median_time(lambda: rollout.rollout(m, d, s0, ctrl[None]), 1))
-            bm, datas, states, ctrls = batches[k]
-            many[k].append(median_time(lambda: rollout.rollout(bm, datas, states, ctrls),
-                                       1))
+            one[k].append(median_time(
+                lambda: rollout.rollout(m, d, s0, ctrl[None], **single[k]), 1))
+            bm, datas, states, ctrls, out = batches[k]
+            many[k].append(median_time(
+                lambda: rollout.rollout(bm, datas, states, ctrls, **out), 1))
         recorded.append(simulate(scn_dssa).wall_s)
     one = {k: statistics.median(v) for k, v in one.items()}
     many = {k: statistics.median(v) for k, v in many.items()}
@@ -131,8 +144,8 @@ def main(argv=None) -> int:
                           f'{recorded / one["bare"]:.2f}x', '<= 1.5x',
                           recorded / one['bare'] <= 1.5))
     results.append(report('DSSA plugin in mujoco.rollout / bare',
-                          f'{one["dssa"] / one["bare"]:.2f}x', '<= 1.5x',
-                          one['dssa'] / one['bare'] <= 1.5))
+                          f'{one["dssa"] / one["bare"]:.2f}x', '<= 1.15x',
+                          one['dssa'] / one['bare'] <= 1.15))
     print(f'  {"linear damper on the plugin / bare (the plugin itself)":58s} '
           f'{one["linear"] / one["bare"]:>9.2f}x')
     rate = {k: n * steps / v / 1e3 for k, v in many.items()}
@@ -140,8 +153,8 @@ def main(argv=None) -> int:
           f'{rate["bare"]:.0f} k steps/s, linear damper on the plugin {rate["linear"]:.0f} k, '
           f'DSSA on the plugin {rate["dssa"]:.0f} k')
     results.append(report('batched throughput, DSSA plugin / bare',
-                          f'{rate["dssa"] / rate["bare"]:.2f}', '>= 0.8',
-                          rate['dssa'] / rate['bare'] >= 0.8))
+                          f'{rate["dssa"] / rate["bare"]:.2f}', '>= 0.85',
+                          rate['dssa'] / rate['bare'] >= 0.85))
     print(f'  {"batched throughput, linear damper on the plugin / bare":58s} '
           f'{rate["linear"] / rate["bare"]:>10.2f}')
     # What the threads add: batched steps/s over one thread's.  Equal for the

@@ -1,9 +1,13 @@
-"""The compiled stepper's bookkeeping: its sparse rows and its chunk buffer."""
+"""The compiled stepper's bookkeeping: its sparse rows, its chunk buffer and
+MuJoCo's stage timers."""
 
+from concurrent.futures import ThreadPoolExecutor
+
+import mujoco
 import numpy as np
 import pytest
 
-from dssa_mujoco.mj import driver
+from dssa_mujoco.mj import driver, timers
 from dssa_mujoco.mj.stepper import SparseRows
 from dssa_mujoco.scenario import load_scenario
 from dssa_mujoco.vehicles.kinds import simulate
@@ -42,3 +46,39 @@ def test_short_chunks_give_the_columns_of_long_ones(monkeypatch, name):
     assert whole.keys() == chunked.keys()
     for k in whole:
         np.testing.assert_array_equal(chunked[k], whole[k], err_msg=k)
+
+
+def _stage_seconds(model, data):
+    """MuJoCo's recorded duration of the step stage after 20 steps."""
+    mujoco.mj_resetData(model, data)
+    for _ in range(20):
+        mujoco.mj_step(model, data)
+    return data.timer[mujoco.mjtTimer.mjTIMER_STEP].duration
+
+
+def test_timers_are_suspended_inside_and_restored_after_the_last_overlapping_run():
+    model = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body><joint type="slide"/><geom size="0.1"/></body>'
+        '</worldbody></mujoco>')
+    data = mujoco.MjData(model)
+    before = timers.callback().value
+    assert before is not None, "MuJoCo's Python bindings install a clock as mjcb_time"
+    assert _stage_seconds(model, data) > 0.0
+    with timers.suspended():
+        with timers.suspended():            # an overlapping run
+            assert timers.callback().value is None
+        assert timers.callback().value is None     # the outer run still steps
+        assert _stage_seconds(model, data) == 0.0
+        assert data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == 20
+    assert timers.callback().value == before
+    assert _stage_seconds(model, data) > 0.0
+
+
+def test_runs_on_threads_leave_the_timer_callback_as_it_was():
+    before = timers.callback().value
+    scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=0.5'])
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(lambda _: simulate(scn).columns['damper_force_N'], range(4)))
+    assert timers.callback().value == before
+    for r in runs[1:]:
+        np.testing.assert_array_equal(r, runs[0])

@@ -10,9 +10,10 @@ model's own contacts and tendons (``Base.POST``; the virtual post rig of
 compiled loop of ``_native/dssa_rig.c``: before each step it sets the road's
 input and the explicit half of the linear elements' trapezoidal forces
 (``trapezoidal_model``), calls ``mj_step`` (the dampers step inside it), and
-records the raw state every ``every`` steps.  The vehicle turns those samples
-into its columns; the shared ``MjModel`` is never written, and the loop runs
-without Python's lock, so runs on threads step in parallel.
+records the raw state every ``every`` steps (MuJoCo's stage timers
+suspended: ``timers``).  The vehicle turns those samples into its columns;
+the shared ``MjModel`` is never written, and the loop runs without Python's
+lock, so runs on threads step in parallel.
 
 The step
 --------
@@ -34,7 +35,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from . import library
+from . import library, timers
 from .plugin import B_W, DamperPlugin
 from .status import Status
 
@@ -315,10 +316,11 @@ class Stepper:
         if not 0 <= n0 <= n1 <= self.nsteps:
             raise ValueError(f'steps {n0}..{n1} outside the road of {self.nsteps} steps')
         nrec, stop, corner = ctypes.c_int64(0), ctypes.c_int64(0), ctypes.c_int64(-1)
-        status = self.lib.dssa_rig_run(self.model._address, data._address, ctypes.byref(self.rig),
-                                       n0, n1, self.rows.ctypes.data, ctypes.byref(nrec),
-                                       self.energy_J.ctypes.data, ctypes.byref(stop),
-                                       ctypes.byref(corner))
+        with timers.suspended():    # MuJoCo's stage timers: a fifth of a small car's step
+            status = self.lib.dssa_rig_run(self.model._address, data._address,
+                                           ctypes.byref(self.rig), n0, n1, self.rows.ctypes.data,
+                                           ctypes.byref(nrec), self.energy_J.ctypes.data,
+                                           ctypes.byref(stop), ctypes.byref(corner))
         return Status(status), stop.value, corner.value, self.samples(nrec.value)
 
     def keep(self, columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
