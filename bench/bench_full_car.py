@@ -19,6 +19,9 @@ The ISO 8608 class C road at 60 km/h (isotropic tracks) at the default step:
    precomputed as in 2 (always in contact; no recording, no trapezoidal
    explicit forces), against the bare car of 2: target at most 1.4x.
 
+Every run steps without MuJoCo's stage timers (the bindings' ``mjcb_time``),
+as the project's stepper does (``dssa_mujoco.mj.timers``).
+
 Prints medians over rounds, each round timing them back to back (these
 machines are noisy; only ratios within one run mean anything).
 """
@@ -33,6 +36,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from dssa_mujoco.mj import timers
 from dssa_mujoco.scenario import load_scenario
 from dssa_mujoco.vehicles import full_car
 from dssa_mujoco.vehicles.full_car_model import build
@@ -109,7 +113,8 @@ def main(argv=None) -> int:
     def roll(i):
         (m, s0, ctrl), d = cars[i], datas[i]
         t0 = time.perf_counter()
-        state, _ = rollout.rollout(m, d, s0, ctrl[None])
+        with timers.suspended():        # as the project's stepper runs
+            state, _ = rollout.rollout(m, d, s0, ctrl[None])
         assert np.all(np.isfinite(state))
         return time.perf_counter() - t0
     # Each round times all five back to back, so that the ratios compare

@@ -16,6 +16,11 @@ Prints medians and ratios (only ratios within one run mean anything):
    speed-up of the batch over one thread (equal speed-ups: the threads lose
    nothing to each other, the batched ratio is the single-thread cost).
 
+MuJoCo's Python bindings time each stage of a step (``mjcb_time``); the
+project's stepper suspends those timers (``dssa_mujoco.mj.timers``), so the
+recorded run is compared with the bare car stepped without them, and the
+plugin's ratio is printed both ways.
+
 Every rollout writes into output arrays allocated once (rollout allocates
 them on each call otherwise, and the first touch of a fresh array's pages
 costs more for the plugin's larger state: 43 numbers a step against 9).
@@ -33,6 +38,7 @@ import numpy as np
 from mujoco import rollout
 
 from dssa_mujoco.damper.dampers import make_damper
+from dssa_mujoco.mj import timers
 from dssa_mujoco.vehicles.kinds import simulate
 from dssa_mujoco.vehicles.quarter_car import build
 from dssa_mujoco.scenario import load_scenario
@@ -117,6 +123,7 @@ def main(argv=None) -> int:
     batches = {k: batch(car) for k, car in cars.items()}
     single = {k: outputs(m, s0, 1) for k, (m, s0, _, _) in cars.items()}
     one = {k: [] for k in cars}
+    quiet = {k: [] for k in cars}     # one thread, MuJoCo's stage timers suspended
     many = {k: [] for k in cars}
     recorded = []
     scn_dssa = scn.with_damper_mode('dssa')
@@ -128,11 +135,15 @@ def main(argv=None) -> int:
             d = mujoco.MjData(m)
             one[k].append(median_time(
                 lambda: rollout.rollout(m, d, s0, ctrl[None], **single[k]), 1))
+            with timers.suspended():
+                quiet[k].append(median_time(
+                    lambda: rollout.rollout(m, d, s0, ctrl[None], **single[k]), 1))
             bm, datas, states, ctrls, out = batches[k]
             many[k].append(median_time(
                 lambda: rollout.rollout(bm, datas, states, ctrls, **out), 1))
         recorded.append(simulate(scn_dssa).wall_s)
     one = {k: statistics.median(v) for k, v in one.items()}
+    quiet = {k: statistics.median(v) for k, v in quiet.items()}
     many = {k: statistics.median(v) for k, v in many.items()}
     recorded = statistics.median(recorded)
     us = {k: 1e6 * v / steps for k, v in one.items()}
@@ -140,14 +151,19 @@ def main(argv=None) -> int:
           f'bare linear tendon damper {us["bare"]:.2f} us/step, linear damper on the plugin '
           f'{us["linear"]:.2f}, DSSA on the plugin {us["dssa"]:.2f}; the recorded '
           f'simulate() run with the DSSA (plugin inside) {1e6 * recorded / steps:.2f} us/step')
-    results.append(report('recorded DSSA run (simulate) / bare linear-damper MuJoCo',
-                          f'{recorded / one["bare"]:.2f}x', '<= 1.5x',
-                          recorded / one['bare'] <= 1.5))
+    results.append(report('recorded DSSA run (simulate) / bare, both without timers',
+                          f'{recorded / quiet["bare"]:.2f}x', '<= 1.5x',
+                          recorded / quiet['bare'] <= 1.5))
     results.append(report('DSSA plugin in mujoco.rollout / bare',
                           f'{one["dssa"] / one["bare"]:.2f}x', '<= 1.15x',
                           one['dssa'] / one['bare'] <= 1.15))
     print(f'  {"linear damper on the plugin / bare (the plugin itself)":58s} '
           f'{one["linear"] / one["bare"]:>9.2f}x')
+    print(f'  without MuJoCo\'s stage timers (as the stepper runs): bare '
+          f'{1e6 * quiet["bare"] / steps:.2f} us/step, DSSA on the plugin '
+          f'{1e6 * quiet["dssa"] / steps:.2f}')
+    print(f'  {"DSSA plugin in mujoco.rollout / bare, without timers":58s} '
+          f'{quiet["dssa"] / quiet["bare"]:>9.2f}x')
     rate = {k: n * steps / v / 1e3 for k, v in many.items()}
     print(f'2. {n} variants x 60 s, mujoco.rollout on {threads} threads: bare '
           f'{rate["bare"]:.0f} k steps/s, linear damper on the plugin {rate["linear"]:.0f} k, '

@@ -16,6 +16,9 @@ run mean anything):
 3. batched: variants stepped together on threads, in simulation steps per
    second, against ``mujoco.rollout`` of the bare linear-damper model on the
    same threads: target at least half its throughput.
+
+The bare car steps without MuJoCo's stage timers (the bindings'
+``mjcb_time``), as the project's stepper does (``dssa_mujoco.mj.timers``).
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bench_plugin import median_time, quarter_car, report  # noqa: E402
 from reference_ode import solve  # noqa: E402
 
+from dssa_mujoco.mj import timers  # noqa: E402
 from dssa_mujoco.vehicles.kinds import simulate  # noqa: E402
 from dssa_mujoco.vehicles.quarter_car import simulate_many  # noqa: E402
 from dssa_mujoco.scenario import load_scenario  # noqa: E402
@@ -68,7 +72,8 @@ def main(argv=None) -> int:
     m, s0, ctrl = bare_linear_car(scn)
     datas = [mujoco.MjData(m) for _ in range(threads)]
     rollout.rollout(m, datas[0], s0, ctrl[None, :10])
-    floor = median_time(lambda: rollout.rollout(m, datas[0], s0, ctrl[None]), a.repeat)
+    with timers.suspended():    # as the project's stepper runs
+        floor = median_time(lambda: rollout.rollout(m, datas[0], s0, ctrl[None]), a.repeat)
     steps = ctrl.shape[0]
     dt_ms = 1000 * scn.scenario.timestep_s
     print(f'1. one run: 60 s ISO C road at 60 km/h, default {dt_ms:g} ms step')
@@ -113,8 +118,9 @@ def main(argv=None) -> int:
     m20, s20, c20 = bare_linear_car(batch_scn[0])
     ctrls = np.repeat(c20[None], a.batch, axis=0)
     rollout.rollout(m20, datas, np.repeat(s20[None], a.batch, axis=0), ctrls[:, :10])
-    t_bare = median_time(lambda: rollout.rollout(m20, datas, np.repeat(s20[None], a.batch, axis=0),
-                                                 ctrls), max(1, a.repeat // 2))
+    with timers.suspended():
+        t_bare = median_time(lambda: rollout.rollout(
+            m20, datas, np.repeat(s20[None], a.batch, axis=0), ctrls), max(1, a.repeat // 2))
     print(f'3. {a.batch} variants x 20 s on {threads} threads: dssa_mujoco '
           f'{n_steps / t_ours / 1e3:.0f} k steps/s (setup and metrics included), bare '
           f'rollout {n_steps / t_bare / 1e3:.0f} k steps/s')

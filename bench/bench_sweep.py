@@ -8,8 +8,9 @@ local processes and on threads of this process, the metrics accumulated as
 each variant runs and its row written to ``results.csv``, as ``dssa sweep``
 does.  The floor is the same number of steps of the bare quarter car (a
 linear tendon damper, no plugin, the road precomputed) in ``mujoco.rollout``
-on the same number of threads: what MuJoCo alone needs to step every
-variant.  Prints medians of ``--repeat`` rounds, the ratios to the floor and
+on the same number of threads, without MuJoCo's stage timers as the
+project's stepper runs (``dssa_mujoco.mj.timers``): what MuJoCo alone needs
+to step every variant.  Prints medians of ``--repeat`` rounds, the ratios to the floor and
 the cost per variant beyond its steps (model, road, metrics, the row).
 """
 
@@ -29,6 +30,7 @@ from mujoco import rollout
 
 from bench_plugin import C_LINEAR, quarter_car
 from dssa_mujoco.apps.sweep import load_sweep, run_sweep, variant_overrides
+from dssa_mujoco.mj import timers
 from dssa_mujoco.scenario import load_scenario
 
 GRID = Path(__file__).resolve().parent.parent / 'sweeps' / 'orifice_grid.toml'
@@ -54,9 +56,11 @@ def floor_wall(base: str, overrides: list[str], variants: int, threads: int) -> 
     ctrls = np.repeat(ctrl[None], variants, axis=0)
     datas = [mujoco.MjData(m) for _ in range(threads)]
     rollout.rollout(m, datas, states[:threads], ctrls[:threads, :10])     # warm up
-    t = time.perf_counter()
-    rollout.rollout(m, datas, states, ctrls)
-    return time.perf_counter() - t, ctrl.shape[0]
+    with timers.suspended():    # as the project's stepper runs
+        t = time.perf_counter()
+        rollout.rollout(m, datas, states, ctrls)
+        wall = time.perf_counter() - t
+    return wall, ctrl.shape[0]
 
 
 def main(argv=None) -> int:

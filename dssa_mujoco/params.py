@@ -164,29 +164,30 @@ def _check_range(value, meta: dict, key: str, source) -> None:
 
 
 def _coerce(value, tp, key: str, source):
+    # where the value came from is named only in an error: finding it costs
+    # a search of the scenario's layers for every key
     origin = typing.get_origin(tp)
-    source = source_for(source, key)
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InputError(f'{source}: {key} = {value!r} must be a number')
+            raise InputError(f'{source_for(source, key)}: {key} = {value!r} must be a number')
         try:
             value = float(value)
         except OverflowError:
-            raise InputError(f'{source}: {key} = {value!r} is too large') from None
+            raise InputError(f'{source_for(source, key)}: {key} = {value!r} is too large') from None
         if not math.isfinite(value):
-            raise InputError(f'{source}: {key} = {value!r} must be finite')
+            raise InputError(f'{source_for(source, key)}: {key} = {value!r} must be finite')
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise InputError(f'{source}: {key} = {value!r} must be an integer')
+            raise InputError(f'{source_for(source, key)}: {key} = {value!r} must be an integer')
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise InputError(f'{source}: {key} = {value!r} must be true or false')
+            raise InputError(f'{source_for(source, key)}: {key} = {value!r} must be true or false')
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise InputError(f'{source}: {key} = {value!r} must be a string')
+            raise InputError(f'{source_for(source, key)}: {key} = {value!r} must be a string')
         return value
     if origin in (typing.Union, types.UnionType):     # e.g. ``int | str``: the first that fits
         options = [a for a in typing.get_args(tp) if a is not type(None)]
@@ -196,11 +197,11 @@ def _coerce(value, tp, key: str, source):
             except InputError:
                 continue
         words = {int: 'an integer', float: 'a number', str: 'a string', bool: 'true or false'}
-        raise InputError(f'{source}: {key} = {value!r} must be '
+        raise InputError(f'{source_for(source, key)}: {key} = {value!r} must be '
                          f'{" or ".join(words.get(o, o.__name__) for o in options)}')
     if origin is tuple:
         if not isinstance(value, (list, tuple)):
-            raise InputError(f'{source}: {key} = {value!r} must be a list')
+            raise InputError(f'{source_for(source, key)}: {key} = {value!r} must be a list')
         (item,) = {a for a in typing.get_args(tp) if a is not Ellipsis}
         return tuple(_coerce(v, item, f'{key}[{i}]', source) for i, v in enumerate(value))
     raise TypeError(f'unsupported parameter type {tp!r} for {key}')
