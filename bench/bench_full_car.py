@@ -45,6 +45,15 @@ from dssa_mujoco.vehicles.full_car_params import CORNERS
 C_LINEAR = 1500.0
 
 
+def ride_state(m: mujoco.MjModel) -> np.ndarray:
+    """The full physics state at the model's ride keyframe."""
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    return state
+
+
 def bare_linear_car(scn):
     """(model, initial state, controls): linear joint dampers, linear tires
     driven by the precomputed road force ``k_t z_r + c_t z_r'``."""
@@ -63,11 +72,7 @@ def bare_linear_car(scn):
         m.dof_damping[m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
                                                       f'{c}_stroke')]] = C_LINEAR
         ctrl[:, car.act_tire[i, 0]] = p.tire_k_N_per_m * zr[i] + p.tire_c_Ns_per_m * vr[i]
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    state0 = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-    mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    return m, state0, ctrl
+    return m, ride_state(m), ctrl
 
 
 def plugin_car(scn):
@@ -89,11 +94,7 @@ def plugin_car(scn):
         ctrl[:, force] = p.tire_k_N_per_m * (zr[i] + delta0) + p.tire_c_Ns_per_m * vr[i]
         ctrl[:, stiffness] = -p.tire_k_N_per_m
         ctrl[:, damping] = -p.tire_c_Ns_per_m
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    state0 = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-    mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    return m, state0, ctrl
+    return m, ride_state(m), ctrl
 
 
 def main(argv=None) -> int:
