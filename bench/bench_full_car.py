@@ -54,15 +54,21 @@ def ride_state(m: mujoco.MjModel) -> np.ndarray:
     return state
 
 
+def road(scn, m: mujoco.MjModel):
+    """(heights, rates) under each wheel at each step and zero controls."""
+    dt = scn.scenario.timestep_s
+    n = int(round(scn.scenario.duration_s / dt))
+    zr, vr = full_car.road_inputs(scn, n, dt)
+    return zr, vr, np.zeros((n, m.nu))
+
+
 def bare_linear_car(scn):
     """(model, initial state, controls): linear joint dampers, linear tires
     driven by the precomputed road force ``k_t z_r + c_t z_r'``."""
     dt = scn.scenario.timestep_s
     car = build(scn.vehicle, dict.fromkeys(CORNERS, 0.0), dt, plugin=False)
     m = car.model
-    n = int(round(scn.scenario.duration_s / dt))
-    zr, vr = full_car.road_inputs(scn, n, dt)
-    ctrl = np.zeros((n, m.nu))
+    zr, vr, ctrl = road(scn, m)
     for i, c in enumerate(CORNERS):
         p = scn.vehicle.corner(c)
         t = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f'{c}_tire')
@@ -84,9 +90,7 @@ def plugin_car(scn):
     car = build(scn.vehicle, {c: d.static_force() for c, d in dampers.items()}, dt,
                 dampers=dampers)
     m = car.model
-    n = int(round(scn.scenario.duration_s / dt))
-    zr, vr = full_car.road_inputs(scn, n, dt)
-    ctrl = np.zeros((n, m.nu))
+    zr, vr, ctrl = road(scn, m)
     for i, c in enumerate(CORNERS):
         p = scn.vehicle.corner(c)
         force, stiffness, damping = car.act_tire[i]
