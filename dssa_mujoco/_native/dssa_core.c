@@ -353,8 +353,8 @@ typedef struct {
 
 // A solved step: the pressures at its end and their sensitivities to its end
 // stroke; the contents there (m_c, m_r, V_g) by the balances; the blow-offs'
-// node drops; Newton's iterations and whether it converged; and the start of
-// the next step's solve (next_guess).
+// node drops; Newton's iterations and whether it converged; and next, the
+// start of the following step's solve.
 typedef struct {
   double p[3], sens[3], m[3], next[3];
   node np, nb;
@@ -574,9 +574,9 @@ void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double 
 // the contents at x0, starting from the last prediction moved along its
 // sensitivities to the stroke actually reached; the prediction from the
 // committed contents, starting from the committed step's first-order guess
-// of it (solve_step's next: one residual evaluation fewer).  The contents follow the balances (solve_step): the
-// oil is conserved exactly, so the committed step may end on a step under
-// TOL_COMMIT_PA within one regime.
+// of it (solve_step's next: one residual evaluation fewer).  The contents
+// follow the balances (solve_step): the oil is conserved exactly, so the
+// committed step may end on a step under TOL_COMMIT_PA within one regime.
 void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1, double v,
                        double dt) {
   (void)x0;  // the committed contents carry the step's start

@@ -210,7 +210,8 @@ class Samples:
     velocity before and after the step, ``site_vz0`` and ``site_vz1`` (m/s);
     per row ``r`` of the stepper's linear outputs ``row_q`` (``r @ qpos``,
     NaN where ``nq != nv``), ``row_v0`` and ``row_v1`` (``r @ qvel`` before
-    and after the step), computed in the loop.
+    and after the step), computed in the loop.  The arrays are views of the
+    stepper's buffer, which its next run overwrites (``Stepper.keep``).
     """
 
     qpos: np.ndarray
