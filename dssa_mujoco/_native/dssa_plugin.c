@@ -38,9 +38,10 @@
 //
 // State (plugin_state, BLOCK numbers per actuator): whether live, the time and
 // stroke of the last commit, its stroke rate, the force parts, the status,
-// the end stops' explicit force and tangent, then the damper's workspace.  The state advances once per step: a second
-// evaluation at the same time changes nothing; a time that goes back or jumps
-// restarts the damper at rest at the current stroke.
+// the end stops' explicit force and tangent, then the damper's workspace.
+// The state advances once per step: a second evaluation at the same time
+// changes nothing; a time that goes back or jumps restarts the damper at rest
+// at the current stroke.
 
 #include <math.h>
 #include <stdio.h>
