@@ -61,24 +61,24 @@ def test_timers_are_suspended_inside_and_restored_after_the_last_overlapping_run
         '<mujoco><worldbody><body><joint type="slide"/><geom size="0.1"/></body>'
         '</worldbody></mujoco>')
     data = mujoco.MjData(model)
-    before = timers.callback().value
+    before = timers.callback()
     assert before is not None, "MuJoCo's Python bindings install a clock as mjcb_time"
     assert _stage_seconds(model, data) > 0.0
     with timers.suspended():
         with timers.suspended():            # an overlapping run
-            assert timers.callback().value is None
-        assert timers.callback().value is None     # the outer run still steps
+            assert timers.callback() is None
+        assert timers.callback() is None     # the outer run still steps
         assert _stage_seconds(model, data) == 0.0
         assert data.timer[mujoco.mjtTimer.mjTIMER_STEP].number == 20
-    assert timers.callback().value == before
+    assert timers.callback() == before
     assert _stage_seconds(model, data) > 0.0
 
 
 def test_runs_on_threads_leave_the_timer_callback_as_it_was():
-    before = timers.callback().value
+    before = timers.callback()
     scn, _ = load_scenario('iso8608_C_60kmh', overrides=['scenario.duration_s=0.5'])
     with ThreadPoolExecutor(2) as pool:
         runs = list(pool.map(lambda _: simulate(scn).columns['damper_force_N'], range(4)))
-    assert timers.callback().value == before
+    assert timers.callback() == before
     for r in runs[1:]:
         np.testing.assert_array_equal(r, runs[0])

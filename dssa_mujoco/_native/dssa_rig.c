@@ -107,6 +107,12 @@ static void dot_row3(const sparse_rows* a, int64_t i, const double* x, const dou
   out[2] = sz;
 }
 
+// MuJoCo's stage-timer callback, mjcb_time, for a host that suspends it while
+// it steps (dssa_mujoco.mj.timers): through this library, which links MuJoCo,
+// on every platform.
+DSSA_API mjfTime dssa_timer_callback(void) { return mjcb_time; }
+DSSA_API void dssa_set_timer_callback(mjfTime f) { mjcb_time = f; }
+
 DSSA_API int64_t dssa_rig_sample_size(const mjModel* m, const dssa_rig* rig) {
   return m->nq + 2 * m->nv + rig->ncorner * (3 + B_BLOCK) + 3 * rig->nsite + 3 * rig->nrow;
 }

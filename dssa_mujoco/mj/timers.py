@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import functools
 import threading
 from collections.abc import Iterator
 
@@ -25,9 +26,19 @@ _depth = 0              # runs inside suspended() now
 _saved: int | None = None
 
 
-def callback() -> ctypes.c_void_p:
-    """MuJoCo's ``mjcb_time`` (through the plugin library, which links MuJoCo)."""
-    return ctypes.c_void_p.in_dll(library.load(), 'mjcb_time')
+@functools.cache
+def _lib() -> ctypes.CDLL:
+    lib = library.load()        # links MuJoCo: its mjcb_time on every platform
+    lib.dssa_timer_callback.restype = ctypes.c_void_p
+    lib.dssa_timer_callback.argtypes = []
+    lib.dssa_set_timer_callback.restype = None
+    lib.dssa_set_timer_callback.argtypes = [ctypes.c_void_p]
+    return lib
+
+
+def callback() -> int | None:
+    """The address of MuJoCo's ``mjcb_time`` now (None: no timing)."""
+    return _lib().dssa_timer_callback()
 
 
 @contextlib.contextmanager
@@ -35,11 +46,11 @@ def suspended() -> Iterator[None]:
     """No stage timing inside; the callback as it was once the last
     overlapping ``suspended()`` ends."""
     global _depth, _saved
-    cb = callback()
+    lib = _lib()
     with _lock:
         if _depth == 0:
-            _saved = cb.value
-            cb.value = None
+            _saved = lib.dssa_timer_callback()
+            lib.dssa_set_timer_callback(None)
         _depth += 1
     try:
         yield
@@ -47,4 +58,4 @@ def suspended() -> Iterator[None]:
         with _lock:
             _depth -= 1
             if _depth == 0:
-                cb.value = _saved
+                lib.dssa_set_timer_callback(_saved)
