@@ -25,6 +25,7 @@ from setuptools.command.build_py import build_py
 NATIVE = 'dssa_mujoco/_native'
 CORE = [f'{NATIVE}/dssa_core.c', f'{NATIVE}/dssa_params.c']
 FLAGS = ['-O3', '-std=c11', '-fvisibility=hidden', '-fno-semantic-interposition', '-ffp-contract=off',
+         '-fno-math-errno',
          '-D_GNU_SOURCE']
 
 
