@@ -160,19 +160,21 @@ DSSA_API double dssa_post_load(const mjModel* m, const mjData* d, int post) {
   return -up;
 }
 
-// Steps n0 .. n1-1.  rec receives the samples (dssa_rig_sample_size each),
-// *nrec counts them; energy[i] accumulates corner i's damper work F v dt.
+// Steps n0 .. n1-1.  rec receives the samples field by field: field f of
+// sample j at rec[f * cap + j] (dssa_rig_sample_size fields, cap samples at
+// most), so that each field's samples are contiguous for the host; *nrec
+// counts them.  energy[i] accumulates corner i's damper work F v dt.
 // Returns RIG_* and the step at which it stopped in *stop (n1 if none), the
 // corner in *corner.
 DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int64_t n0,
-                          int64_t n1, double* rec, int64_t* nrec, double* energy, int64_t* stop,
-                          int64_t* corner) {
+                          int64_t n1, double* rec, int64_t cap, int64_t* nrec, double* energy,
+                          int64_t* stop, int64_t* corner) {
   int nq = m->nq, nv = m->nv;
   double dt = m->opt.timestep;
   int64_t nc = rig->ncorner, width = dssa_rig_sample_size(m, rig);
   double v0[nv > 0 ? nv : 1], jac[3 * (nv > 0 ? nv : 1)];
   int contact[nc > 0 ? nc : 1];
-  double* row = rec + *nrec * width;
+  double row[width > 0 ? width : 1];   // the sample being recorded, then scattered to rec
   for (int64_t n = n0; n < n1; n++) {
     for (int64_t i = 0; i < nc; i++) {
       const double* k = rig->k + NK * i;
@@ -258,7 +260,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
         if (nq != nv) c[0] = NAN;
         c += 3;
       }
-      row += width;
+      for (int64_t f = 0; f < width; f++) rec[f * cap + *nrec] = row[f];
       (*nrec)++;
     }
   }

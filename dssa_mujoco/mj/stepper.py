@@ -131,8 +131,8 @@ def _declare(lib) -> None:
     lib.dssa_rig_run.restype = ctypes.c_int
     p64 = ctypes.POINTER(ctypes.c_int64)
     lib.dssa_rig_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
-                                 ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p, p64,
-                                 ctypes.c_void_p, p64, p64]
+                                 ctypes.c_int64, ctypes.c_int64, ctypes.c_void_p,
+                                 ctypes.c_int64, p64, ctypes.c_void_p, p64, p64]
     lib.dssa_post_load.restype = ctypes.c_double
     lib.dssa_post_load.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
 
@@ -303,7 +303,8 @@ class Stepper:
                         len(sites), self._site.ctypes.data, self._site_z0.ctypes.data,
                         self._nrow, self._rows.struct())
         self.width = int(lib.dssa_rig_sample_size(model._address, ctypes.byref(self.rig)))
-        self.rows = np.empty(((chunk + every - 1) // every + 1, self.width))
+        # field by field: each field's samples contiguous (dssa_rig_run)
+        self.rows = np.empty((self.width, (chunk + every - 1) // every + 1))
         self.energy_J = np.zeros(len(corners))
 
     def run(self, data: mujoco.MjData, n0: int, n1: int) -> tuple[Status, int, int, Samples]:
@@ -312,15 +313,16 @@ class Stepper:
 
         The samples are views of the stepper's buffer, valid until the next
         run (copy what is kept: ``keep``)."""
-        if n1 - n0 > (len(self.rows) - 1) * self.every:
-            raise ValueError(f'at most {(len(self.rows) - 1) * self.every} steps per run')
+        cap = self.rows.shape[1]
+        if n1 - n0 > (cap - 1) * self.every:
+            raise ValueError(f'at most {(cap - 1) * self.every} steps per run')
         if not 0 <= n0 <= n1 <= self.nsteps:
             raise ValueError(f'steps {n0}..{n1} outside the road of {self.nsteps} steps')
         nrec, stop, corner = ctypes.c_int64(0), ctypes.c_int64(0), ctypes.c_int64(-1)
         with timers.suspended():    # MuJoCo's stage timers: a fifth of a small car's step
             status = self.lib.dssa_rig_run(self.model._address, data._address,
                                            ctypes.byref(self.rig), n0, n1, self.rows.ctypes.data,
-                                           ctypes.byref(nrec), self.energy_J.ctypes.data,
+                                           cap, ctypes.byref(nrec), self.energy_J.ctypes.data,
                                            ctypes.byref(stop), ctypes.byref(corner))
         return Status(status), stop.value, corner.value, self.samples(nrec.value)
 
@@ -332,11 +334,11 @@ class Stepper:
 
     def samples(self, n: int) -> Samples:
         m, nc, ns, nr = self.model, len(self.corners), len(self._site), self._nrow
-        rows = self.rows[:n]     # views: the next run overwrites them
+        rows = self.rows[:, :n].T    # views (samples x fields): the next run overwrites them
         start, end = m.nq + 2 * m.nv, self.width - 3 * (ns + nr)
-        per = rows[:, start:end].reshape(n, nc, (end - start) // nc)
-        site = rows[:, end:end + 3 * ns].reshape(n, ns, 3)
-        out = rows[:, end + 3 * ns:].reshape(n, nr, 3)
+        per = self.rows[start:end, :n].reshape(nc, (end - start) // nc, n).transpose(2, 0, 1)
+        site = self.rows[end:end + 3 * ns, :n].reshape(ns, 3, n).transpose(2, 0, 1)
+        out = self.rows[end + 3 * ns:, :n].reshape(nr, 3, n).transpose(2, 0, 1)
         return Samples(qpos=rows[:, :m.nq], qvel0=rows[:, m.nq:m.nq + m.nv],
                        qvel1=rows[:, m.nq + m.nv:m.nq + 2 * m.nv], tire_ctrl=per[:, :, 0],
                        contact=per[:, :, 1] > 0.5, stroke_rate1=per[:, :, 2],
