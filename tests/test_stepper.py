@@ -1,6 +1,7 @@
 """The compiled stepper's bookkeeping: its sparse rows, its chunk buffer and
 MuJoCo's stage timers."""
 
+import os
 from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
@@ -82,3 +83,19 @@ def test_runs_on_threads_leave_the_timer_callback_as_it_was():
     assert timers.callback() == before
     for r in runs[1:]:
         np.testing.assert_array_equal(r, runs[0])
+
+
+@pytest.mark.skipif(not hasattr(os, 'fork'), reason='fork is POSIX only')
+def test_a_child_forked_inside_a_run_starts_with_the_timers_as_they_were():
+    before = timers.callback()
+    with timers.suspended():
+        pid = os.fork()
+        if pid == 0:            # the child: no run of its own, the callback back
+            ok = timers.callback() == before
+            with timers.suspended():
+                ok = ok and timers.callback() is None
+            os._exit(0 if ok and timers.callback() == before else 1)
+        _, status = os.waitpid(pid, 0)
+        assert timers.callback() is None     # the parent's run goes on
+    assert os.waitstatus_to_exitcode(status) == 0
+    assert timers.callback() == before

@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import functools
+import os
 import threading
 from collections.abc import Iterator
 
@@ -24,6 +25,20 @@ from . import library
 _lock = threading.Lock()
 _depth = 0              # runs inside suspended() now
 _saved: int | None = None
+
+
+def _after_fork_in_child() -> None:
+    """A child forked inside a run starts with no run of its own: a fresh
+    lock (the parent's may have been held), the callback as it was."""
+    global _lock, _depth
+    _lock = threading.Lock()
+    if _depth:
+        _depth = 0
+        _lib().dssa_set_timer_callback(_saved)
+
+
+if hasattr(os, 'register_at_fork'):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 @functools.cache
