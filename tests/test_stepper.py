@@ -91,10 +91,14 @@ def test_a_child_forked_inside_a_run_starts_with_the_timers_as_they_were():
     with timers.suspended():
         pid = os.fork()
         if pid == 0:            # the child: no run of its own, the callback back
-            ok = timers.callback() == before
-            with timers.suspended():
-                ok = ok and timers.callback() is None
-            os._exit(0 if ok and timers.callback() == before else 1)
+            ok = False
+            try:
+                ok = timers.callback() == before
+                with timers.suspended():
+                    ok = ok and timers.callback() is None
+                ok = ok and timers.callback() == before
+            finally:
+                os._exit(0 if ok else 1)
         _, status = os.waitpid(pid, 0)
         assert timers.callback() is None     # the parent's run goes on
     assert os.waitstatus_to_exitcode(status) == 0

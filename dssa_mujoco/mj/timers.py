@@ -71,6 +71,7 @@ def suspended() -> Iterator[None]:
         yield
     finally:
         with _lock:
-            _depth -= 1
-            if _depth == 0:
-                lib.dssa_set_timer_callback(_saved)
+            if _depth > 0:      # 0: a forked child leaving its parent's run
+                _depth -= 1
+                if _depth == 0:
+                    lib.dssa_set_timer_callback(_saved)
