@@ -353,10 +353,9 @@ typedef struct {
 
 // A solved step: the pressures at its end and their sensitivities to its end
 // stroke; the contents there (m_c, m_r, V_g) by the balances; the blow-offs'
-// node drops; Newton's iterations and whether it converged; and next, the
-// start of the following step's solve.
+// node drops; Newton's iterations and whether it converged.
 typedef struct {
-  double p[3], sens[3], m[3], next[3];
+  double p[3], sens[3], m[3];
   node np, nb;
   int it, converged;
 } solved;
@@ -455,10 +454,11 @@ static void solve_arrow(const residual* r, double b1, double b2, double b3, doub
 // accepted pressures (to first order from the last evaluation): the oil is
 // conserved exactly, whatever the solve left.
 //
-// next: where the solve of the following step, from the contents m1 reached
-// here to the stroke x1 + dx_next, starts.  That step's residual differs from
-// this one's at fixed pressures by R_x dx_next + R_m (m1 - m0), so to first
-// order (with this step's Jacobian J at its last evaluation) its pressures are
+// next (if not NULL): where the solve of the following step, from the
+// contents m1 reached here to the stroke x1 + dx_next, starts.  That step's
+// residual differs from this one's at fixed pressures by
+// R_x dx_next + R_m (m1 - m0), so to first order (with this step's Jacobian
+// J at its last evaluation) its pressures are
 //     p + sens dx_next + J^-1 (dm_c, dm_r, -dV_g),
 // Newton's first step of that solve, taken without evaluating its residual.
 //
@@ -466,7 +466,7 @@ static void solve_arrow(const residual* r, double b1, double b2, double b3, doub
 // copied, and the copy's loads stall on its narrower stores).
 static void solve_step(const dssa_hydraulic* c, const double m0[3], double x1, double dt,
                        const double g[3], node np, node nb, double tol_smooth,
-                       double dx_next, solved* out) {
+                       double dx_next, double* next, solved* out) {
   step_data s;
   s.x1 = x1;
   s.dt = dt;
@@ -530,11 +530,13 @@ static void solve_step(const dssa_hydraulic* c, const double m0[3], double x1, d
   out->m[0] = m0[0] + dt * (fp + fb);
   out->m[1] = m0[1] - dt * fp;
   out->m[2] = m0[2] + dt * fb;
-  double dm[3];
-  solve_arrow(&r, out->m[0] - m0[0], out->m[1] - m0[1], -(out->m[2] - m0[2]), dm);
-  out->next[0] = max2(pc + out->sens[0] * dx_next + dm[0], P_MIN);
-  out->next[1] = max2(pr + out->sens[1] * dx_next + dm[1], P_MIN);
-  out->next[2] = max2(pa + out->sens[2] * dx_next + dm[2], 1.0);
+  if (next) {
+    double dm[3];
+    solve_arrow(&r, out->m[0] - m0[0], out->m[1] - m0[1], -(out->m[2] - m0[2]), dm);
+    next[0] = max2(pc + out->sens[0] * dx_next + dm[0], P_MIN);
+    next[1] = max2(pr + out->sens[1] * dx_next + dm[1], P_MIN);
+    next[2] = max2(pa + out->sens[2] * dx_next + dm[2], 1.0);
+  }
   out->np = r.np;
   out->nb = r.nb;
   out->it = it;
@@ -558,7 +560,7 @@ void dssa_implicit_step(const dssa_hydraulic* c, double pc0, double pr0, double 
   contents(c, p0, x0, m0);
   node np = {sp, 0.0, 0.0}, nb = {sb, 0.0, 0.0};
   solved a;
-  solve_step(c, m0, x1, dt, g, np, nb, TOL_SMOOTH_PA, 0.0, &a);
+  solve_step(c, m0, x1, dt, g, np, nb, TOL_SMOOTH_PA, 0.0, NULL, &a);
   for (int i = 0; i < 3; i++) {
     out[i] = a.p[i];
     out[3 + i] = a.sens[i];
@@ -590,9 +592,10 @@ void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1,
   double* wn = w + DSSA_W_NODE;
   node np = {wn[0], wn[1], wn[2]}, nb = {wn[3], wn[4], wn[5]};
   solved a, b;
-  solve_step(c, w + DSSA_W_M, x1, dt, g, np, nb, TOL_COMMIT_PA, v * dt, &a);
+  double next[3];
+  solve_step(c, w + DSSA_W_M, x1, dt, g, np, nb, TOL_COMMIT_PA, v * dt, next, &a);
   double x2 = x1 + v * dt, f[2];
-  solve_step(c, a.m, x2, dt, a.next, a.np, a.nb, TOL_PREDICT_PA, 0.0, &b);
+  solve_step(c, a.m, x2, dt, next, a.np, a.nb, TOL_PREDICT_PA, 0.0, NULL, &b);
   double pc = a.p[0], pr = a.p[1], qc = b.p[0], qr = b.p[1];
   for (int i = 0; i < 3; i++) {
     w[DSSA_W_PC + i] = a.p[i];

@@ -174,6 +174,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
   int64_t nc = rig->ncorner, width = dssa_rig_sample_size(m, rig);
   double v0[nv > 0 ? nv : 1], jac[3 * (nv > 0 ? nv : 1)];
   int contact[nc > 0 ? nc : 1];
+  double v1[nc > 0 ? nc : 1];          // each damper's stroke rate after the step
   double row[width > 0 ? width : 1];   // the sample being recorded, then scattered to rec
   for (int64_t n = n0; n < n1; n++) {
     for (int64_t i = 0; i < nc; i++) {
@@ -227,9 +228,9 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
     }
     for (int64_t i = 0; i < nc; i++) {
       const double* b = d->plugin_state + rig->block[i];
-      double v1 = dot_row(&rig->stroke, i, d->qvel);
-      double f = b[4] + 0.5 * b[5] * (v1 - b[3]);  // B_F0 + (B_C / 2)(v' - B_V)
-      energy[i] += f * v1 * dt;
+      v1[i] = dot_row(&rig->stroke, i, d->qvel);
+      double f = b[4] + 0.5 * b[5] * (v1[i] - b[3]);  // B_F0 + (B_C / 2)(v' - B_V)
+      energy[i] += f * v1[i] * dt;
     }
     if (record) {
       memcpy(row + nq + nv, d->qvel, nv * sizeof(double));
@@ -242,7 +243,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
           c[0] = d->ctrl[rig->act[3 * i]];
           c[1] = contact[i];
         }
-        c[2] = dot_row(&rig->stroke, i, d->qvel);
+        c[2] = v1[i];
         memcpy(c + 3, d->plugin_state + rig->block[i], B_BLOCK * sizeof(double));
         c += 3 + B_BLOCK;
       }
