@@ -31,6 +31,9 @@ CONSTANTS = np.dtype([
     ('piston_full_dp', 'f8'), ('body_full_dp', 'f8'),
 ])
 
+# Damper kinds of the C core (dssa_core.h, DSSA_HYDRAULIC ...).
+HYDRAULIC, LINEAR, PIECEWISE, TABLE = range(4)
+
 # ``dssa_damper``: kind, hydraulic constants, algebraic law, table.
 DAMPER = np.dtype([('kind', 'i8'), ('h', CONSTANTS), ('a', 'f8', 11), ('ntable', 'i8'),
                    ('tv', 'u8'), ('tf', 'u8')])

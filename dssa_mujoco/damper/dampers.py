@@ -34,9 +34,7 @@ from .damper_params import HYDRAULIC_MODES, MODES, DamperParams
 
 NAN = float('nan')
 
-
-# Damper kinds of the C core (dssa_core.h).
-HYDRAULIC, LINEAR, PIECEWISE, TABLE = range(4)
+HYDRAULIC, LINEAR, PIECEWISE, TABLE = _core.HYDRAULIC, _core.LINEAR, _core.PIECEWISE, _core.TABLE
 
 
 def _law(kind: int, a, v: float) -> tuple[float, float]:

@@ -274,7 +274,8 @@ def new_workspace(carr, x: float = 0.0) -> np.ndarray:
     """Workspace at rest at stroke x, every pressure at the gas pressure
     (``static_pressure``), the contents theirs (the C core's rest state)."""
     _c(carr)                                     # a constants record, or TypeError
-    record = np.zeros(1, dtype=_core.DAMPER)     # kind 0: DSSA_HYDRAULIC (dssa_core.h)
+    record = np.zeros(1, dtype=_core.DAMPER)
+    record[0]['kind'] = _core.HYDRAULIC
     record[0]['h'] = np.asarray(carr).reshape(-1)[0]
     w = np.zeros(WORKSPACE)
     _lib.dssa_rest_state(record.ctypes.data, _core.ptr(w), x)
