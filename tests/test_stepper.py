@@ -10,6 +10,7 @@ import pytest
 
 from dssa_mujoco.mj import driver, timers
 from dssa_mujoco.mj.stepper import SparseRows
+from dssa_mujoco.scenario import build as build_scenario
 from dssa_mujoco.scenario import load_scenario
 from dssa_mujoco.vehicles.kinds import simulate
 
@@ -47,6 +48,27 @@ def test_short_chunks_give_the_columns_of_long_ones(monkeypatch, name):
     assert whole.keys() == chunked.keys()
     for k in whole:
         np.testing.assert_array_equal(chunked[k], whole[k], err_msg=k)
+
+
+def test_a_run_that_stops_keeps_every_sample_before_its_stop():
+    """The loop gathers samples in tiles before they reach the buffer: a
+    damper that bottoms mid-tile must still leave every sample before it."""
+    no_stops = {a: {'bump_stop_travel_m': 5.0, 'rebound_stop_travel_m': 5.0}
+                for a in ('front', 'rear')}
+    table = {'scenario': {'kind': 'full_car', 'duration_s': 1.0},
+             'road': {'type': 'step', 'speed_mps': 10.0, 'height_m': 0.4, 'start_m': 1.0,
+                      'ramp_m': 0.1},
+             'damper': {'mode': 'dssa'}, 'vehicle': no_stops}
+    scn = build_scenario(table, 'test')
+    rec = simulate(scn)
+    assert not rec.complete and 'bottomed' in rec.error
+    t = rec.columns['t_s']
+    dt = scn.scenario.timestep_s
+    np.testing.assert_allclose(np.diff(t), dt, rtol=1e-9)
+    assert t[0] == 0.0
+    # the samples of every step before the failing one, and none after
+    assert rec.failure.time_s - dt * 1.5 < t[-1] < rec.failure.time_s
+    assert len(t) % 16 != 0      # the stop fell inside a tile
 
 
 def _stage_seconds(model, data):

@@ -160,10 +160,35 @@ DSSA_API double dssa_post_load(const mjModel* m, const mjData* d, int post) {
   return -up;
 }
 
+// Samples are gathered in a tile of `tile_rows` samples before they go to
+// rec, so that each field's samples go out together: a flush touches each
+// field's page once per tile, where every sample touched every field's page
+// (a full car's ~270 fields lie cap * 8 bytes apart, and the scattered stores
+// missed the TLB).  TILE_DOUBLES bounds the tile on the stack.
+enum { TILE = 16, TILE_DOUBLES = 16384 };
+
+// Writes the tile's first `count` samples (tile[j * width + f]: field f of
+// the j-th) to rec from sample *nrec on, and counts them.
+static void flush_tile(const double* tile, int64_t count, int64_t width, double* rec,
+                       int64_t cap, int64_t* nrec) {
+  double* to = rec + *nrec;
+  if (count == TILE) {   // a full tile: a loop of known length
+    for (int64_t f = 0; f < width; f++) {
+      for (int j = 0; j < TILE; j++) to[f * cap + j] = tile[j * width + f];
+    }
+  } else {
+    for (int64_t f = 0; f < width; f++) {
+      for (int64_t j = 0; j < count; j++) to[f * cap + j] = tile[j * width + f];
+    }
+  }
+  *nrec += count;
+}
+
 // Steps n0 .. n1-1.  rec receives the samples field by field: field f of
 // sample j at rec[f * cap + j] (dssa_rig_sample_size fields, cap samples at
 // most), so that each field's samples are contiguous for the host; *nrec
-// counts them.  energy[i] accumulates corner i's damper work F v dt.
+// counts them (every sample recorded is in rec when this returns).  energy[i]
+// accumulates corner i's damper work F v dt.
 // Returns RIG_* and the step at which it stopped in *stop (n1 if none), the
 // corner in *corner.
 DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int64_t n0,
@@ -175,7 +200,10 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
   double v0[nv > 0 ? nv : 1], jac[3 * (nv > 0 ? nv : 1)];
   int contact[nc > 0 ? nc : 1];
   double v1[nc > 0 ? nc : 1];          // each damper's stroke rate after the step
-  double row[width > 0 ? width : 1];   // the sample being recorded, then scattered to rec
+  int64_t tile_rows = width * TILE <= TILE_DOUBLES ? TILE : 1;
+  double tile[tile_rows * (width > 0 ? width : 1)];   // samples not yet in rec (flush_tile)
+  int64_t pending = 0;     // samples in the tile
+  double* row = tile;      // the sample being recorded: the tile's next
   for (int64_t n = n0; n < n1; n++) {
     for (int64_t i = 0; i < nc; i++) {
       const double* k = rig->k + NK * i;
@@ -207,6 +235,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
     for (int j = 0; j < nv; j++) d->qfrc_applied[j] = dot_row(&rig->explicit_, j, v0);
     int record = n % rig->every == 0;
     if (record) {
+      row = tile + pending * width;
       memcpy(row, d->qpos, nq * sizeof(double));
       memcpy(row + nq, v0, nv * sizeof(double));
     }
@@ -214,6 +243,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
     for (int64_t i = 0; i < nc; i++) {
       double status = d->plugin_state[rig->block[i] + B_STATUS];
       if (status != 0.0) {
+        flush_tile(tile, pending, width, rec, cap, nrec);
         *stop = n;
         *corner = i;
         return status == 1.0 ? RIG_BOTTOMED : RIG_SOLVER;
@@ -221,6 +251,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
     }
     for (int j = 0; j < nv; j++) {
       if (!(fabs(d->qvel[j]) < MAX_SPEED && fabs(d->qpos[j]) < MAX_EXCURSION)) {
+        flush_tile(tile, pending, width, rec, cap, nrec);
         *stop = n;
         *corner = -1;
         return RIG_DIVERGED;
@@ -261,10 +292,13 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
         if (nq != nv) c[0] = NAN;
         c += 3;
       }
-      for (int64_t f = 0; f < width; f++) rec[f * cap + *nrec] = row[f];
-      (*nrec)++;
+      if (++pending == tile_rows) {
+        flush_tile(tile, pending, width, rec, cap, nrec);
+        pending = 0;
+      }
     }
   }
+  flush_tile(tile, pending, width, rec, cap, nrec);
   *stop = n1;
   *corner = -1;
   return RIG_OK;
