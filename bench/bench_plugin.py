@@ -2,7 +2,9 @@
 
     python bench/bench_plugin.py [--repeat 5] [--batch 8]
 
-Prints medians and ratios (only ratios within one run mean anything):
+Prints medians of the times, and of each round's own ratios with their range
+(only ratios within one run mean anything; the runs of a round share the
+machine's load):
 
 1. 60 s of the ISO class C road at 60 km/h against the quarter car with a
    linear tendon damper and no plugin (the cheapest damper MuJoCo has),
@@ -81,7 +83,7 @@ def quarter_car(scn, damping):
 
 
 def report(name, value, target, ok):
-    print(f'  {name:58s} {value:>10s}   target {target:12s} {"met" if ok else "NOT MET"}')
+    print(f'  {name:58s} {value:>20s}   target {target:10s} {"met" if ok else "NOT MET"}')
     return ok
 
 
@@ -142,37 +144,51 @@ def main(argv=None) -> int:
             many[k].append(median_time(
                 lambda: rollout.rollout(bm, datas, states, ctrls, **out), 1))
         recorded.append(simulate(scn_dssa).wall_s)
+
+    def paired(num, den):
+        """The median over rounds of each round's ratio (the runs of one round
+        share the machine's load), and the ratios' range."""
+        r = sorted(x / y for x, y in zip(num, den))
+        return statistics.median(r), r[0], r[-1]
+
+    ratio_one = paired(one['dssa'], one['bare'])
+    ratio_linear = paired(one['linear'], one['bare'])
+    ratio_quiet = paired(quiet['dssa'], quiet['bare'])
+    ratio_recorded = paired(recorded, quiet['bare'])
+    ratio_many = paired(many['bare'], many['dssa'])        # throughput: the inverse
+    ratio_many_linear = paired(many['bare'], many['linear'])
     one = {k: statistics.median(v) for k, v in one.items()}
     quiet = {k: statistics.median(v) for k, v in quiet.items()}
     many = {k: statistics.median(v) for k, v in many.items()}
     recorded = statistics.median(recorded)
+
+    def show(r, unit='x'):
+        return f'{r[0]:.2f}{unit} ({r[1]:.2f}-{r[2]:.2f})'
     us = {k: 1e6 * v / steps for k, v in one.items()}
     print(f'1. 60 s ISO C road at 60 km/h, {steps} steps, mujoco.rollout on one thread: '
           f'bare linear tendon damper {us["bare"]:.2f} us/step, linear damper on the plugin '
           f'{us["linear"]:.2f}, DSSA on the plugin {us["dssa"]:.2f}; the recorded '
           f'simulate() run with the DSSA (plugin inside) {1e6 * recorded / steps:.2f} us/step')
+    print('  ratios: the median of the rounds\' own ratios (their range)')
     results.append(report('recorded DSSA run (simulate) / bare, both without timers',
-                          f'{recorded / quiet["bare"]:.2f}x', '<= 1.5x',
-                          recorded / quiet['bare'] <= 1.5))
+                          show(ratio_recorded), '<= 1.5x', ratio_recorded[0] <= 1.5))
     results.append(report('DSSA plugin in mujoco.rollout / bare',
-                          f'{one["dssa"] / one["bare"]:.2f}x', '<= 1.15x',
-                          one['dssa'] / one['bare'] <= 1.15))
+                          show(ratio_one), '<= 1.15x', ratio_one[0] <= 1.15))
     print(f'  {"linear damper on the plugin / bare (the plugin itself)":58s} '
-          f'{one["linear"] / one["bare"]:>9.2f}x')
+          f'{show(ratio_linear):>20s}')
     print(f'  without MuJoCo\'s stage timers (as the stepper runs): bare '
           f'{1e6 * quiet["bare"] / steps:.2f} us/step, DSSA on the plugin '
           f'{1e6 * quiet["dssa"] / steps:.2f}')
     print(f'  {"DSSA plugin in mujoco.rollout / bare, without timers":58s} '
-          f'{quiet["dssa"] / quiet["bare"]:>9.2f}x')
+          f'{show(ratio_quiet):>20s}')
     rate = {k: n * steps / v / 1e3 for k, v in many.items()}
     print(f'2. {n} variants x 60 s, mujoco.rollout on {threads} threads: bare '
           f'{rate["bare"]:.0f} k steps/s, linear damper on the plugin {rate["linear"]:.0f} k, '
           f'DSSA on the plugin {rate["dssa"]:.0f} k')
     results.append(report('batched throughput, DSSA plugin / bare',
-                          f'{rate["dssa"] / rate["bare"]:.2f}', '>= 0.85',
-                          rate['dssa'] / rate['bare'] >= 0.85))
+                          show(ratio_many, ''), '>= 0.85', ratio_many[0] >= 0.85))
     print(f'  {"batched throughput, linear damper on the plugin / bare":58s} '
-          f'{rate["linear"] / rate["bare"]:>10.2f}')
+          f'{show(ratio_many_linear, ""):>20s}')
     # What the threads add: batched steps/s over one thread's.  Equal for the
     # bare car and the DSSA, the batched loss is the single-thread cost and
     # nothing else (no shared cache line, lock or dispatch).
