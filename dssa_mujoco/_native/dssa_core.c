@@ -110,7 +110,10 @@ static void shared_port(double dp, double a_port, double k_bleed, const double* 
       lo = s;
     }
     double s_new = s - g / dg;
-    if (!(lo < s_new && s_new < hi)) {
+    // within the bracket, its ends included: at a root g may be exactly 0, and
+    // s_new == lo there (a strict test bisected away from the root and
+    // crawled back, halving some 25 times down to NODE_TOL_PA)
+    if (!(lo <= s_new && s_new <= hi)) {
       s_new = 0.5 * (lo + hi);
     }
     if (fabs(s_new - s) < NODE_TOL_PA || hi - lo < NODE_TOL_PA) {
