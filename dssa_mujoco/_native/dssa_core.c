@@ -77,13 +77,26 @@ void dssa_ds_orifice_area(double x, double wh, double x_center, double z1, doubl
 
 // The node drop's last Newton step that ends the shared port's solve, Pa (the
 // flow takes that step to first order).  The solve starts from the last
-// solution moved along ds/d(dp) (node_guess), mostly one step from the root.
+// solution moved along ds/d(dp) (node_guess), mostly one step from the root,
+// and converges quadratically where the valve law is smooth, so a larger last
+// step does there (not across the valve's full opening, a kink):
+//   NODE_TOL_PA        a flow on its own (dssa_shared_port_flow, the steady
+//                      state);
+//   NODE_TOL_SOLVE_PA  a flow inside a pressure solve (residual_at): from
+//                      guesses 100 Pa to 30 kPa off, the node within 2e-3 Pa
+//                      and the flow within 6e-10 of its largest on the default
+//                      valves, far below what the solve's own tolerances
+//                      leave.  Every bundled scenario's forces and pressures
+//                      move by at most 5e-9 of their range (any column by
+//                      2.4e-8); a damper-step takes 0.88-0.90 of the time.
 static const double NODE_TOL_PA = 1e-2;
+static const double NODE_TOL_SOLVE_PA = 100.0;
 
-// dssa_shared_port_flow, with out[3] = ds/d(dp) of the node drop (0 if closed).
+// dssa_shared_port_flow, with out[3] = ds/d(dp) of the node drop (0 if closed),
+// ending on a last step under node_tol (Pa).
 static void shared_port(double dp, double a_port, double k_bleed, const double* law,
                         double dp_t, double dp_open, double k_series, double s_guess,
-                        double out[4]) {
+                        double node_tol, double out[4]) {
   double f[2];
   if (dp <= dp_open) {
     dssa_orifice_flow(dp, k_series, dp_t, f);
@@ -116,7 +129,11 @@ static void shared_port(double dp, double a_port, double k_bleed, const double* 
     if (!(lo <= s_new && s_new <= hi)) {
       s_new = 0.5 * (lo + hi);
     }
-    if (fabs(s_new - s) < NODE_TOL_PA || hi - lo < NODE_TOL_PA) {
+    // a step under node_tol ends the solve where the valve law is smooth
+    // between s and s_new (not across its full opening), as in solve_step
+    int smooth = (s > law[DSSA_DP_FULL]) == (s_new > law[DSSA_DP_FULL]);
+    double step = fabs(s_new - s);
+    if ((smooth && step < node_tol) || step < NODE_TOL_PA || hi - lo < NODE_TOL_PA) {
       // converged (quadratically): the last correction to first order
       q += dq * (s_new - s);
       s = s_new;
@@ -135,7 +152,7 @@ void dssa_shared_port_flow(double dp, double a_port, double k_bleed, const doubl
                            double dp_t, double dp_open, double k_series, double s_guess,
                            double out[3]) {
   double r[4];
-  shared_port(dp, a_port, k_bleed, law, dp_t, dp_open, k_series, s_guess, r);
+  shared_port(dp, a_port, k_bleed, law, dp_t, dp_open, k_series, s_guess, NODE_TOL_PA, r);
   out[0] = r[0];
   out[1] = r[1];
   out[2] = r[2];
@@ -190,13 +207,15 @@ static double node_guess(const node* n, double dp) {
   return n->s < 0.0 ? -1.0 : n->s + n->slope * (dp - n->dp);
 }
 
-// dssa_piston_flow from the blow-off's node n, which it updates.
-static void piston_flow(const dssa_hydraulic* c, double dp, double x, node* n, double out[4]) {
+// dssa_piston_flow from the blow-off's node n, which it updates, solved to
+// node_tol (shared_port).
+static void piston_flow(const dssa_hydraulic* c, double dp, double x, node* n, double node_tol,
+                        double out[4]) {
   double q, g, s;
   if (dp > 0.0) {  // rebound: port, then bleed and blow-off (eqs. 13-15)
     double r[4];
     shared_port(dp, c->piston_port, c->piston_bleed_orifice, c->piston_rebound, c->dp_t,
-                c->piston_open_dp, c->piston_bleed, node_guess(n, dp), r);
+                c->piston_open_dp, c->piston_bleed, node_guess(n, dp), node_tol, r);
     q = r[0];
     g = r[1];
     s = r[2];
@@ -233,15 +252,17 @@ static void piston_flow(const dssa_hydraulic* c, double dp, double x, node* n, d
 void dssa_piston_flow(const dssa_hydraulic* c, double dp, double x, double s_guess,
                       double out[4]) {
   node n = {s_guess, dp, 0.0};
-  piston_flow(c, dp, x, &n, out);
+  piston_flow(c, dp, x, &n, NODE_TOL_PA, out);
 }
 
-// dssa_body_flow from the blow-off's node n (its drop p_c - p_a), which it updates.
-static void body_flow(const dssa_hydraulic* c, double dp, node* n, double out[3]) {
+// dssa_body_flow from the blow-off's node n (its drop p_c - p_a), which it updates,
+// solved to node_tol (shared_port).
+static void body_flow(const dssa_hydraulic* c, double dp, node* n, double node_tol,
+                      double out[3]) {
   if (dp < 0.0) {  // compression: port, then bleed and blow-off (eqs. 10-12)
     double r[4];
     shared_port(-dp, c->body_port, c->body_bleed_orifice, c->body_compression, c->dp_t,
-                c->body_open_dp, c->body_bleed, node_guess(n, -dp), r);
+                c->body_open_dp, c->body_bleed, node_guess(n, -dp), node_tol, r);
     out[0] = -r[0];
     out[1] = r[1];
     out[2] = r[2];
@@ -263,7 +284,7 @@ static void body_flow(const dssa_hydraulic* c, double dp, node* n, double out[3]
 // (Q, dQ/d(dp), the blow-off's node drop or -1).
 void dssa_body_flow(const dssa_hydraulic* c, double dp, double s_guess, double out[3]) {
   node n = {s_guess, -dp, 0.0};
-  body_flow(c, dp, &n, out);
+  body_flow(c, dp, &n, NODE_TOL_PA, out);
 }
 
 // Oil content per chamber volume e(p) = rho(p)/rho0 and de/dp; below the
@@ -368,8 +389,8 @@ static void residual_at(const dssa_hydraulic* c, double pc, double pr, double pa
   double pf[4], bf[3], ec[2], er[2], oc[2], orr[2], oa[2], fp[3], fb[3];
   r->np = *np;
   r->nb = *nb;
-  piston_flow(c, pr - pc, s->x1, &r->np, pf);
-  body_flow(c, pa - pc, &r->nb, bf);
+  piston_flow(c, pr - pc, s->x1, &r->np, NODE_TOL_SOLVE_PA, pf);
+  body_flow(c, pa - pc, &r->nb, NODE_TOL_SOLVE_PA, bf);
   dssa_density_ratio(c, pc, ec);
   dssa_density_ratio(c, pr, er);
   // the oil leaving a chamber: its density, or at the vapour pressure in a cavity
