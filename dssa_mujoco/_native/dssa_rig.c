@@ -20,10 +20,11 @@
 // dssa.damper plugin).  Every `every` steps a sample is recorded: qpos and
 // qvel before the step, qvel after it, and per corner the tire's force
 // control (a post: the vertical load it carries, post_load), the contact flag,
-// the damper's stroke rate and plugin-state block after it; and per site its height, from
-// its height z0 in the ride pose, and its vertical velocity before and after
-// the step (the site's Jacobian at the step's start); and per row r of the
-// linear outputs r . qpos (where nq = nv) and r . qvel before and after it.
+// the damper's stroke rate and the head of its plugin-state block after it
+// (B_RECORDED); and per site its height, from its height z0 in the ride pose,
+// and its vertical velocity before and after the step (the site's Jacobian at
+// the step's start); and per row r of the linear outputs r . qpos (where
+// nq = nv) and r . qvel before and after it.
 //
 // Nothing is written into the model.
 
@@ -39,8 +40,11 @@ enum { RIG_OK, RIG_BOTTOMED, RIG_SOLVER, RIG_DIVERGED };
 enum { K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD, K_Z0, NK };
 // What a corner stands on.
 enum { C_TIRE, C_INPUT, C_POST };
-// A damper's block of plugin_state (dssa_plugin.c): the status field.
-enum { B_STATUS = 7, B_BLOCK = 10 + DSSA_WORKSPACE };
+// A damper's block of plugin_state (dssa_plugin.c): the status field, and the
+// head of the block a sample records: the block's own fields and the
+// workspace's pressures, forces and cavity flag (DSSA_W_PC .. DSSA_W_CAV),
+// all that the columns read (the rest is the solver's state).
+enum { B_STATUS = 7, B_W = 10, B_RECORDED = B_W + DSSA_W_CAV + 1 };
 
 static const double MAX_SPEED = 100.0;     // m/s of any coordinate: the run diverged
 static const double MAX_EXCURSION = 10.0;  // m (or rad) from the reference pose
@@ -114,7 +118,7 @@ DSSA_API mjfTime dssa_timer_callback(void) { return mjcb_time; }
 DSSA_API void dssa_set_timer_callback(mjfTime f) { mjcb_time = f; }
 
 DSSA_API int64_t dssa_rig_sample_size(const mjModel* m, const dssa_rig* rig) {
-  return m->nq + 2 * m->nv + rig->ncorner * (3 + B_BLOCK) + 3 * rig->nsite + 3 * rig->nrow;
+  return m->nq + 2 * m->nv + rig->ncorner * (3 + B_RECORDED) + 3 * rig->nsite + 3 * rig->nrow;
 }
 
 // Tension of tendon t, N: its spring beyond the dead band [lo, hi] of its
@@ -275,8 +279,8 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
           c[1] = contact[i];
         }
         c[2] = v1[i];
-        memcpy(c + 3, d->plugin_state + rig->block[i], B_BLOCK * sizeof(double));
-        c += 3 + B_BLOCK;
+        memcpy(c + 3, d->plugin_state + rig->block[i], B_RECORDED * sizeof(double));
+        c += 3 + B_RECORDED;
       }
       for (int64_t s = 0; s < rig->nsite; s++) {
         int id = (int)rig->site[s];

@@ -35,9 +35,14 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..damper.hydraulics import W_CAV
 from . import library, timers
 from .plugin import B_W, DamperPlugin
 from .status import Status
+
+# The head of a damper's plugin-state block that a sample keeps (dssa_rig.c,
+# B_RECORDED): its fields B_* and the workspace's W_PC .. W_CAV.
+RECORDED_BLOCK = B_W + W_CAV + 1
 
 NK = 8      # a corner's constants (dssa_rig.c K_*)
 K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD, K_Z0 = range(NK)
@@ -204,8 +209,9 @@ class Samples:
     ``qpos`` and ``qvel0`` at the step's start, ``qvel1`` at its end; per
     corner ``tire_ctrl`` (the tire's force control; on a post the vertical
     load the post carries, N), ``contact``, ``stroke_rate1`` (the damper's
-    stroke rate after the step, m/s) and ``block`` (the damper's
-    plugin-state block after the step, layout ``plugin.B_*``); per recorded
+    stroke rate after the step, m/s) and ``block`` (the head of the damper's
+    plugin-state block after the step: the fields ``plugin.B_*`` and the
+    workspace's ``hydraulics.W_PC`` to ``W_CAV``, all the columns read); per recorded
     site ``site_z`` (its height from the ride pose, m) and its vertical
     velocity before and after the step, ``site_vz0`` and ``site_vz1`` (m/s);
     per row ``r`` of the stepper's linear outputs ``row_q`` (``r @ qpos``,
@@ -220,7 +226,7 @@ class Samples:
     tire_ctrl: np.ndarray      # (samples, corners)
     contact: np.ndarray        # (samples, corners), bool
     stroke_rate1: np.ndarray   # (samples, corners): the damper's stroke rate after the step
-    block: np.ndarray          # (samples, corners, block size)
+    block: np.ndarray          # (samples, corners, RECORDED_BLOCK)
     site_z: np.ndarray         # (samples, sites)
     site_vz0: np.ndarray
     site_vz1: np.ndarray
@@ -230,10 +236,6 @@ class Samples:
 
     def __len__(self) -> int:
         return len(self.qpos)
-
-    def workspace(self, corner: int) -> np.ndarray:
-        """The damper's workspace of each sample (``hydraulics.W_*``)."""
-        return self.block[:, corner, B_W:]
 
 
 class Stepper:
@@ -336,7 +338,7 @@ class Stepper:
         m, nc, ns, nr = self.model, len(self.corners), len(self._site), self._nrow
         rows = self.rows[:, :n].T    # views (samples x fields): the next run overwrites them
         start, end = m.nq + 2 * m.nv, self.width - 3 * (ns + nr)
-        per = self.rows[start:end, :n].reshape(nc, (end - start) // nc, n).transpose(2, 0, 1)
+        per = self.rows[start:end, :n].reshape(nc, 3 + RECORDED_BLOCK, n).transpose(2, 0, 1)
         site = self.rows[end:end + 3 * ns, :n].reshape(ns, 3, n).transpose(2, 0, 1)
         out = self.rows[end + 3 * ns:, :n].reshape(nr, 3, n).transpose(2, 0, 1)
         return Samples(qpos=rows[:, :m.nq], qvel0=rows[:, m.nq:m.nq + m.nv],
