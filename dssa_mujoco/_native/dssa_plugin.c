@@ -36,7 +36,7 @@
 // the step of the rest of the model.  The explicit part and the tangent join
 // the damper's in the actuator's force and ctrl.
 //
-// State (plugin_state, BLOCK numbers per actuator): whether live, the time and
+// State (plugin_state, BLOCK numbers per actuator, dssa_block.h): whether live, the time and
 // stroke of the last commit, its stroke rate, the force parts, the status,
 // the end stops' explicit force and tangent, then the damper's workspace.
 // The state advances once per step: a second evaluation at the same time
@@ -51,14 +51,9 @@
 #include <mujoco/mjplugin.h>
 #include <mujoco/mujoco.h>
 
+#include "dssa_block.h"
 #include "dssa_core.h"
 #include "dssa_keys.h"
-
-// A damper's block of plugin_state.
-enum { B_LIVE, B_T, B_X, B_V, B_F0, B_C, B_FORCE, B_STATUS, B_STOP, B_STOP_C, B_W,
-       BLOCK = B_W + DSSA_WORKSPACE };
-// Values of B_STATUS.
-enum { LIVE, BOTTOMED, SOLVER };
 
 // Configuration attributes: the special keys, then every key of dssa_keys.h.
 enum { A_MODE, A_FILE, A_RIDE_KEYFRAME, A_TABLE_VEL, A_TABLE_FORCE, A_TABLE_PATH,

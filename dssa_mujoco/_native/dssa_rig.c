@@ -33,6 +33,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include "dssa_block.h"
 #include "dssa_core.h"
 
 enum { RIG_OK, RIG_BOTTOMED, RIG_SOLVER, RIG_DIVERGED };
@@ -40,11 +41,11 @@ enum { RIG_OK, RIG_BOTTOMED, RIG_SOLVER, RIG_DIVERGED };
 enum { K_KT, K_CT, K_CT_I, K_CT_E, K_DELTA0, K_KD, K_CD, K_Z0, NK };
 // What a corner stands on.
 enum { C_TIRE, C_INPUT, C_POST };
-// A damper's block of plugin_state (dssa_plugin.c): the status field, and the
-// head of the block a sample records: the block's own fields and the
-// workspace's pressures, forces and cavity flag (DSSA_W_PC .. DSSA_W_CAV),
-// all that the columns read (the rest is the solver's state).
-enum { B_STATUS = 7, B_W = 10, B_RECORDED = B_W + DSSA_W_CAV + 1 };
+// The head of a damper's block (dssa_block.h) that a sample records: the
+// block's own fields and the workspace's pressures, forces and cavity flag
+// (DSSA_W_PC .. DSSA_W_CAV), all that the columns read (the rest is the
+// solver's state).
+enum { B_RECORDED = B_W + DSSA_W_CAV + 1 };
 
 static const double MAX_SPEED = 100.0;     // m/s of any coordinate: the run diverged
 static const double MAX_EXCURSION = 10.0;  // m (or rad) from the reference pose
@@ -246,11 +247,11 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
     mj_step(m, d);
     for (int64_t i = 0; i < nc; i++) {
       double status = d->plugin_state[rig->block[i] + B_STATUS];
-      if (status != 0.0) {
+      if (status != LIVE) {
         flush_tile(tile, pending, width, rec, cap, nrec);
         *stop = n;
         *corner = i;
-        return status == 1.0 ? RIG_BOTTOMED : RIG_SOLVER;
+        return status == BOTTOMED ? RIG_BOTTOMED : RIG_SOLVER;
       }
     }
     for (int j = 0; j < nv; j++) {
@@ -264,7 +265,7 @@ DSSA_API int dssa_rig_run(const mjModel* m, mjData* d, const dssa_rig* rig, int6
     for (int64_t i = 0; i < nc; i++) {
       const double* b = d->plugin_state + rig->block[i];
       v1[i] = dot_row(&rig->stroke, i, d->qvel);
-      double f = b[4] + 0.5 * b[5] * (v1[i] - b[3]);  // B_F0 + (B_C / 2)(v' - B_V)
+      double f = b[B_F0] + 0.5 * b[B_C] * (v1[i] - b[B_V]);
       energy[i] += f * v1[i] * dt;
     }
     if (record) {
