@@ -168,8 +168,8 @@ DSSA_API double dssa_post_load(const mjModel* m, const mjData* d, int post) {
 // Samples are gathered in a tile of `tile_rows` samples before they go to
 // rec, so that each field's samples go out together: a flush touches each
 // field's page once per tile, where every sample touched every field's page
-// (a full car's ~270 fields lie cap * 8 bytes apart, and the scattered stores
-// missed the TLB).  TILE_DOUBLES bounds the tile on the stack.
+// (a full car's 179 fields lie cap * 8 bytes apart, and the scattered stores
+// missed the TLB).  TILE_DOUBLES (128 KiB) bounds the tile on the stack.
 enum { TILE = 16, TILE_DOUBLES = 16384 };
 
 // Writes the tile's first `count` samples (tile[j * width + f]: field f of
