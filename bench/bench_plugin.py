@@ -1,10 +1,13 @@
 """Speed of the damper as MuJoCo's engine plugin dssa.damper, measured in one process.
 
-    python bench/bench_plugin.py [--repeat 5] [--batch 8]
+    python bench/bench_plugin.py [--repeat 5] [--batch 8] [--pairs 40] [--segment 5]
 
-Prints medians of the times, and of each round's own ratios with their range
-(only ratios within one run mean anything; the runs of a round share the
-machine's load):
+Prints medians of the times of ``--repeat`` rounds of the whole road, and
+each ratio as the median of runs made back to back, with its interquartile
+range: the one-thread and batched rollouts' from ``--pairs`` rounds of the
+road's first ``--segment`` seconds, each round running every car in turn in a
+rotating order (this machine's speed drifts between runs and within one, so
+only runs that share its load compare; the short rounds keep them close):
 
 1. 60 s of the ISO class C road at 60 km/h against the quarter car with a
    linear tendon damper and no plugin (the cheapest damper MuJoCo has),
@@ -91,6 +94,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument('--repeat', type=int, default=5)
     ap.add_argument('--batch', type=int, default=8)
+    ap.add_argument('--pairs', type=int, default=40)
+    ap.add_argument('--segment', type=float, default=5.0)
     a = ap.parse_args(argv)
     scn, _ = load_scenario('iso8608_C_60kmh')
     threads = os.cpu_count() or 1
@@ -123,6 +128,19 @@ def main(argv=None) -> int:
             np.repeat(ctrl[None], n, axis=0), outputs(m, s0, n)
 
     batches = {k: batch(car) for k, car in cars.items()}
+    # The ratios: many short segments of the road, each car's back to back in
+    # a rotating order, so that the runs compared share the machine's load.
+    seg = int(round(a.segment / scn.scenario.timestep_s))
+    short = {}
+    for k, (m, s0, ctrl, _) in cars.items():
+        bm, _, states, ctrls, _ = batches[k]
+        short[k] = (m, mujoco.MjData(m), s0, np.ascontiguousarray(ctrl[None, :seg]),
+                    {'state': np.empty((1, seg, len(s0))),
+                     'sensordata': np.empty((1, seg, m.nsensordata))},
+                    [mujoco.MjData(m) for _ in range(threads)], states,
+                    np.ascontiguousarray(ctrls[:, :seg]),
+                    {'state': np.empty((n, seg, len(s0))),
+                     'sensordata': np.empty((n, seg, m.nsensordata))})
     single = {k: outputs(m, s0, 1) for k, (m, s0, _, _) in cars.items()}
     one = {k: [] for k in cars}
     quiet = {k: [] for k in cars}     # one thread, MuJoCo's stage timers suspended
@@ -144,19 +162,37 @@ def main(argv=None) -> int:
             many[k].append(median_time(
                 lambda: rollout.rollout(bm, datas, states, ctrls, **out), 1))
         recorded.append(simulate(scn_dssa).wall_s)
+    pair = {k: {'one': [], 'quiet': [], 'many': [], 'serial': []} for k in cars}
+    names = list(cars)
+    for i in range(a.pairs):
+        for k in names[i % len(names):] + names[:i % len(names)]:
+            m, d, s0, ctrl, out, datas, states, ctrls, bout = short[k]
+            pair[k]['one'].append(median_time(
+                lambda: rollout.rollout(m, d, s0, ctrl, **out), 1))
+            with timers.suspended():
+                pair[k]['quiet'].append(median_time(
+                    lambda: rollout.rollout(m, d, s0, ctrl, **out), 1))
+            pair[k]['many'].append(median_time(
+                lambda: rollout.rollout(m, datas, states, ctrls, **bout), 1))
+            pair[k]['serial'].append(median_time(      # the same batch on one thread
+                lambda: rollout.rollout(m, datas[:1], states, ctrls, **bout), 1))
 
     def paired(num, den):
-        """The median over rounds of each round's ratio (the runs of one round
-        share the machine's load), and the ratios' range."""
+        """The median of the ratios of runs made back to back (sharing the
+        machine's load), and their interquartile range (their whole range for
+        fewer than 4)."""
         r = sorted(x / y for x, y in zip(num, den))
-        return statistics.median(r), r[0], r[-1]
+        if len(r) < 4:
+            return statistics.median(r), r[0], r[-1]
+        q = statistics.quantiles(r, n=4)
+        return statistics.median(r), q[0], q[2]
 
-    ratio_one = paired(one['dssa'], one['bare'])
-    ratio_linear = paired(one['linear'], one['bare'])
-    ratio_quiet = paired(quiet['dssa'], quiet['bare'])
+    ratio_one = paired(pair['dssa']['one'], pair['bare']['one'])
+    ratio_linear = paired(pair['linear']['one'], pair['bare']['one'])
+    ratio_quiet = paired(pair['dssa']['quiet'], pair['bare']['quiet'])
     ratio_recorded = paired(recorded, quiet['bare'])
-    ratio_many = paired(many['bare'], many['dssa'])        # throughput: the inverse
-    ratio_many_linear = paired(many['bare'], many['linear'])
+    ratio_many = paired(pair['bare']['many'], pair['dssa']['many'])   # throughput: the inverse
+    ratio_many_linear = paired(pair['bare']['many'], pair['linear']['many'])
     one = {k: statistics.median(v) for k, v in one.items()}
     quiet = {k: statistics.median(v) for k, v in quiet.items()}
     many = {k: statistics.median(v) for k, v in many.items()}
@@ -169,7 +205,9 @@ def main(argv=None) -> int:
           f'bare linear tendon damper {us["bare"]:.2f} us/step, linear damper on the plugin '
           f'{us["linear"]:.2f}, DSSA on the plugin {us["dssa"]:.2f}; the recorded '
           f'simulate() run with the DSSA (plugin inside) {1e6 * recorded / steps:.2f} us/step')
-    print('  ratios: the median of the rounds\' own ratios (their range)')
+    print(f'  ratios: the median of the runs made back to back (the recorded run\'s: of the '
+          f'{a.repeat} rounds; the rollouts\': of {a.pairs} rotating rounds of the road\'s '
+          f'first {a.segment:g} s), and their interquartile range')
     results.append(report('recorded DSSA run (simulate) / bare, both without timers',
                           show(ratio_recorded), '<= 1.5x', ratio_recorded[0] <= 1.5))
     results.append(report('DSSA plugin in mujoco.rollout / bare',
@@ -189,10 +227,12 @@ def main(argv=None) -> int:
                           show(ratio_many, ''), '>= 0.85', ratio_many[0] >= 0.85))
     print(f'  {"batched throughput, linear damper on the plugin / bare":58s} '
           f'{show(ratio_many_linear, ""):>20s}')
-    # What the threads add: batched steps/s over one thread's.  Equal for the
-    # bare car and the DSSA, the batched loss is the single-thread cost and
-    # nothing else (no shared cache line, lock or dispatch).
-    gain = {k: rate[k] / (steps / one[k] / 1e3) for k in rate}
+    # What the threads add: the batch's time on one thread over its time on
+    # all (the same variants: the DSSA's work depends on the state).  Equal
+    # for the bare car and the DSSA, the batched loss is the single-thread
+    # cost and nothing else (no shared cache line, lock or dispatch).
+    gain = {k: statistics.median(x / y for x, y in zip(pair[k]['serial'], pair[k]['many']))
+            for k in cars}
     print(f'  {"speed-up of the batch on " + str(threads) + " threads over one thread":58s} '
           f'bare {gain["bare"]:.2f}, linear plugin {gain["linear"]:.2f}, DSSA {gain["dssa"]:.2f}')
     print(f'{sum(results)} of {len(results)} targets met')
