@@ -6,8 +6,10 @@
 Runs each bundled road, rig and full-car scenario (the first 4 s of the long
 ones) with the dampers dssa, passive, linear and piecewise, and each dyno
 scenario with dssa and passive; ``compare`` prints the largest relative
-difference per run and column (relative to the column's largest magnitude;
-columns below 1e-12 everywhere, round-off alone, are left out).
+difference per run and column (relative to the column's largest magnitude).
+Columns of round-off alone are left out: below 1e-12 everywhere, or below
+ROUND_OFF of the largest column of the run in the same unit (the last word
+of the name), as a symmetric car's roll beside its pitch.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 
 MODES = ('dssa', 'passive', 'linear', 'piecewise')
 SECONDS = 4.0
+ROUND_OFF = 1e-9
 
 
 def runs():
@@ -59,6 +62,12 @@ def compare(path: str) -> int:
     worst_all = 0.0
     for run, cols in runs():
         worst, where = 0.0, ''
+        largest = {}     # unit -> the largest magnitude of the run's columns in it
+        for k in cols:
+            b = before.get(f'{run}|{k}')
+            if b is not None and np.isfinite(b).any():
+                unit = k.rsplit('_', 1)[-1]
+                largest[unit] = max(largest.get(unit, 0.0), float(np.nanmax(np.abs(b))))
         for k, v in cols.items():
             key = f'{run}|{k}'
             if key not in before:
@@ -68,9 +77,11 @@ def compare(path: str) -> int:
                 print(f'{run}: {k} has {v.shape} samples, was {b.shape}')
                 worst = np.inf
                 continue
-            if not np.isfinite(b).any() or np.nanmax(np.abs(b)) < 1e-12:
-                continue      # an empty or round-off-only column (a symmetric car's roll)
+            if not np.isfinite(b).any():
+                continue      # an empty column
             scale = np.nanmax(np.abs(b))
+            if scale < 1e-12 or scale < ROUND_OFF * largest[k.rsplit('_', 1)[-1]]:
+                continue      # round-off alone (a symmetric car's roll)
             diff = np.abs(np.nan_to_num(v - b)) / scale
             d = float(diff.max()) if diff.size else 0.0
             if d > worst:
