@@ -133,7 +133,7 @@ def main(argv=None) -> int:
     seg = int(round(a.segment / scn.scenario.timestep_s))
     short = {}
     for k, (m, s0, ctrl, _) in cars.items():
-        bm, _, states, ctrls, _ = batches[k]
+        _, _, states, ctrls, _ = batches[k]
         short[k] = (m, mujoco.MjData(m), s0, np.ascontiguousarray(ctrl[None, :seg]),
                     {'state': np.empty((1, seg, len(s0))),
                      'sensordata': np.empty((1, seg, m.nsensordata))},
