@@ -58,6 +58,32 @@ def test_the_coupled_step_conserves_fluid_over_many_cycles(hparams, mode):
     assert implied < 1e-9 * rod_volume
 
 
+def test_seal_friction_adds_its_law_to_the_forces_and_the_tangent():
+    """Friction acts on the rod, not on the oil: driven through the same
+    stroke, a damper with seal friction has the pressures of one without,
+    and its force now, its predicted force and its tangent differ by
+    F_c tanh(v / v_s) + c_v v and its derivative, at the step's rate v."""
+    fc, cv, vs = 40.0, 120.0, 0.005
+    plain = HydraulicParams()
+    sealed = dataclasses.replace(plain, friction_coulomb_N=fc, friction_viscous_Ns_per_m=cv,
+                                 friction_smoothing_mps=vs)
+    carrs = [h.constants('dssa') for h in (plain, sealed)]
+    dt = 1e-3
+    t = np.arange(0.0, 1.0, dt)
+    x = 0.02 * np.sin(2 * np.pi * 1.5 * t)
+    ws = [hy.new_workspace(c, x[0]) for c in carrs]
+    for k in range(1, len(x)):
+        v = (x[k] - x[k - 1]) / dt
+        for c, w in zip(carrs, ws):
+            hy.coupled_step(c, w, x[k - 1], x[k], v, dt)
+        a, b = ws
+        np.testing.assert_array_equal(b[hy.W_PC:hy.W_PC + 3], a[hy.W_PC:hy.W_PC + 3])
+        th = math.tanh(v / vs)
+        f, df = fc * th + cv * v, fc * (1.0 - th * th) / vs + cv
+        for key, expect in ((hy.W_FORCE, f), (hy.W_F_PRED, f), (hy.W_TANGENT, df)):
+            assert b[key] - a[key] == pytest.approx(expect, rel=1e-9, abs=1e-6), (k, key)
+
+
 @pytest.mark.parametrize('mode', ('dssa', 'passive'))
 def test_commit_and_prediction_agree_with_solves_from_afar(hparams, mode):
     """The coupled step ends its solves early on a small step inside one

@@ -336,12 +336,17 @@ void dssa_friction(const dssa_hydraulic* c, double v, double out[2]) {
 
 // Rod force, tension positive (eq. 24 with gauge pressures, plus friction);
 // a cavitating chamber pushes with p_vap.
-double dssa_rod_force(const dssa_hydraulic* c, double p_c, double p_r, double v) {
-  double f[2];
+// dssa_rod_force with the friction f_friction (N) given.
+static double rod_force(const dssa_hydraulic* c, double p_c, double p_r, double f_friction) {
   p_c = max2(p_c, c->p_vap);
   p_r = max2(p_r, c->p_vap);
+  return (p_r - c->p_atm) * c->a_r - (p_c - c->p_atm) * c->a_p + f_friction;
+}
+
+double dssa_rod_force(const dssa_hydraulic* c, double p_c, double p_r, double v) {
+  double f[2];
   dssa_friction(c, v, f);
-  return (p_r - c->p_atm) * c->a_r - (p_c - c->p_atm) * c->a_p + f[0];
+  return rod_force(c, p_c, p_r, f[0]);
 }
 
 // Content flow e_up Q of a volume flow Q from one chamber to another:
@@ -633,13 +638,13 @@ void dssa_coupled_step(const dssa_hydraulic* c, double* w, double x0, double x1,
   wn[3] = a.nb.s;
   wn[4] = a.nb.dp;
   wn[5] = a.nb.slope;
-  w[DSSA_W_FORCE] = dssa_rod_force(c, pc, pr, v);
-  w[DSSA_W_F_PRED] = dssa_rod_force(c, qc, qr, v);
+  dssa_friction(c, v, f);      // once: the force now and the predicted one share v
+  w[DSSA_W_FORCE] = rod_force(c, pc, pr, f[0]);
+  w[DSSA_W_F_PRED] = rod_force(c, qc, qr, f[0]);
   // a cavitating chamber's pressure no longer follows the stroke
-  dssa_friction(c, v, f);
   w[DSSA_W_TANGENT] = dt * ((qr > c->p_vap ? c->a_r * b.sens[1] : 0.0)
                             - (qc > c->p_vap ? c->a_p * b.sens[0] : 0.0)) + f[1];
-  w[DSSA_W_CAV] = fmin(pc, pr) < c->p_vap ? 1.0 : 0.0;
+  w[DSSA_W_CAV] = (pc < c->p_vap || pr < c->p_vap) ? 1.0 : 0.0;
   w[DSSA_W_X_PRED] = x2;
   w[DSSA_W_STATUS] = (a.converged && b.converged) ? 0.0 : 1.0;
 }
