@@ -71,6 +71,14 @@ def test_a_run_that_stops_keeps_every_sample_before_its_stop():
     assert len(t) % 16 != 0      # the stop fell inside a tile
 
 
+def test_a_package_and_a_loop_that_disagree_on_the_recorded_block_refuse_to_step(monkeypatch):
+    from dssa_mujoco.mj import library, stepper
+    stepper._declare(library.load())           # they agree
+    monkeypatch.setattr(stepper, 'RECORDED_BLOCK', stepper.RECORDED_BLOCK - 1)
+    with pytest.raises(RuntimeError, match='rebuild'):
+        stepper._declare(library.load())
+
+
 def _stage_seconds(model, data):
     """MuJoCo's recorded duration of the step stage after 20 steps."""
     mujoco.mj_resetData(model, data)

@@ -118,6 +118,9 @@ static void dot_row3(const sparse_rows* a, int64_t i, const double* x, const dou
 DSSA_API mjfTime dssa_timer_callback(void) { return mjcb_time; }
 DSSA_API void dssa_set_timer_callback(mjfTime f) { mjcb_time = f; }
 
+// For the host that reads the samples (mj/stepper.py checks it).
+DSSA_API int64_t dssa_rig_recorded_block(void) { return B_RECORDED; }
+
 DSSA_API int64_t dssa_rig_sample_size(const mjModel* m, const dssa_rig* rig) {
   return m->nq + 2 * m->nv + rig->ncorner * (3 + B_RECORDED) + 3 * rig->nsite + 3 * rig->nrow;
 }

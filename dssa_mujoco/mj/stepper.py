@@ -131,6 +131,12 @@ class SparseRows:
 
 
 def _declare(lib) -> None:
+    lib.dssa_rig_recorded_block.restype = ctypes.c_int64
+    lib.dssa_rig_recorded_block.argtypes = []
+    if lib.dssa_rig_recorded_block() != RECORDED_BLOCK:
+        raise RuntimeError(f'the compiled loop records {lib.dssa_rig_recorded_block()} numbers '
+                           f'of a damper\'s block, this package reads {RECORDED_BLOCK}: '
+                           'rebuild it (pip install -e .)')
     lib.dssa_rig_sample_size.restype = ctypes.c_int64
     lib.dssa_rig_sample_size.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     lib.dssa_rig_run.restype = ctypes.c_int
